@@ -1,0 +1,5 @@
+"""Parameter declarations of the mavlink area (see sitl/params.py)."""
+from sitl.params import Param
+
+PARAMS: list[Param] = [
+]
