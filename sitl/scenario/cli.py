@@ -1,0 +1,78 @@
+"""`sitl test` and `sitl campaign` subcommands.
+
+`register(subparsers)` is called by sitl/cli.py. Heavy imports (pymavlink, matplotlib,
+tqdm, dask) happen inside the handlers so `sitl --help` stays fast.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def _speed(text: str) -> str:
+    if text == "max":
+        return text
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number or 'max', got {text!r}") from None
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"speed must be > 0, got {text!r}")
+    return text
+
+
+def register(subparsers) -> None:
+    """Add the `test` and `campaign` subcommands to an argparse subparsers object."""
+    p = subparsers.add_parser(
+        "test", help="run scripted pass/fail scenarios against the emulator over MAVLink",
+        description="Run each SCENARIO.yaml against a fresh emulator driven over MAVLink; "
+                    "exit code 1 if any scenario fails, 2 if a scenario file is invalid.")
+    p.add_argument("scenarios", nargs="+", metavar="SCENARIO.yaml")
+    p.add_argument("--junit", metavar="FILE", help="write a JUnit XML report")
+    p.add_argument("--speed", type=_speed, default="max",
+                   help="sim speed factor or 'max' (default max; all timing is sim time)")
+    p.add_argument("--report-dir", metavar="DIR", default="sitl-test-report",
+                   help="per-scenario plot and logs go to DIR/<name>/ (default sitl-test-report)")
+    p.add_argument("--instance", type=int, default=None,
+                   help="first emulator instance number (default: a free one of 18-27)")
+    p.add_argument("--jobs", type=int, default=1, help="scenarios run in parallel (default 1)")
+    p.add_argument("--no-plot", action="store_true", help="skip the PNG plots")
+    p.set_defaults(func=_cmd_test)
+
+    c = subparsers.add_parser(
+        "campaign", help="sweep Lambda faults over a base scenario; CSV, summary, heatmaps",
+        description="Run the cross product of a campaign's sweep axes, each run an isolated "
+                    "emulator, N in parallel; results in DIR/results.csv and heatmap PNGs.")
+    c.add_argument("spec", metavar="SPEC.yaml")
+    c.add_argument("--jobs", type=int, default=None, help="parallel runs (default: cores)")
+    c.add_argument("--out", metavar="DIR", default=None,
+                   help="output directory (default campaign-<spec name>)")
+    c.add_argument("--resume", action="store_true", help="skip runs already in the CSV")
+    c.add_argument("--speed", type=_speed, default="max", help="sim speed factor or 'max'")
+    c.add_argument("--cluster", metavar="ADDRESS", default=None,
+                   help="Dask scheduler address (tcp://host:port): spread runs over that cluster")
+    c.add_argument("--no-progress", action="store_true", help="no progress bar")
+    c.set_defaults(func=_cmd_campaign)
+
+
+def _cmd_test(args: argparse.Namespace) -> int:
+    from sitl.scenario.runner import main_test
+    return main_test(args)
+
+
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from sitl.scenario.campaign import main_campaign
+    return main_campaign(args)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Standalone entry (``python -m sitl.scenario.cli test ...``) for use before sitl/cli.py."""
+    ap = argparse.ArgumentParser(prog="sitl")
+    sub = ap.add_subparsers(dest="command", required=True)
+    register(sub)
+    args = ap.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
