@@ -1,0 +1,253 @@
+"""The emulator process: N vehicles, their MAVLink nodes, Zenoh and logs, on one asyncio loop.
+
+One loop iteration (a *chunk*, see `sitl.clock`):
+    target = clock.next_target(t)
+    every vehicle: run_until(target), stopping at the exact sim instants where a log or Zenoh
+        sample is due and where a timed input (`App.at`) applies
+    every MAVLink node: poll() (streams due in sim time, STATUSTEXT); Zenoh status/faults
+    await clock.wait(target)  (deadline at real time, a bare yield at --speed max)
+Datagrams are handled by the nodes' asyncio protocols between chunks, so a chunk must stay
+short (a few ms of CPU) for COMMAND_ACKs to go out promptly.
+"""
+from __future__ import annotations
+
+import asyncio
+import heapq
+import itertools
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from sitl.clock import Clock
+from sitl.config import Config
+
+#: Vehicles of one --count run stand in rows of `ROW_LEN` along east (config fleet.spacing).
+ROW_LEN = 10
+
+
+def placement(k: int, spacing: float) -> tuple[float, float]:
+    """Local (north, east) offset [m] of the k-th vehicle of a process (k = 0 at home)."""
+    return (spacing * (k // ROW_LEN), spacing * (k % ROW_LEN))
+
+
+def new_run_dir(log_dir: str | Path, instance: int) -> Path:
+    """A fresh folder ``<log_dir>/<UTC date-time>-i<instance>[-n]`` for one run's logs."""
+    root = Path(log_dir)
+    root.mkdir(parents=True, exist_ok=True)
+    stamp = time.strftime("%Y%m%d-%H%M%S", time.gmtime())
+    for n in itertools.count():
+        d = root / (f"{stamp}-i{instance}" + (f"-{n}" if n else ""))
+        try:
+            d.mkdir()
+            return d
+        except FileExistsError:
+            continue
+    raise AssertionError("unreachable")
+
+
+def _mavlink_node_class():
+    """`MavlinkNode` from the package (re-exported) or its module."""
+    import sitl.mavlink as m
+    if hasattr(m, "MavlinkNode"):
+        return m.MavlinkNode
+    from sitl.mavlink.node import MavlinkNode
+    return MavlinkNode
+
+
+@dataclass
+class _Sampler:
+    next_us: int
+    period_us: int
+    fn: Callable[[], None]
+
+
+@dataclass
+class Slot:
+    """One vehicle and everything attached to it."""
+
+    vehicle: object
+    node: object | None = None
+    zpub: object | None = None
+    closers: list = field(default_factory=list)
+    samplers: list[_Sampler] = field(default_factory=list)
+    next_sample: int = 1 << 62
+
+    def add_sampler(self, rate_hz: float, fn: Callable[[], None]) -> None:
+        period = max(self.vehicle.dt_us, int(round(1e6 / rate_hz)))
+        self.samplers.append(_Sampler(self.vehicle.t_us, period, fn))
+        self.next_sample = min(s.next_us for s in self.samplers)
+
+    def run_to(self, t_us: int) -> None:
+        """Advance the vehicle to sim time ``t_us``, sampling exactly on schedule."""
+        v = self.vehicle
+        while self.next_sample <= t_us:
+            ts = self.next_sample
+            v.run_until(ts)
+            nxt = 1 << 62
+            for s in self.samplers:
+                if s.next_us <= ts:
+                    s.fn()
+                    s.next_us += s.period_us
+                if s.next_us < nxt:
+                    nxt = s.next_us
+            self.next_sample = nxt
+        v.run_until(t_us)
+
+
+class App:
+    """Build with a validated `Config`; ``await run()``; ``close()`` (also on errors).
+
+    instance   first instance number (ports and sysid, PX4-style); vehicles get
+               instances ``instance .. instance + count - 1`` and sysid ``1 + that``.
+    log_dir    None: no logs; else each run writes to a new folder below it.
+    zenoh      publish telemetry on Zenoh (peer on tcp/127.0.0.1:7447+instance).
+    mavlink    False only for in-process tests and benchmarks without sockets.
+    """
+
+    def __init__(self, cfg: Config, clock: Clock, *, instance: int = 0, count: int = 1,
+                 seed: int = 0, log_dir: str | Path | None = None, zenoh: bool = False,
+                 zenoh_config: str | None = None, mavlink: bool = True, out=sys.stderr):
+        from sitl.vehicle import Vehicle  # noqa: deferred so `sitl --help` stays light
+
+        self.cfg, self.clock, self.instance, self.count = cfg, clock, instance, count
+        self.out = out
+        self._inputs: list[tuple[int, int, Callable[[], None]]] = []
+        self._seq = itertools.count()
+        self.slots: list[Slot] = []
+        self.run_dir: Path | None = None
+        self.bridge = None
+        self.stop_reason = ""
+        self.wall_s = 0.0
+        self.sim_s = 0.0
+        self.chunks = 0
+        self._closed = False
+        self._started = False
+        try:
+            for k in range(count):
+                v = Vehicle(cfg, instance=instance + k, seed=seed + k,
+                            offset_ne=placement(k, cfg["fleet.spacing"]))
+                self.slots.append(Slot(v))
+            if mavlink:
+                MavlinkNode = _mavlink_node_class()
+                for s in self.slots:
+                    s.node = MavlinkNode(s.vehicle, cfg, s.vehicle.instance)
+            if log_dir is not None:
+                self._open_logs(log_dir)
+            if zenoh:
+                self._open_zenoh(zenoh_config)
+        except BaseException:
+            self.close()
+            raise
+
+    # --- set-up ---------------------------------------------------------------------
+    def _open_logs(self, log_dir) -> None:
+        from sitl.telemetry.flightlog import EventCsv, TruthCsv
+        from sitl.telemetry.tlog import TlogWriter
+
+        self.run_dir = new_run_dir(log_dir, self.instance)
+        epoch0_us = int(time.time() * 1e6)
+        rate = self.cfg["log.csv_rate_hz"]
+        for s in self.slots:
+            name = f"sysid{s.vehicle.sysid}"
+            csvlog = TruthCsv(self.run_dir / f"{name}.csv", s.vehicle)
+            s.closers.append(csvlog)
+            s.add_sampler(rate, csvlog.sample)
+            ev = EventCsv(self.run_dir / f"{name}-events.csv")
+            s.closers.append(ev)
+            s.vehicle.subscribe(ev)
+            if s.node is not None and self.cfg["log.tlog"]:
+                tl = TlogWriter(self.run_dir / f"{name}.tlog", epoch0_us)
+                s.closers.append(tl)
+                s.node.add_tap(tl.write)
+
+    def _open_zenoh(self, zenoh_config: str | None) -> None:
+        from sitl.telemetry.zenoh_bridge import ZenohBridge
+
+        self.bridge = ZenohBridge(self.instance, zenoh_config)
+        status_us = int(round(1e6 / self.cfg["zenoh.status_rate_hz"]))
+        for s in self.slots:
+            s.zpub = self.bridge.add_vehicle(s.vehicle, status_us)
+            s.add_sampler(self.cfg["zenoh.pose_rate_hz"], s.zpub.pose)
+            s.add_sampler(self.cfg["zenoh.motors_rate_hz"], s.zpub.motors)
+
+    # --- timed inputs ---------------------------------------------------------------
+    def at(self, t_us: int, fn: Callable[[], None]) -> None:
+        """Call ``fn()`` when every vehicle has reached sim time ``t_us`` exactly (before
+        the ticks after it): inputs on a sim-time schedule, independent of the clock."""
+        heapq.heappush(self._inputs, (int(t_us), next(self._seq), fn))
+
+    @property
+    def t_us(self) -> int:
+        return self.slots[0].vehicle.t_us
+
+    def _advance(self, target: int) -> None:
+        inputs = self._inputs
+        while inputs and inputs[0][0] <= target:
+            t_in, _, fn = heapq.heappop(inputs)
+            for s in self.slots:
+                s.run_to(t_in)
+            fn()
+        for s in self.slots:
+            s.run_to(target)
+
+    # --- the loop -------------------------------------------------------------------
+    async def start(self) -> None:
+        """Bind the MAVLink sockets (first HEARTBEAT goes out) and anchor the clock."""
+        if self._started:
+            return
+        self._started = True
+        for s in self.slots:
+            if s.node is not None:
+                await s.node.start()
+        for s in self.slots:
+            if s.zpub is not None:
+                s.zpub.poll()
+        self.clock.start(self.t_us, self.slots[0].vehicle.dt_us)
+
+    async def run(self, stop: asyncio.Event | None = None, until_us: int | None = None) -> str:
+        """Run until ``stop`` is set or sim time reaches ``until_us``; returns the reason."""
+        await self.start()
+        clock, slots = self.clock, self.slots
+        w0 = time.perf_counter()
+        t0 = self.t_us
+        try:
+            while True:
+                if stop is not None and stop.is_set():
+                    self.stop_reason = "stopped"
+                    break
+                target = clock.next_target(self.t_us)
+                if until_us is not None and target >= until_us:
+                    target = until_us
+                self._advance(target)
+                for s in slots:
+                    if s.node is not None:
+                        s.node.poll()
+                    if s.zpub is not None:
+                        s.zpub.poll()
+                self.chunks += 1
+                if until_us is not None and self.t_us >= until_us:
+                    self.stop_reason = "duration reached"
+                    break
+                await clock.wait(target)
+        finally:
+            self.wall_s = time.perf_counter() - w0
+            self.sim_s = (self.t_us - t0) / 1e6
+        return self.stop_reason
+
+    def close(self) -> None:
+        """Free ports, flush and close logs, close Zenoh. Idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        for s in self.slots:
+            if s.node is not None:
+                try:
+                    s.node.close()
+                except Exception as e:  # keep closing the rest
+                    print(f"sitl: closing MAVLink node: {e}", file=self.out)
+            for c in s.closers:
+                c.close()
+        if self.bridge is not None:
+            self.bridge.close()

@@ -1,0 +1,94 @@
+"""Ground-truth flight log: one CSV row per sample of sim time.
+
+Columns (NED/FRD, SI units; see `COLUMNS`): sim time [s], mode, armed, landed state,
+position, velocity, quaternion (FRD->NED, w first), Euler angles, body rates, geodetic
+position, and per motor i = 1..4 the commanded thrust, the actual thrust and lambda_i.
+Floats are written with ``repr`` (shortest round-trip form), so two runs that produce the
+same trajectory produce byte-identical files.
+Also an ``events.csv`` beside it: one row per vehicle event (the STATUSTEXT stream).
+"""
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+COLUMNS = (
+    "t_s", "mode", "armed", "landed_state",
+    "n", "e", "d", "vn", "ve", "vd",
+    "qw", "qx", "qy", "qz", "roll", "pitch", "yaw", "p", "q", "r",
+    "lat", "lon", "alt", "on_ground",
+    "f_cmd1", "f_cmd2", "f_cmd3", "f_cmd4",
+    "f_act1", "f_act2", "f_act3", "f_act4",
+    "lam1", "lam2", "lam3", "lam4",
+)
+UNITS = {
+    "t_s": "s", "n": "m", "e": "m", "d": "m", "vn": "m/s", "ve": "m/s", "vd": "m/s",
+    "roll": "rad", "pitch": "rad", "yaw": "rad", "p": "rad/s", "q": "rad/s", "r": "rad/s",
+    "lat": "deg", "lon": "deg", "alt": "m AMSL",
+    **{f"f_cmd{i}": "N" for i in range(1, 5)}, **{f"f_act{i}": "N" for i in range(1, 5)},
+}
+
+
+class TruthCsv:
+    """Writes ``vehicle.state`` (a `sitl.api.VehicleState`) on each `sample()`."""
+
+    def __init__(self, path: str | Path, vehicle):
+        self.path = Path(path)
+        self.vehicle = vehicle
+        self._f = open(self.path, "w", buffering=1 << 16, newline="")
+        self._f.write(",".join(COLUMNS) + "\n")
+        self.rows = 0
+
+    def sample(self) -> None:
+        v = self.vehicle
+        s = v.state
+        c = v.commander
+        vals = (s.t_us / 1e6,) + s.pos_ned + s.v_ned + s.q_frd_ned + s.euler + s.omega_frd \
+            + (s.lat_deg, s.lon_deg, s.alt_amsl)
+        tail = s.f_cmd + s.f_actual + s.lam
+        self._f.write(f"{vals[0]!r},{c.mode.name},{int(c.armed)},{int(c.landed_state)},"
+                      + ",".join(map(repr, vals[1:])) + f",{int(s.on_ground)},"
+                      + ",".join(map(repr, tail)) + "\n")
+        self.rows += 1
+
+    def flush(self) -> None:
+        if self._f is not None:
+            self._f.flush()
+
+    def close(self) -> None:
+        if self._f is not None:
+            self._f.close()
+            self._f = None
+
+
+class EventCsv:
+    """One row per `sitl.api.Event`: t_s, severity, kind, text."""
+
+    def __init__(self, path: str | Path):
+        self._f = open(path, "w", newline="")
+        self._w = csv.writer(self._f)
+        self._w.writerow(("t_s", "severity", "kind", "text"))
+
+    def __call__(self, ev) -> None:
+        if self._f is not None:
+            self._w.writerow((ev.t_us / 1e6, ev.severity.name, ev.kind, ev.text))
+
+    def close(self) -> None:
+        if self._f is not None:
+            self._f.close()
+            self._f = None
+
+
+def read_truth(path: str | Path) -> dict[str, list]:
+    """Read a truth CSV back into columns (floats where numeric; for tools and tests)."""
+    with open(path, newline="") as f:
+        r = csv.reader(f)
+        header = next(r)
+        cols: dict[str, list] = {h: [] for h in header}
+        for row in r:
+            for h, x in zip(header, row):
+                if h == "mode":
+                    cols[h].append(x)
+                else:
+                    cols[h].append(float(x))
+    return cols

@@ -1,0 +1,41 @@
+"""MAVLink telemetry log (.tlog), the format QGroundControl, MAVProxy and pymavlink use.
+
+Each record is an 8-byte big-endian unsigned timestamp [us since the Unix epoch] followed
+by one raw MAVLink frame. The timestamp is ``wall time at launch + sim time``: files carry
+real dates (as GCS logs do) and the spacing between records is sim time, so a log of a run
+at --speed max replays at 1x.
+"""
+from __future__ import annotations
+
+import struct
+from pathlib import Path
+
+_TS = struct.Struct(">Q")
+
+
+class TlogWriter:
+    """Append frames to ``path``; a `MavlinkNode` tap (``fn(frame, t_us)``)."""
+
+    def __init__(self, path: str | Path, epoch0_us: int):
+        self.path = Path(path)
+        self.epoch0_us = int(epoch0_us)
+        self._f = open(self.path, "wb", buffering=1 << 16)
+        self.frames = 0
+
+    def write(self, frame: bytes, t_us: int) -> None:
+        """Log one frame sent or received at sim time ``t_us`` [us]."""
+        if self._f is None:
+            return
+        self._f.write(_TS.pack(self.epoch0_us + t_us) + frame)
+        self.frames += 1
+
+    __call__ = write
+
+    def flush(self) -> None:
+        if self._f is not None:
+            self._f.flush()
+
+    def close(self) -> None:
+        if self._f is not None:
+            self._f.close()
+            self._f = None

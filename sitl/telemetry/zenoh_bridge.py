@@ -1,0 +1,172 @@
+"""Vehicle telemetry on Zenoh: JSON payloads under ``sitl/<sysid>/``.
+
+| key                 | when                          | payload (JSON object)                       |
+|---------------------|-------------------------------|---------------------------------------------|
+| sitl/<sysid>/pose   | 50 Hz sim time                | t, pos_ned, v_ned, lat, lon, alt, q, euler, omega_frd |
+| sitl/<sysid>/motors | 50 Hz sim time                | t, f_cmd, f_actual, lam (index k = motor k+1) |
+| sitl/<sysid>/status | 1 Hz sim time and on change   | t, armed, mode, landed_state, battery       |
+| sitl/<sysid>/faults | at start and on every change  | t, lam, failed_motors, active               |
+| sitl/<sysid>/events | each event (= each STATUSTEXT) | t, severity, kind, text, data              |
+
+``t`` is sim time [s]. Frames NED/FRD, SI units, angles in rad, lat/lon in deg, alt AMSL [m].
+The session is a Zenoh peer listening on tcp/127.0.0.1:(7447 + instance) with multicast
+scouting off: nothing leaves loopback unless a --zenoh-config file says otherwise.
+zenoh is imported here only, and this module only when the bridge is enabled.
+"""
+from __future__ import annotations
+
+import json
+import math
+
+import zenoh
+
+ZENOH_PORT_BASE = 7447
+
+
+def zenoh_port(instance: int) -> int:
+    return ZENOH_PORT_BASE + instance
+
+
+def default_config(instance: int) -> "zenoh.Config":
+    """Peer on loopback only: listen on tcp/127.0.0.1:7447+instance, no multicast scouting."""
+    c = zenoh.Config()
+    c.insert_json5("mode", '"peer"')
+    c.insert_json5("listen/endpoints", json.dumps([f"tcp/127.0.0.1:{zenoh_port(instance)}"]))
+    c.insert_json5("scouting/multicast/enabled", "false")
+    return c
+
+
+def load_config(path: str) -> "zenoh.Config":
+    """A user's Zenoh config file (JSON5), used as is. Raises ValueError with a reason."""
+    try:
+        return zenoh.Config.from_file(str(path))
+    except Exception as e:  # zenoh raises its own ZError with a readable message
+        raise ValueError(f"{path}: {e}") from None
+
+
+def _finite(x):
+    """Replace non-finite floats (invalid JSON) by None, recursively."""
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, (list, tuple)):
+        return [_finite(y) for y in x]
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    return x
+
+
+def dumps(obj) -> str:
+    try:
+        return json.dumps(obj, separators=(",", ":"), allow_nan=False)
+    except ValueError:
+        return json.dumps(_finite(obj), separators=(",", ":"), allow_nan=False)
+
+
+def battery_of(vehicle) -> dict | None:
+    """Battery read-out of a vehicle, if it models one (fields it has, SI units)."""
+    b = getattr(vehicle, "battery", None)
+    if b is None:
+        return None
+    out = {}
+    for k in ("remaining", "voltage", "current"):
+        x = getattr(b, k, None)
+        if isinstance(x, (int, float)):
+            out[k] = x
+    return out or None
+
+
+class ZenohBridge:
+    """One Zenoh session for all vehicles of the process."""
+
+    def __init__(self, instance: int, config_file: str | None = None):
+        cfg = load_config(config_file) if config_file else default_config(instance)
+        self.endpoint = None if config_file else f"tcp/127.0.0.1:{zenoh_port(instance)}"
+        self.session = zenoh.open(cfg)
+        self.publishers: list[VehiclePublisher] = []
+
+    def add_vehicle(self, vehicle, status_period_us: int = 1_000_000) -> "VehiclePublisher":
+        p = VehiclePublisher(self.session, vehicle, status_period_us)
+        self.publishers.append(p)
+        return p
+
+    def close(self) -> None:
+        for p in self.publishers:
+            p.close()
+        self.publishers.clear()
+        if self.session is not None:
+            self.session.close()
+            self.session = None
+
+
+class VehiclePublisher:
+    """Publishes one vehicle. `pose` and `motors` are called by the app at their sim-time
+    rates (exact sample instants); `poll` after every chunk (status, faults); events as
+    they are emitted."""
+
+    def __init__(self, session, vehicle, status_period_us: int):
+        self.v = vehicle
+        base = f"sitl/{vehicle.sysid}/"
+        enc = zenoh.Encoding.APPLICATION_JSON
+        self._pub = {k: session.declare_publisher(base + k, encoding=enc)
+                     for k in ("pose", "motors", "status", "faults", "events")}
+        self.status_period_us = status_period_us
+        self._next_status = 0
+        self._last_status_key = None
+        self._last_faults = None
+        vehicle.subscribe(self.event)
+
+    def pose(self) -> None:
+        s = self.v.state
+        self._pub["pose"].put(dumps({
+            "t": s.t_us / 1e6, "pos_ned": s.pos_ned, "v_ned": s.v_ned,
+            "lat": s.lat_deg, "lon": s.lon_deg, "alt": s.alt_amsl,
+            "q": s.q_frd_ned, "euler": s.euler, "omega_frd": s.omega_frd}))
+
+    def motors(self) -> None:
+        s = self.v.state
+        self._pub["motors"].put(dumps({
+            "t": s.t_us / 1e6, "f_cmd": s.f_cmd, "f_actual": s.f_actual, "lam": s.lam}))
+
+    def poll(self) -> None:
+        v = self.v
+        c = v.commander
+        t = v.t_us
+        key = (c.armed, c.mode, c.landed_state)
+        if key != self._last_status_key or t >= self._next_status:
+            self._last_status_key = key
+            self._next_status = t - t % self.status_period_us + self.status_period_us
+            self._pub["status"].put(dumps({
+                "t": t / 1e6, "armed": bool(c.armed), "mode": c.mode.name,
+                "landed_state": c.landed_state.name, "battery": battery_of(v)}))
+        faults = self._faults()
+        if faults != self._last_faults:
+            self._last_faults = faults
+            lam, active = faults
+            self._pub["faults"].put(dumps({
+                "t": t / 1e6, "lam": lam,
+                "failed_motors": [i + 1 for i, x in enumerate(lam) if x < 1.0],
+                "active": active}))
+
+    def _faults(self) -> tuple:
+        """(lam per motor, other active injected failures as sorted strings)."""
+        other = getattr(self.v, "faults", None)
+        active: list[str] = []
+        if isinstance(other, dict):
+            active = sorted(f"{k}={v}" for k, v in other.items() if v)
+        elif isinstance(other, (set, list, tuple)):
+            active = sorted(map(str, other))
+        return (list(self.v.state.lam), active)
+
+    def event(self, ev) -> None:
+        if self._pub is None:
+            return
+        self._pub["events"].put(dumps({
+            "t": ev.t_us / 1e6, "severity": ev.severity.name, "kind": ev.kind,
+            "text": ev.text, "data": {k: (v if isinstance(v, (int, float, str, bool)) or v is None
+                                          else str(v)) for k, v in ev.data.items()}}))
+
+    def close(self) -> None:
+        if self._pub is not None:
+            for p in self._pub.values():
+                p.undeclare()
+            self._pub = None
