@@ -1,0 +1,82 @@
+"""`sitl` command line: bad arguments and configs give one line naming the problem and
+exit code 2, before any port is opened; --help documents every option."""
+import subprocess
+import sys
+
+import pytest
+
+from sitl.cli import main
+from tests.emulator import REPO
+
+BAD = [
+    (["run", "--speed", "abc"], "--speed"),
+    (["run", "--speed", "0"], "--speed"),
+    (["run", "--speed", "-2"], "--speed"),
+    (["run", "--instance", "-1"], "--instance"),
+    (["run", "--instance", "x"], "--instance"),
+    (["run", "--count", "0"], "--count"),
+    (["run", "--instance", "250", "--count", "10"], "sysid"),
+    (["run", "--home", "47.3,8.5"], "--home"),
+    (["run", "--home", "a,b,c"], "--home"),
+    (["run", "--home", "95,8.5,400"], "home_lat"),
+    (["run", "--seed", "-3"], "--seed"),
+    (["run", "--duration", "0"], "--duration"),
+    (["run", "--bogus"], "--bogus"),
+    (["run", "--config", "/nonexistent/cfg.yaml"], "/nonexistent/cfg.yaml"),
+    (["run", "--zenoh-config", "/nonexistent/z.json5"], "/nonexistent/z.json5"),
+    (["fly"], "fly"),
+]
+
+
+@pytest.mark.parametrize("argv,names", BAD, ids=[" ".join(a) for a, _ in BAD])
+def test_bad_arguments_one_line_exit_2(argv, names, capsys):
+    with pytest.raises(SystemExit) as e:
+        rc = main(argv)
+        raise SystemExit(rc)
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert names in err, err
+
+
+@pytest.mark.parametrize("body,key", [
+    ("vehicle:\n  mass: -1\n", "vehicle.mass"),
+    ("vehicle:\n  nosuchkey: 1\n", "vehicle.nosuchkey"),
+    ("nosection:\n  a: 1\n", "nosection"),
+    ("params:\n  SIM_MOT1_LAMBDA: 2.0\n", "SIM_MOT1_LAMBDA"),
+    ("vehicle: [1, 2\n", "YAML"),
+])
+def test_bad_config_names_file_and_key(tmp_path, body, key, capsys):
+    f = tmp_path / "bad.yaml"
+    f.write_text(body)
+    assert main(["run", "--config", str(f), "--no-zenoh", "--no-log"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert str(f) in err and key in err, err
+
+
+def test_exit_code_of_the_real_command():
+    # the console entry point as a user runs it (python -m sitl), not just main()
+    p = subprocess.run([sys.executable, "-m", "sitl", "run", "--speed", "fast"], cwd=REPO,
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2
+    assert p.stderr.strip().count("\n") == 0 and "--speed" in p.stderr
+
+
+def test_help_lists_every_option(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["run", "--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    for opt in ("--config", "--speed", "--instance", "--count", "--home", "--log-dir",
+                "--no-zenoh", "--zenoh-config", "--seed", "--duration", "--no-log",
+                "18570", "14550", "14580", "14540", "7447"):
+        assert opt in out, opt
+
+
+def test_subcommands_registered(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = capsys.readouterr().out
+    for cmd in ("run", "test", "campaign"):
+        assert cmd in out
