@@ -1,0 +1,154 @@
+"""Airframe constants (the paper's Table 1 plus what it leaves open) and the one motor table.
+
+Frames: body F-L-U. The body origin O_B is the geometric centre where the arms meet;
+motor positions are relative to O_B, the centre of gravity is at ``r_g`` from O_B.
+Inertia is about the centre of gravity, in the sign convention of eq. 13.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+# One motor table for the mixer and the physics ("+" frame, paper's numbering).
+# (x / l, y / l, yaw-reaction sign): M1 front CW, M2 right CCW, M3 rear CW, M4 left CCW.
+# A clockwise rotor (seen from above) pushes the body counter-clockwise: +d about +z_B.
+MOTORS: tuple[tuple[float, float, float], ...] = (
+    (1.0, 0.0, 1.0),
+    (0.0, -1.0, -1.0),
+    (-1.0, 0.0, 1.0),
+    (0.0, 1.0, -1.0),
+)
+
+# Relative tolerance of the tie d = C_Q r / C_T between config entries.
+D_TIE_RTOL = 1e-6
+
+
+@dataclass(frozen=True)
+class Airframe:
+    """Physical constants of one quadrotor. SI units; vectors in body F-L-U."""
+
+    m: float = 0.5                  # [kg]
+    g: float = 9.81                 # [m/s^2]
+    l: float = 0.255                # [m] arm length
+    d: float = 2.4e-3               # [m] yaw torque / thrust of a rotor
+    ixx: float = 5.9e-3             # [kg m^2] about the CG
+    iyy: float = 5.9e-3             # [kg m^2]
+    izz: float = 1.16e-3            # [kg m^2]
+    ixy: float = 0.0                # [kg m^2] products, eq. 13 sign convention
+    ixz: float = 0.0                # [kg m^2]
+    iyz: float = 0.0                # [kg m^2]
+    r_g: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m] CG offset from O_B
+    k_t: float = 0.1                # [N s/m]
+    k_r: float = 1.0e-3             # [N m s/rad]
+    f_max: float = 2.4525           # [N] per motor
+    rotor_model: bool = True        # rotor-speed lag on (False: the paper's direct thrust)
+    tau_motor: float = 0.02         # [s] rotor speed time constant
+    c_t: float = 0.0125             # [1]
+    c_q: float = 3.0e-4             # [1]
+    radius: float = 0.1             # [m]
+    disc_area: float = 0.031415926535897934  # [m^2]
+    rho: float = 1.225              # [kg/m^3]
+    simplified: bool = False        # physics.model == "simplified"
+
+    @property
+    def k_f(self) -> float:
+        """Thrust per squared rotor speed, C_T rho A r^2 [N s^2/rad^2] (eq. 39)."""
+        return self.c_t * self.rho * self.disc_area * self.radius ** 2
+
+    @property
+    def k_q(self) -> float:
+        """Drag torque per squared rotor speed, C_Q rho A r^3 [N m s^2/rad^2] (eq. 43)."""
+        return self.c_q * self.rho * self.disc_area * self.radius ** 3
+
+    @property
+    def omega_max(self) -> float:
+        """Rotor speed giving f_max [rad/s]."""
+        return math.sqrt(self.f_max / self.k_f)
+
+    @property
+    def inertia(self) -> tuple[tuple[float, ...], ...]:
+        """Inertia tensor about the CG [kg m^2], body F-L-U (eq. 13)."""
+        return ((self.ixx, -self.ixy, -self.ixz),
+                (-self.ixy, self.iyy, -self.iyz),
+                (-self.ixz, -self.iyz, self.izz))
+
+    def problems(self) -> list[tuple[str, str]]:
+        """Cross-entry inconsistencies as (config key, reason); empty when sound."""
+        out: list[tuple[str, str]] = []
+        tie = self.c_q * self.radius / self.c_t
+        if abs(tie - self.d) > D_TIE_RTOL * self.d:
+            want = self.d * self.c_t / self.radius
+            out.append(("motor.c_q", f"C_Q r / C_T = {tie:.6g} m must equal vehicle.d = "
+                        f"{self.d:.6g} m (set motor.c_q to {want:.6g})"))
+        if not _positive_definite(self.inertia):
+            out.append(("vehicle.ixy", "inertia tensor (ixx..iyz) is not positive definite"))
+        else:
+            a, b, c = sorted(_eigenvalues_sym(self.inertia))
+            if c > a + b + 1e-12 * c:
+                out.append(("vehicle.izz", "principal moments violate the triangle "
+                            f"inequality ({a:.3g} + {b:.3g} < {c:.3g}): not a rigid body"))
+        return out
+
+    @classmethod
+    def from_config(cls, cfg) -> "Airframe":
+        """Build from a `sitl.config.Config`; raises ConfigError on a cross-entry conflict."""
+        from sitl.config import ConfigError
+
+        af = cls(
+            m=cfg["vehicle.mass"], g=cfg["vehicle.g"], l=cfg["vehicle.arm_length"],
+            d=cfg["vehicle.d"], ixx=cfg["vehicle.ixx"], iyy=cfg["vehicle.iyy"],
+            izz=cfg["vehicle.izz"], ixy=cfg["vehicle.ixy"], ixz=cfg["vehicle.ixz"],
+            iyz=cfg["vehicle.iyz"],
+            r_g=(cfg["vehicle.cg_x"], cfg["vehicle.cg_y"], cfg["vehicle.cg_z"]),
+            k_t=cfg["vehicle.k_t"], k_r=cfg["vehicle.k_r"], f_max=cfg["motor.f_max"],
+            rotor_model=cfg["motor.model"] == "rotor", tau_motor=cfg["motor.time_constant"],
+            c_t=cfg["motor.c_t"], c_q=cfg["motor.c_q"], radius=cfg["motor.radius"],
+            disc_area=cfg["motor.disc_area"], rho=cfg["motor.air_density"],
+            simplified=cfg["physics.model"] == "simplified",
+        )
+        for key, reason in af.problems():
+            raise ConfigError(cfg.path, key, reason)
+        return af
+
+
+def _positive_definite(a) -> bool:
+    """Sylvester's criterion for a symmetric 3x3 matrix."""
+    d1 = a[0][0]
+    d2 = a[0][0] * a[1][1] - a[0][1] * a[1][0]
+    return d1 > 0 and d2 > 0 and _det3(a) > 0
+
+
+def _det3(a) -> float:
+    return (a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]))
+
+
+def _eigenvalues_sym(a) -> tuple[float, float, float]:
+    """Eigenvalues of a symmetric 3x3 matrix (closed form, trigonometric)."""
+    p1 = a[0][1] ** 2 + a[0][2] ** 2 + a[1][2] ** 2
+    tr = a[0][0] + a[1][1] + a[2][2]
+    if p1 == 0.0:
+        return (a[0][0], a[1][1], a[2][2])
+    q = tr / 3.0
+    p2 = (a[0][0] - q) ** 2 + (a[1][1] - q) ** 2 + (a[2][2] - q) ** 2 + 2.0 * p1
+    p = math.sqrt(p2 / 6.0)
+    b = [[(a[i][j] - (q if i == j else 0.0)) / p for j in range(3)] for i in range(3)]
+    r = max(-1.0, min(1.0, _det3(b) / 2.0))
+    phi = math.acos(r) / 3.0
+    e1 = q + 2.0 * p * math.cos(phi)
+    e3 = q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
+    return (e1, 3.0 * q - e1 - e3, e3)
+
+
+def inverse3(a) -> tuple[tuple[float, ...], ...]:
+    """Inverse of a 3x3 matrix (adjugate / determinant)."""
+    det = _det3(a)
+    c = [[0.0] * 3 for _ in range(3)]
+    for i in range(3):
+        for j in range(3):
+            r = [k for k in range(3) if k != j]
+            s = [k for k in range(3) if k != i]
+            minor = a[r[0]][s[0]] * a[r[1]][s[1]] - a[r[0]][s[1]] * a[r[1]][s[0]]
+            c[i][j] = (-1.0) ** (i + j) * minor / det
+    return tuple(tuple(row) for row in c)

@@ -1,0 +1,280 @@
+"""The quadrotor plant: Lambda faults -> rotor model -> RK4 -> quaternion renormalise ->
+kinematic ground clamp. Model frames only (inertial N-W-Up, body F-L-U); the conversion to
+NED/FRD is `sitl.model.frames`.
+
+`Quadrotor` integrates the full model (eq. 46); `SimplifiedQuadrotor` the paper's
+simplified model (eq. 52, completed). `Quadrotor.from_config` picks by ``physics.model``.
+The hot path is plain floats: one straight-line RK4 step per call (DESIGN.md).
+"""
+from __future__ import annotations
+
+import math
+
+from sitl.model import rk4
+from sitl.model.airframe import Airframe
+from sitl.model.dynamics import make_full_deriv, make_simplified_deriv
+
+_sqrt = math.sqrt
+
+
+class Quadrotor:
+    """One quadrotor, full Newton-Euler model in the Fossen form.
+
+    Ground: the plane z = 0 (N-W-Up, through home). Motor i = 1..4 as in MODEL.md.
+    """
+
+    def __init__(self, af: Airframe | None = None):
+        af = af if af is not None else Airframe()
+        self.af = af
+        self.m = af.m              # [kg]
+        self.g = af.g              # [m/s^2]
+        self.l = af.l              # [m]
+        self.d = af.d              # [m]
+        self.f_max = af.f_max      # [N] per motor
+        self.rotor_model = af.rotor_model
+        self._k_f = af.k_f         # [N s^2/rad^2]
+        self._inv_k_f = 1.0 / af.k_f
+        self._tau = af.tau_motor   # [s]
+        self._weight = af.m * af.g  # [N]
+        self.lam = [1.0, 1.0, 1.0, 1.0]       # applied Lambda
+        self._lam_next = [1.0, 1.0, 1.0, 1.0]  # set_lambda() target, applied at next step
+        self.f_cmd = [0.0, 0.0, 0.0, 0.0]     # [N] after clamp to [0, f_max]
+        self.f_actual = [0.0, 0.0, 0.0, 0.0]  # [N]
+        self.rotor_speed = [0.0, 0.0, 0.0, 0.0]  # [rad/s] magnitude; spin sign per MODEL.md
+        self.on_ground = True
+        self.touchdown_speed = 0.0  # [m/s]
+        self._make_derivs()
+        self.place(0.0, 0.0, 0.0)
+
+    # --- construction -------------------------------------------------------------------
+    @classmethod
+    def from_config(cls, cfg) -> "Quadrotor":
+        """Build from a `sitl.config.Config`: the full model, or `SimplifiedQuadrotor` when
+        ``physics.model`` is ``simplified``. Raises ConfigError on inconsistent entries."""
+        af = Airframe.from_config(cfg)
+        if cls is Quadrotor and af.simplified:
+            return SimplifiedQuadrotor(af)
+        return cls(af)
+
+    def _make_derivs(self) -> None:
+        self._deriv = make_full_deriv(self.af)
+        self._step_rotor = rk4.make_full_step(self.af)
+        self._step_direct = rk4.make_full_step_direct(self.af)
+
+    def _integrate_rotor(self, dt, a1, a2, a3, a4, w1, w2, w3, w4, k1, k2, k3, k4):
+        """One RK4 step in the air with the rotor lag; returns the new rotor speeds."""
+        self._s, sp = self._step_rotor(self._s, dt, self._tau, a1, a2, a3, a4,
+                                       w1, w2, w3, w4, k1, k2, k3, k4)
+        return sp
+
+    def _integrate_direct(self, dt, f1, f2, f3, f4) -> None:
+        """One RK4 step in the air with constant rotor thrusts [N]."""
+        self._s = self._step_direct(self._s, dt, f1, f2, f3, f4)
+
+    # --- inputs -------------------------------------------------------------------------
+    def set_lambda(self, i: int, lam: float) -> None:
+        """Effectiveness of motor i (1..4): f_actual = lam f_cmd, applied from the next step."""
+        if i not in (1, 2, 3, 4):
+            raise ValueError(f"motor index {i!r} not in 1..4")
+        lam = float(lam)
+        if not 0.0 <= lam <= 1.0:  # also refuses NaN
+            raise ValueError(f"lambda {lam!r} not in [0, 1]")
+        self._lam_next[i - 1] = lam
+
+    def place(self, x_nwu: float, y_nwu: float, yaw: float = 0.0) -> None:
+        """Put the vehicle at rest on the ground at (x, y) [m] N-W-Up with heading
+        ``yaw`` = psi [rad] (counter-clockwise from north, about +z up; NED yaw is -psi).
+        Motors stopped."""
+        self.rotor_speed = [0.0, 0.0, 0.0, 0.0]
+        self.f_actual = [0.0, 0.0, 0.0, 0.0]
+        self._set_ground(float(x_nwu), float(y_nwu), float(yaw))
+        self.on_ground = True
+
+    def set_state(self, pos_nwu=(0.0, 0.0, 0.0), quat=(1.0, 0.0, 0.0, 0.0),
+                  v_b=(0.0, 0.0, 0.0), omega_b=(0.0, 0.0, 0.0), f_rotor=None) -> None:
+        """Set the rigid-body state (model frames, SI) and the rotor thrusts [N] (rotor
+        speeds follow from them; None: stopped). Airborne unless z <= 0."""
+        n = math.sqrt(sum(c * c for c in quat))
+        qw, qx, qy, qz = (float(c) / n for c in quat)
+        self._s = (float(pos_nwu[0]), float(pos_nwu[1]), float(pos_nwu[2]),
+                   qw, qx, qy, qz, *map(float, v_b), *map(float, omega_b))
+        f = [0.0] * 4 if f_rotor is None else [float(x) for x in f_rotor]
+        self.rotor_speed = [_sqrt(max(x, 0.0) * self._inv_k_f) for x in f]
+        self.f_actual = f
+        self.on_ground = False
+        if pos_nwu[2] <= 0.0:
+            self._ground_contact()
+
+    # --- the step -----------------------------------------------------------------------
+    def step(self, f_cmd, dt: float) -> None:
+        """Advance by dt [s] with commanded thrusts f_cmd [N] (motor 1..4): faults (Lambda)
+        -> rotor model -> RK4 -> quaternion renormalise -> ground clamp."""
+        fmax = self.f_max
+        c1, c2, c3, c4 = f_cmd
+        # Clamp to [0, f_max]; NaN counts as 0 (comparisons with NaN are False).
+        if not 0.0 <= c1 <= fmax:
+            c1 = fmax if c1 > fmax else 0.0
+        if not 0.0 <= c2 <= fmax:
+            c2 = fmax if c2 > fmax else 0.0
+        if not 0.0 <= c3 <= fmax:
+            c3 = fmax if c3 > fmax else 0.0
+        if not 0.0 <= c4 <= fmax:
+            c4 = fmax if c4 > fmax else 0.0
+        self.f_cmd = [c1, c2, c3, c4]
+        lam = self._lam_next
+        if lam != self.lam:
+            self.lam = list(lam)
+        l1, l2, l3, l4 = self.lam
+        if self.rotor_model:
+            ik = self._inv_k_f
+            a1, a2, a3, a4 = self.rotor_speed
+            # Lambda scales the rotor's thrust (and drag torque) at a given speed, so a
+            # fault acts at once; the speed follows the healthy command with its lag.
+            w1, w2, w3, w4 = _sqrt(c1 * ik), _sqrt(c2 * ik), _sqrt(c3 * ik), _sqrt(c4 * ik)
+            ka = self._k_f
+            k1, k2, k3, k4 = l1 * ka, l2 * ka, l3 * ka, l4 * ka
+            if self.on_ground:
+                x = dt / self._tau
+                rho = 1.0 - x + x * x * (0.5 - x * (1.0 / 6.0 - x / 24.0))
+                a1 = w1 + (a1 - w1) * rho
+                a2 = w2 + (a2 - w2) * rho
+                a3 = w3 + (a3 - w3) * rho
+                a4 = w4 + (a4 - w4) * rho
+                if (k1 * a1 * a1 + k2 * a2 * a2 + k3 * a3 * a3 + k4 * a4 * a4) <= self._weight:
+                    self._hold(k1 * a1 * a1, k2 * a2 * a2, k3 * a3 * a3, k4 * a4 * a4,
+                               a1, a2, a3, a4)
+                    return
+                a1, a2, a3, a4 = self.rotor_speed  # lift-off: integrate this step in the air
+            a1, a2, a3, a4 = self._integrate_rotor(dt, a1, a2, a3, a4, w1, w2, w3, w4,
+                                                   k1, k2, k3, k4)
+            self.rotor_speed = [a1, a2, a3, a4]
+            self.f_actual = [k1 * a1 * a1, k2 * a2 * a2, k3 * a3 * a3, k4 * a4 * a4]
+        else:
+            f1, f2, f3, f4 = l1 * c1, l2 * c2, l3 * c3, l4 * c4
+            if self.on_ground and f1 + f2 + f3 + f4 <= self._weight:
+                ik = self._inv_k_f
+                self._hold(f1, f2, f3, f4, _sqrt(c1 * ik), _sqrt(c2 * ik), _sqrt(c3 * ik),
+                           _sqrt(c4 * ik))
+                return
+            self._integrate_direct(dt, f1, f2, f3, f4)
+            self.f_actual = [f1, f2, f3, f4]
+            ik = self._inv_k_f
+            self.rotor_speed = [_sqrt(c1 * ik), _sqrt(c2 * ik), _sqrt(c3 * ik), _sqrt(c4 * ik)]
+        self.on_ground = False
+        if self._z() < 0.0:
+            self._ground_contact()
+
+    def _hold(self, f1, f2, f3, f4, a1, a2, a3, a4) -> None:
+        """On the ground with thrust below weight: the rigid-body state stays exactly."""
+        self.f_actual = [f1, f2, f3, f4]
+        self.rotor_speed = [a1, a2, a3, a4]
+
+    # --- ground contact (kinematic clamp, as ArduPilot SITL) -----------------------------
+    def _ground_contact(self) -> None:
+        """Below the ground plane: record the touchdown speed, then sit level at rest."""
+        vz = self.v_nwu[2]
+        if not self.on_ground:
+            self.touchdown_speed = max(0.0, -vz)
+        x, y, _ = self.pos_nwu
+        self._set_ground(x, y, self.euler[2])
+        self.on_ground = True
+
+    def _z(self) -> float:
+        return self._s[2]
+
+    def _set_ground(self, x: float, y: float, psi: float) -> None:
+        self._s = (x, y, 0.0, math.cos(psi / 2.0), 0.0, 0.0, math.sin(psi / 2.0),
+                   0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+    # --- read-outs (model frames) -------------------------------------------------------
+    @property
+    def pos_nwu(self) -> tuple[float, float, float]:
+        """Position of O_B [m], N-W-Up, relative to home."""
+        return self._s[0:3]
+
+    @property
+    def quat(self) -> tuple[float, float, float, float]:
+        """Attitude (w, x, y, z), rotating body F-L-U into N-W-Up."""
+        return self._s[3:7]
+
+    @property
+    def v_b(self) -> tuple[float, float, float]:
+        """Velocity of O_B [m/s], body F-L-U."""
+        return self._s[7:10]
+
+    @property
+    def omega_b(self) -> tuple[float, float, float]:
+        """Angular rate [rad/s], body F-L-U."""
+        return self._s[10:13]
+
+    @property
+    def v_nwu(self) -> tuple[float, float, float]:
+        """Velocity of O_B [m/s], N-W-Up."""
+        (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = self.rotation
+        u, v, w = self._s[7:10]
+        return (r11 * u + r12 * v + r13 * w, r21 * u + r22 * v + r23 * w,
+                r31 * u + r32 * v + r33 * w)
+
+    @property
+    def rotation(self) -> tuple[tuple[float, float, float], ...]:
+        """R (body F-L-U -> N-W-Up) as rows."""
+        return quat_to_rotation(*self.quat)
+
+    @property
+    def euler(self) -> tuple[float, float, float]:
+        """(phi, theta, psi) [rad] of R = Rz(psi) Ry(theta) Rx(phi), model frames."""
+        return rotation_to_euler(self.rotation)
+
+    def _accel_inertial_b(self) -> tuple[float, float, float]:
+        """Inertial acceleration of O_B expressed in body axes [m/s^2] (no ground)."""
+        s = self._s
+        fz, tx, ty, tz = self._propulsion()
+        k = self._deriv(*s[3:13], fz, tx, ty, tz)
+        u, v, w, p, q, r = s[7:13]
+        return (k[7] + q * w - r * v, k[8] + r * u - p * w, k[9] + p * v - q * u)
+
+    def _propulsion(self):
+        f1, f2, f3, f4 = self.f_actual
+        l, d = self.l, self.d
+        return (f1 + f2 + f3 + f4, l * (f4 - f2), l * (f3 - f1), d * (f1 - f2 + f3 - f4))
+
+    @property
+    def specific_force_b(self) -> tuple[float, float, float]:
+        """What an accelerometer at O_B reads [m/s^2], body F-L-U: acceleration minus
+        gravity (at rest on the ground: (0, 0, +g))."""
+        (_, _, _), (_, _, _), (r31, r32, r33) = self.rotation
+        g = self.g
+        if self.on_ground:
+            return (g * r31, g * r32, g * r33)
+        ax, ay, az = self._accel_inertial_b()
+        return (ax + g * r31, ay + g * r32, az + g * r33)
+
+    def derivative(self) -> tuple[float, ...]:
+        """State derivative at the current state and rotor thrusts (ignoring the ground),
+        in the order of `sitl.model.dynamics.FULL_STATE` (for tests and tools)."""
+        return self._deriv(*self._s[3:13], *self._propulsion())
+
+
+def quat_to_rotation(qw, qx, qy, qz):
+    """Rotation matrix (rows) of a unit quaternion (w, x, y, z)."""
+    return ((1.0 - 2.0 * (qy * qy + qz * qz), 2.0 * (qx * qy - qw * qz), 2.0 * (qx * qz + qw * qy)),
+            (2.0 * (qx * qy + qw * qz), 1.0 - 2.0 * (qx * qx + qz * qz), 2.0 * (qy * qz - qw * qx)),
+            (2.0 * (qx * qz - qw * qy), 2.0 * (qy * qz + qw * qx), 1.0 - 2.0 * (qx * qx + qy * qy)))
+
+
+def rotation_to_euler(rot):
+    """(phi, theta, psi) [rad] with R = Rz(psi) Ry(theta) Rx(phi); theta in [-pi/2, pi/2]."""
+    (r11, _, _), (r21, _, _), (r31, r32, r33) = rot
+    return (math.atan2(r32, r33), -math.asin(max(-1.0, min(1.0, r31))), math.atan2(r21, r11))
+
+
+def euler_to_quat(phi, theta, psi):
+    """Unit quaternion (w, x, y, z) of R = Rz(psi) Ry(theta) Rx(phi)."""
+    cf, sf = math.cos(phi / 2.0), math.sin(phi / 2.0)
+    ct, st = math.cos(theta / 2.0), math.sin(theta / 2.0)
+    cp, sp = math.cos(psi / 2.0), math.sin(psi / 2.0)
+    return (cp * ct * cf + sp * st * sf, cp * ct * sf - sp * st * cf,
+            cp * st * cf + sp * ct * sf, sp * ct * cf - cp * st * sf)
+
+
+from sitl.model.simplified import SimplifiedQuadrotor  # noqa: E402  (subclass needs Quadrotor)
