@@ -52,6 +52,8 @@ def register(subparsers) -> None:
     c.add_argument("--cluster", metavar="ADDRESS", default=None,
                    help="Dask scheduler address (tcp://host:port): spread runs over that cluster")
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
+    c.add_argument("--keep-runs", action="store_true",
+                   help="keep every run's logs and telemetry in DIR/runs/<run id>/")
     c.set_defaults(func=_cmd_campaign)
 
 

@@ -1,0 +1,330 @@
+"""Fault campaigns: a base scenario swept over motor(s) x lambda x onset (x any parameter).
+
+Spec (YAML)::
+
+    name: lambda-sweep
+    base: ../scenarios/hover_fault_base.yaml   # relative to the spec file
+    sweep:
+      motors: [1, 2, [1, 2]]          # a motor, or a list of motors faulted together
+      lambda: [1.0, 0.8, 0.6]
+      onset: [12.0]                   # [s sim since boot] when the lambdas are set
+      params: {MPC_Z_VEL_MAX_UP: [2.0, 3.0]}   # optional: any MAVLink parameter (boot value)
+    heatmaps: [{x: lambda, y: motors, value: max_alt_err}]   # optional
+    recover_threshold: 0.5            # [m]
+
+Each run is the base scenario plus a scheduled step ``{at: onset, lambda: {m: lambda}}``,
+run against its own emulator. Results: one CSV row per run, appended and flushed as each
+finishes (so Ctrl-C leaves a valid file and ``--resume`` skips what is there).
+"""
+from __future__ import annotations
+
+import copy
+import csv
+import itertools
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from sitl.config import read_yaml
+from sitl.scenario.schema import Scenario, ScenarioError, _V, validate_scenario
+
+FIELDS = ("run_id", "motors", "lambda", "onset", "params", "outcome", "passed",
+          "max_alt_err", "max_pos_err", "t_recover", "max_tilt", "crashed", "crash_t",
+          "touchdown_speed", "final_dist_home", "sim_time", "wall_time", "startup_time",
+          "instance", "failures")
+OUTCOME_CODE = {"pass": 0, "fail": 1, "error": 2, "crash": 3}
+UNITS = {"max_alt_err": "m", "max_pos_err": "m", "t_recover": "s", "max_tilt": "deg",
+         "outcome_code": "0 pass 1 fail 2 error 3 crash"}
+
+
+@dataclass
+class CampaignSpec:
+    name: str
+    path: str
+    base: dict                 # raw base scenario mapping
+    base_path: str
+    motors: list[tuple[int, ...]]
+    lambdas: list[float]
+    onsets: list[float]
+    params: dict[str, list]
+    heatmaps: list[dict]
+    recover_threshold: float
+
+    def runs(self) -> list[dict]:
+        """The cross product, each run a picklable dict with a stable id."""
+        pnames = sorted(self.params)
+        out = []
+        for motors, lam, onset, *pv in itertools.product(
+                self.motors, self.lambdas, self.onsets, *(self.params[p] for p in pnames)):
+            pvals = dict(zip(pnames, pv))
+            rid = "m{}_l{:g}_t{:g}".format("+".join(map(str, motors)), lam, onset) + "".join(
+                f"_{k}={v:g}" for k, v in pvals.items())
+            out.append({"run_id": rid, "motors": list(motors), "lambda": lam, "onset": onset,
+                        "params": pvals, "base": self.base, "base_path": self.base_path,
+                        "recover_threshold": self.recover_threshold})
+        return out
+
+
+def load_campaign(path: str | Path) -> CampaignSpec:
+    """Read and validate a campaign spec (and its base scenario) before anything runs."""
+    path = Path(path)
+    v = _V(str(path))
+    try:
+        data = read_yaml(path)
+    except Exception as e:  # ConfigError: already names the file
+        raise ScenarioError(str(path), getattr(e, "key", "(file)"), getattr(e, "reason", str(e))) from None
+    v.mapping("(top level)", data, ("name", "description", "base", "sweep", "heatmaps",
+                                    "recover_threshold"), ("base", "sweep"))
+    if not isinstance(data["base"], str):
+        raise v.err("base", "expected a path to a scenario file")
+    base_path = (path.parent / data["base"]).resolve()
+    base = read_yaml(base_path) if base_path.is_file() else None
+    if base is None:
+        raise v.err("base", f"file not found: {base_path}")
+    validate_scenario(base, base_path)  # the base must be valid on its own
+    sw = v.mapping("sweep", data["sweep"], ("motors", "motor", "lambda", "onset", "params"),
+                   ("lambda", "onset"))
+    mk = "motors" if "motors" in sw else "motor"
+    raw_m = sw.get(mk, [1])
+    if not isinstance(raw_m, list) or not raw_m:
+        raise v.err(f"sweep.{mk}", "expected a non-empty list of motors (or lists of motors)")
+    motors = [v.motors(f"sweep.{mk}[{i}]", m) for i, m in enumerate(raw_m)]
+
+    def axis(key, raw, lo, hi):
+        if not isinstance(raw, list) or not raw:
+            raise v.err(key, "expected a non-empty list of numbers")
+        return [v.num(f"{key}[{i}]", x, lo, hi) for i, x in enumerate(raw)]
+
+    lambdas = axis("sweep.lambda", sw["lambda"], 0.0, 1.0)
+    onsets = axis("sweep.onset", sw["onset"], 0.0, 86400.0)
+    params = {}
+    if "params" in sw:
+        if not isinstance(sw["params"], dict):
+            raise v.err("sweep.params", "expected a mapping {PARAM: [values]}")
+        from sitl import paramdefs
+        known = {p.name: p for p in paramdefs.MAVLINK}
+        for name, vals in sw["params"].items():
+            p = known.get(name)
+            if p is None:
+                raise v.err(f"sweep.params.{name}", "unknown MAVLink parameter")
+            xs = axis(f"sweep.params.{name}", vals, None, None)
+            for i, x in enumerate(xs):
+                try:
+                    p.coerce(int(x) if p.kind == "int" and x == int(x) else x)
+                except ValueError as e:
+                    raise v.err(f"sweep.params.{name}[{i}]", str(e)) from None
+            params[name] = xs
+    hms = data.get("heatmaps")
+    if hms is None:
+        hms = [{"x": "lambda", "y": "motors", "value": "max_alt_err"},
+               {"x": "lambda", "y": "motors", "value": "outcome_code"}]
+    if not isinstance(hms, list):
+        raise v.err("heatmaps", "expected a list of {x, y, value}")
+    axes = ("motors", "lambda", "onset", *params)
+    for i, h in enumerate(hms):
+        v.mapping(f"heatmaps[{i}]", h, ("x", "y", "value"), ("x", "y", "value"))
+        for k in ("x", "y"):
+            if h[k] not in axes:
+                raise v.err(f"heatmaps[{i}].{k}", f"{h[k]!r} is not a sweep axis ({', '.join(axes)})")
+        if h["value"] not in UNITS and h["value"] not in ("touchdown_speed", "final_dist_home"):
+            raise v.err(f"heatmaps[{i}].value", f"unknown value {h['value']!r} "
+                                                f"(known: {', '.join(UNITS)})")
+    rt = v.num("recover_threshold", data.get("recover_threshold", 0.5), 0.0, open_lo=True)
+    name = data.get("name", path.stem)
+    spec = CampaignSpec(str(name), str(path), base, str(base_path), motors, lambdas, onsets,
+                        params, hms, rt)
+    build_scenario(spec.runs()[0])  # the derived scenario must be valid too
+    return spec
+
+
+def build_scenario(run: dict) -> Scenario:
+    """The base scenario with this run's fault and parameter values."""
+    raw = copy.deepcopy(run["base"])
+    raw["name"] = f"{raw.get('name', Path(run['base_path']).stem)}-{run['run_id']}"
+    # Also for lambda = 1.0: the healthy reference run, judged over the same window.
+    raw["schedule"] = list(raw.get("schedule") or []) + [
+        {"at": run["onset"], "lambda": {m: run["lambda"] for m in run["motors"]}}]
+    if run["params"]:
+        veh = raw.setdefault("vehicle", {}) or {}
+        raw["vehicle"] = veh
+        ps = veh.setdefault("params", {}) or {}
+        veh["params"] = ps
+        from sitl import paramdefs
+        for k, x in run["params"].items():
+            p = paramdefs.BY_KEY[f"params.{k}"]
+            ps[k] = int(x) if p.kind == "int" else x
+    return validate_scenario(raw, run["base_path"])
+
+
+# Lighter emulator settings for campaigns: no GCS link or tlog nobody reads (only keys
+# the config declares are used, so this never breaks a run).
+def campaign_config_extra() -> dict:
+    from sitl import paramdefs
+    want = {"mavlink.gcs": False, "log.tlog": False}
+    extra: dict = {}
+    for key, val in want.items():
+        if key in paramdefs.BY_KEY:
+            sec, name = key.split(".")
+            extra.setdefault(sec, {})[name] = val
+    return extra
+
+
+def execute_run(run: dict) -> dict:
+    """One campaign run -> one CSV row (a top-level function: executors pickle it)."""
+    from sitl.scenario.expect import compute_metrics
+    from sitl.scenario.runner import INSTANCE_POOL, run_scenario
+    sc = build_scenario(run)
+    out = run.get("out_dir")
+    res = run_scenario(sc, speed=run.get("speed", "max"), out_dir=out,
+                       pool=tuple(run.get("pool", INSTANCE_POOL)), plot=False,
+                       config_extra=campaign_config_extra())
+    met = res.metrics
+    if res.trace is not None and res.record is not None:
+        met = compute_metrics(res.record, res.trace, run["recover_threshold"])
+    outcome = ("crash" if met.crashed else "error" if res.error else
+               "pass" if res.passed else "fail")
+    row = {"run_id": run["run_id"], "motors": "+".join(map(str, run["motors"])),
+           "lambda": run["lambda"], "onset": run["onset"],
+           "params": ";".join(f"{k}={v:g}" for k, v in run["params"].items()),
+           "outcome": outcome, "passed": int(res.passed),
+           "max_alt_err": met.max_alt_err, "max_pos_err": met.max_pos_err,
+           "t_recover": met.t_recover, "max_tilt": met.max_tilt, "crashed": int(met.crashed),
+           "crash_t": met.crash_t if met.crash_t is not None else math.nan,
+           "touchdown_speed": met.touchdown_speed, "final_dist_home": met.final_dist_home,
+           "sim_time": res.sim_time, "wall_time": res.wall_time,
+           "startup_time": res.startup_time, "instance": res.instance,
+           "failures": " | ".join(res.failures)[:500]}
+    for k, x in run["params"].items():
+        row[f"param:{k}"] = x
+    return row
+
+
+def _fmt(x) -> str:
+    if isinstance(x, float):
+        return "" if math.isnan(x) else f"{x:.4g}"
+    return str(x)
+
+
+def read_rows(path: Path) -> list[dict]:
+    """Rows of a results CSV; a truncated last line (killed writer) is ignored."""
+    if not path.is_file():
+        return []
+    with open(path, newline="") as f:
+        r = csv.DictReader(f)
+        return [row for row in r if row.get("run_id") and None not in row.values()
+                and row.get("failures") is not None]
+
+
+def summary_table(rows: list[dict]) -> str:
+    """motors x lambda: worst max altitude error [m], or CRASH / ERR."""
+    ms = sorted({r["motors"] for r in rows})
+    ls = sorted({float(r["lambda"]) for r in rows}, reverse=True)
+    counts = {o: sum(r["outcome"] == o for r in rows) for o in OUTCOME_CODE}
+    lines = [f"{len(rows)} runs: " + ", ".join(f"{v} {k}" for k, v in counts.items()),
+             "worst altitude error after the fault [m] (CRASH / ERR / FAIL* = failed expectations)",
+             "motors \\ lambda " + "".join(f"{lam:>9g}" for lam in ls)]
+    for m in ms:
+        cells = []
+        for lam in ls:
+            rs = [r for r in rows if r["motors"] == m and float(r["lambda"]) == lam]
+            if not rs:
+                cells.append(f"{'-':>9}")
+            elif any(r["outcome"] == "crash" for r in rs):
+                cells.append(f"{'CRASH':>9}")
+            elif any(r["outcome"] == "error" for r in rs):
+                cells.append(f"{'ERR':>9}")
+            else:
+                errs = [float(r["max_alt_err"]) for r in rs if r["max_alt_err"] not in ("", "nan")]
+                star = "*" if any(r["outcome"] == "fail" for r in rs) else " "
+                cells.append(f"{max(errs):>8.2f}{star}" if errs else f"{'n/a':>9}")
+        lines.append(f"{m:<16}" + "".join(cells))
+    return "\n".join(lines)
+
+
+def make_heatmaps(spec: CampaignSpec, rows: list[dict], out: Path) -> list[Path]:
+    from sitl.scenario.report import heatmap
+    for r in rows:
+        r["outcome_code"] = OUTCOME_CODE.get(r["outcome"], 2)
+        for k in spec.params:
+            r[k] = r.get(f"param:{k}")
+    made = []
+    for h in spec.heatmaps:
+        p = out / f"heatmap_{h['y']}_{h['x']}_{h['value']}.png"
+        if heatmap(rows, h["x"], h["y"], h["value"], p, f"{spec.name}: {h['value']}",
+                   UNITS.get(h["value"], "")):
+            made.append(p)
+    return made
+
+
+def main_campaign(args) -> int:
+    from sitl.scenario.executors import make_executor
+    try:
+        spec = load_campaign(args.spec)
+    except ScenarioError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    out = Path(args.out or f"campaign-{spec.name}")
+    out.mkdir(parents=True, exist_ok=True)
+    csv_path = out / "results.csv"
+    done = {r["run_id"] for r in read_rows(csv_path)} if args.resume else set()
+    if not args.resume and csv_path.exists():
+        csv_path.unlink()
+    runs = spec.runs()
+    todo = [r for r in runs if r["run_id"] not in done]
+    for r in todo:
+        r["speed"] = args.speed
+        if getattr(args, "keep_runs", False):
+            r["out_dir"] = str(out / "runs" / r["run_id"])
+    extra_fields = [f"param:{k}" for k in sorted(spec.params)]
+    fields = list(FIELDS) + extra_fields
+    new_file = not csv_path.exists() or csv_path.stat().st_size == 0
+    ex = make_executor(args.cluster, args.jobs)
+    print(f"campaign {spec.name}: {len(runs)} runs, {len(done)} already done, "
+          f"{len(todo)} to run on {ex.describe()}", flush=True)
+    bar = None
+    if not args.no_progress and todo:
+        from tqdm import tqdm
+        tqdm.monitor_interval = 0
+        bar = tqdm(total=len(todo), unit="run", dynamic_ncols=True)
+    t0 = time.monotonic()
+    interrupted = False
+    n_ok = 0
+    with open(csv_path, "a", newline="") as f:
+        w = csv.DictWriter(f, fields, extrasaction="ignore")
+        if new_file:
+            w.writeheader()
+            f.flush()
+        try:
+            for _run, row in ex.imap_unordered(execute_run, todo):
+                w.writerow({k: _fmt(row.get(k, "")) for k in fields})
+                f.flush()
+                os.fsync(f.fileno())
+                n_ok += 1
+                if bar is not None:
+                    bar.update(1)
+                    bar.set_postfix_str(f"{row['run_id']}: {row['outcome']}", refresh=False)
+        except KeyboardInterrupt:
+            interrupted = True
+            ex.cancel()
+        finally:
+            if bar is not None:
+                bar.close()
+            try:
+                ex.close()
+            except KeyboardInterrupt:
+                pass
+    wall = time.monotonic() - t0
+    rows = read_rows(csv_path)
+    print(summary_table(rows))
+    if n_ok:
+        print(f"{n_ok} runs in {wall:.1f} s wall: {60.0 * n_ok / wall:.1f} runs/min")
+    for p in make_heatmaps(spec, rows, out):
+        print(f"heatmap: {p}")
+    print(f"results: {csv_path}")
+    if interrupted:
+        print("interrupted: the CSV holds the finished runs; rerun with --resume", file=sys.stderr)
+        return 130
+    return 0

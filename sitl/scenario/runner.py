@@ -1,0 +1,289 @@
+"""Run one scenario end to end: take a free instance number, start the emulator as a child
+process (``python -m sitl run --instance N --speed X --log-dir D --no-zenoh --config F``),
+drive it over MAVLink with pymavlink, stop it, and judge the expectations from the
+ground-truth CSV it wrote (telemetry when there is none).
+
+Instances come from a pool (default 18-27); a lock file per instance keeps parallel runs
+(campaign workers, several `sitl test` processes, Dask workers on this host) apart.
+"""
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Iterator
+
+import yaml
+
+from sitl.config import DEFAULT_CONFIG, deep_merge, read_yaml
+from sitl.scenario.expect import (Check, Metrics, RunRecord, Trace, compute_metrics, evaluate,
+                                  find_truth_csv, trace_from_telemetry, trace_from_truth_csv)
+from sitl.scenario.schema import Scenario
+
+REPO = Path(__file__).resolve().parent.parent.parent
+INSTANCE_POOL = tuple(range(18, 28))
+LOCK_DIR = Path(tempfile.gettempdir()) / "sitl-instance-locks"
+API_REMOTE_BASE = 14540
+START_TIMEOUT = 60.0  # [s wall] for the emulator's first heartbeat (2 cores may be busy)
+
+
+@dataclass
+class ScenarioResult:
+    name: str
+    path: str
+    passed: bool
+    checks: list[Check] = field(default_factory=list)
+    error: str | None = None          # could not run / timeline broke off
+    metrics: Metrics = field(default_factory=Metrics)
+    record: RunRecord | None = None
+    trace: Trace | None = None
+    sim_time: float = 0.0             # [s sim]
+    wall_time: float = 0.0            # [s]
+    startup_time: float = 0.0         # [s wall] spawn -> first heartbeat
+    instance: int = -1
+    out_dir: str | None = None
+
+    @property
+    def failures(self) -> list[str]:
+        out = [f"timeline: {self.error}"] if self.error else []
+        return out + [c.line() for c in self.checks if not c.ok]
+
+    def line(self) -> str:
+        head = f"{'PASS' if self.passed else 'FAIL'} {self.name}"
+        tail = f"  ({self.sim_time:.1f} s sim, {self.wall_time:.1f} s wall)"
+        if self.passed:
+            return head + tail
+        return head + tail + "".join(f"\n    - {f}" for f in self.failures)
+
+
+@contextlib.contextmanager
+def claim_instance(pool=INSTANCE_POOL, wait: float = 600.0) -> Iterator[int]:
+    """Hold an exclusive lock on a free instance number of ``pool`` for the block."""
+    LOCK_DIR.mkdir(parents=True, exist_ok=True)
+    t0 = time.monotonic()
+    while True:
+        for n in pool:
+            f = open(LOCK_DIR / f"{n}.lock", "w")
+            try:
+                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                f.close()
+                continue
+            try:
+                yield n
+            finally:
+                fcntl.flock(f, fcntl.LOCK_UN)
+                f.close()
+            return
+        if time.monotonic() - t0 > wait:
+            raise RuntimeError(f"no free instance in {pool[0]}-{pool[-1]}")
+        time.sleep(0.1)
+
+
+def write_vehicle_config(sc: Scenario, path: Path, extra: dict | None = None) -> Path:
+    """The vehicle config the emulator gets: the scenario's base config with its overrides
+    (and the runner's own ``extra``) merged in."""
+    base = Path(sc.config_path) if sc.config_path else DEFAULT_CONFIG
+    data = read_yaml(base) if base.is_file() else {}
+    data = deep_merge(data, sc.overrides)
+    if extra:
+        data = deep_merge(data, extra)
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)  # the app flushes its logs on SIGTERM
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(5)
+
+
+def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = None,
+                 pool=INSTANCE_POOL, plot: bool = True, keep_logs: bool = True,
+                 config_extra: dict | None = None) -> ScenarioResult:
+    """Run ``sc`` against a fresh emulator; never raises for a failing vehicle (the result
+    says what went wrong). ``out_dir`` receives the logs, telemetry, plot and result.json."""
+    from sitl.scenario.client import LinkError, VehicleClient
+    from sitl.scenario.timeline import Timeline, TimelineError
+
+    t_wall0 = time.monotonic()
+    res = ScenarioResult(name=sc.name, path=sc.path, passed=False)
+    work = Path(tempfile.mkdtemp(prefix="sitl-scn-"))
+    out = Path(out_dir) if out_dir is not None else None
+    rec = RunRecord(name=sc.name)
+    client = None
+    try:
+        with claim_instance(pool) as inst:
+            res.instance = inst
+            cfg = write_vehicle_config(sc, work / "vehicle.yaml", config_extra)
+            cmd = [sys.executable, "-m", "sitl", "run", "--instance", str(inst), "--speed",
+                   str(speed), "--log-dir", str(work / "logs"), "--no-zenoh", "--config", str(cfg)]
+            # Bind our port before the vehicle starts so its first packets are not lost.
+            client = VehicleClient(API_REMOTE_BASE + inst, sysid=1 + inst)
+            with open(work / "emulator-stdout.txt", "wb") as so, \
+                    open(work / "emulator-stderr.txt", "wb") as se:
+                proc = subprocess.Popen(cmd, cwd=REPO, stdout=so, stderr=se,
+                                        env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                try:
+                    try:
+                        client.connect(timeout_real=START_TIMEOUT)
+                        res.startup_time = time.monotonic() - t_wall0
+                        client.set_rates(sc.telemetry_hz)
+                        tl = Timeline(client, sc, rec)
+                        tl.run()
+                    except (TimelineError, LinkError) as e:
+                        rec.timeline_error = str(e)
+                        if proc.poll() is not None:
+                            rec.timeline_error += f" (emulator exited with {proc.returncode}: " \
+                                                  f"{_tail(work / 'emulator-stderr.txt')})"
+                    client.pump()
+                    rec.end_t = client.t
+                    rec.armed_at_end = client.armed
+                    rec.landed_at_end = client.landed_after_air or client.landed_state == 1
+                    if client.crashed_t is not None:
+                        rec.crash_reported_t = client.crashed_t
+                finally:
+                    _stop(proc)
+    except Exception as e:  # noqa: BLE001 - a broken run is a failed scenario, not a crash
+        rec.timeline_error = f"{type(e).__name__}: {e}"
+    finally:
+        if client is not None:
+            client.close()
+    res.record = rec
+    res.error = rec.timeline_error
+    truth = find_truth_csv(work / "logs")
+    tr = trace_from_truth_csv(truth) if truth else None
+    if tr is None and client is not None:
+        tr = trace_from_telemetry(client.tel.pos, client.tel.att)
+    if tr is not None and len(tr):
+        tr = _clip(tr, rec.end_t)
+        res.trace = tr
+        res.metrics = compute_metrics(rec, tr)
+        res.checks = evaluate(sc.expect, rec, tr, res.metrics)
+    res.sim_time = rec.end_t
+    res.passed = res.error is None and bool(res.trace) and all(c.ok for c in res.checks)
+    if res.trace is None and res.error is None:
+        res.error = "no trajectory recorded"
+    res.wall_time = time.monotonic() - t_wall0
+    if out is not None:
+        _save(res, sc, work, out, client, plot)
+    if out is None or not keep_logs:
+        shutil.rmtree(work, ignore_errors=True)
+    return res
+
+
+def _clip(tr: Trace, t_end: float) -> Trace:
+    """Drop truth samples after the runner stopped judging (the emulator runs on until
+    SIGTERM arrives)."""
+    if t_end <= 0:
+        return tr
+    k = tr.index_at(t_end + 1e-9)
+    if k >= len(tr):
+        return tr
+    for name in ("t", "n", "e", "d", "vd", "roll", "pitch", "yaw", "on_ground", "lam"):
+        col = getattr(tr, name)
+        if col:
+            setattr(tr, name, col[:k])
+    return tr
+
+
+def _tail(p: Path, n: int = 300) -> str:
+    try:
+        return p.read_text(errors="replace")[-n:].strip().replace("\n", " | ")
+    except OSError:
+        return ""
+
+
+def _save(res: ScenarioResult, sc: Scenario, work: Path, out: Path, client, plot: bool) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    res.out_dir = str(out)
+    for p in work.iterdir():
+        dst = out / p.name
+        if dst.exists():
+            shutil.rmtree(dst, ignore_errors=True) if dst.is_dir() else dst.unlink()
+        shutil.move(str(p), dst)
+    if client is not None:
+        with open(out / "telemetry.csv", "w") as f:
+            f.write("t_s,n,e,d,vn,ve,vd\n")
+            for row in client.tel.pos:
+                f.write(",".join(f"{x:.4f}" for x in row) + "\n")
+        with open(out / "client-events.csv", "w") as f:
+            f.write("t_s,kind,text\n")
+            for t, k, txt in client.tel.events:
+                f.write(f"{t:.3f},{k},\"{txt.replace(chr(34), chr(39))}\"\n")
+    rec = res.record
+    summary = {
+        "name": res.name, "file": res.path, "passed": res.passed, "error": res.error,
+        "instance": res.instance, "sim_time_s": res.sim_time, "wall_time_s": res.wall_time,
+        "startup_time_s": res.startup_time,
+        "checks": [asdict(c) for c in res.checks],
+        "metrics": {k: (None if isinstance(v, float) and math.isnan(v) else v)
+                    for k, v in asdict(res.metrics).items()},
+        "actions": rec.actions if rec else [],
+        "trace_source": res.trace.source if res.trace else None,
+    }
+    (out / "result.json").write_text(json.dumps(summary, indent=1, default=str))
+    if plot and res.trace is not None:
+        try:
+            from sitl.scenario.report import plot_run
+            plot_run(res, out / f"{res.name}.png")
+        except Exception as e:  # noqa: BLE001 - a plot must not turn a pass into a crash
+            (out / "plot-error.txt").write_text(f"{type(e).__name__}: {e}\n")
+
+
+def main_test(args) -> int:
+    """`sitl test`: 0 if every scenario passed, 1 if any failed, 2 if a file is invalid."""
+    from sitl.scenario.schema import ScenarioError, load_scenario
+
+    scenarios = []
+    for p in args.scenarios:
+        try:
+            scenarios.append(load_scenario(p))
+        except ScenarioError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+    names = [s.name for s in scenarios]
+    dup = {n for n in names if names.count(n) > 1}
+    report_dir = Path(args.report_dir)
+    pool = INSTANCE_POOL
+    if args.instance is not None:
+        pool = tuple(range(args.instance, args.instance + max(1, args.jobs)))
+    results: list[ScenarioResult] = []
+
+    def one(k_sc):
+        k, sc = k_sc
+        sub = sc.name if sc.name not in dup else f"{sc.name}-{k}"
+        return run_scenario(sc, speed=args.speed, out_dir=report_dir / sub, pool=pool,
+                            plot=not args.no_plot)
+
+    if args.jobs > 1:
+        from concurrent.futures import ThreadPoolExecutor  # each run is a child process
+        with ThreadPoolExecutor(args.jobs) as ex:
+            for r in ex.map(one, enumerate(scenarios)):
+                print(r.line(), flush=True)
+                results.append(r)
+    else:
+        for item in enumerate(scenarios):
+            r = one(item)
+            print(r.line(), flush=True)
+            results.append(r)
+    failed = sum(not r.passed for r in results)
+    print(f"{len(results) - failed} passed, {failed} failed")
+    if args.junit:
+        from sitl.scenario.report import write_junit
+        write_junit(results, args.junit)
+    return 1 if failed else 0

@@ -1,0 +1,277 @@
+"""The timeline engine: runs a scenario's steps in order over a `VehicleClient`, fires the
+scheduled steps when their trigger comes, and records what it did in a `RunRecord`.
+
+All timing is the vehicle's sim time (``client.t`` [s], from time_boot_ms), never wall time,
+so a run means the same at --speed 1 and --speed max.
+"""
+from __future__ import annotations
+
+import math
+
+from sitl.scenario.client import LinkError, VehicleClient, latlon_to_ne, mavlink, ned_to_latlon
+from sitl.scenario.expect import RunRecord
+from sitl.scenario.schema import EventSpec, Scenario, Step, Waypoint
+
+MAV_FRAME_GLOBAL_RELATIVE_ALT_INT = 6
+MAV_FRAME_MISSION = 2
+FAILURE_UNIT_SYSTEM_MOTOR = 101
+FAILURE_TYPE_OK, FAILURE_TYPE_OFF = 0, 1
+ARRIVED_SPEED = 0.5     # [m/s] "arrived" also needs the vehicle nearly stopped
+TAKEOFF_TOL = 0.5       # [m] takeoff_complete: within this of the target height
+
+
+class TimelineError(Exception):
+    """A step could not be carried out (wait timed out, command refused, link lost)."""
+
+
+class Timeline:
+    def __init__(self, client: VehicleClient, scenario: Scenario, rec: RunRecord):
+        self.c = client
+        self.sc = scenario
+        self.rec = rec
+        self.pending = list(scenario.schedule)
+        self.target: tuple[float, float, float] | None = None  # (n, e, alt) last goto/takeoff
+        self.takeoff_alt: float | None = None
+        self.t_prev = 0.0
+        self.t_limit = scenario.timeout
+        self._in_schedule = False
+        self._seq_of_wp: dict[int, int] = {}
+        self._last_wp_seq: int | None = None
+
+    # ---- geometry -----------------------------------------------------------------
+    def _home(self) -> tuple[float, float, float]:
+        if self.c.home is None:
+            raise TimelineError("vehicle sent no HOME_POSITION")
+        return self.c.home
+
+    def local(self, wp: Waypoint) -> tuple[float, float, float]:
+        """(n, e, alt above home) of a waypoint."""
+        if wp.n is not None:
+            return wp.n, wp.e, wp.alt
+        lat0, lon0, _ = self._home()
+        n, e = latlon_to_ne(lat0, lon0, wp.lat, wp.lon)
+        return n, e, wp.alt
+
+    def global_(self, wp: Waypoint) -> tuple[int, int, float]:
+        """(lat degE7, lon degE7, alt above home) of a waypoint."""
+        if wp.lat is not None:
+            return round(wp.lat * 1e7), round(wp.lon * 1e7), wp.alt
+        lat0, lon0, _ = self._home()
+        lat, lon = ned_to_latlon(lat0, lon0, wp.n, wp.e)
+        return round(lat * 1e7), round(lon * 1e7), wp.alt
+
+    # ---- events -------------------------------------------------------------------
+    def happened(self, ev: EventSpec) -> bool:
+        c = self.c
+        for name, val in ev.names:
+            if name == "armed" and c.armed or name == "disarmed" and not c.armed:
+                return True
+            if name == "in_air" and c.landed_state in (2, 3, 4) and -c.d > 0.3:
+                return True
+            if name == "landed" and c.landed_after_air:
+                return True
+            if name == "crash" and self.crash_seen():
+                return True
+            if name == "takeoff_complete" and self.takeoff_alt is not None \
+                    and -c.d >= self.takeoff_alt - TAKEOFF_TOL:
+                return True
+            if name == "mission_complete" and self.mission_complete():
+                return True
+            if name == "mission_item_reached" and self._reached_wp(val):
+                return True
+            if name == "mode" and c.mode == val:
+                return True
+            if name == "altitude_above" and -c.d > val or name == "altitude_below" and -c.d < val:
+                return True
+            if name == "arrived" and self.target is not None:
+                n, e, alt = self.target
+                if math.dist((c.n, c.e, -c.d), (n, e, alt)) <= val and \
+                        math.sqrt(c.vn ** 2 + c.ve ** 2 + c.vd ** 2) < ARRIVED_SPEED:
+                    return True
+            if name == "time" and c.t >= val:
+                return True
+        return False
+
+    def _reached_wp(self, k: int) -> bool:
+        seq = next((s for s, i in self._seq_of_wp.items() if i == k), None)
+        return seq is not None and seq in self.c.reached
+
+    def mission_complete(self) -> bool:
+        if self.rec.mission_start_t is None:
+            return False
+        done = self.c.mission_state == 5 or (self._last_wp_seq is not None
+                                             and self._last_wp_seq in self.c.reached)
+        if done and self.rec.mission_complete_t is None:
+            self.rec.mission_complete_t = self.c.reached.get(self._last_wp_seq, self.c.t)
+        return done
+
+    def crash_seen(self) -> bool:
+        """A crash reported by the vehicle, or what telemetry shows: on the ground badly
+        tilted, or hitting it fast (the final verdict comes from the ground truth)."""
+        c = self.c
+        if c.crashed_t is not None:
+            self.rec.crash_reported_t = c.crashed_t
+            return True
+        h = -c.d
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, math.cos(c.roll) * math.cos(c.pitch)))))
+        return h < 0.5 and (tilt > 60.0 or c.vd > 4.0)
+
+    # ---- running ------------------------------------------------------------------
+    def _tick(self) -> None:
+        """Called on every pump: record mission completion, fire due scheduled steps."""
+        self.mission_complete()
+        if self._in_schedule or not self.pending:
+            return
+        self._in_schedule = True
+        try:
+            for st in list(self.pending):
+                if (st.at is not None and self.c.t >= st.at) or \
+                        (st.on is not None and st.at is None and self.happened(st.on)):
+                    self.pending.remove(st)
+                    self.do(st)
+        finally:
+            self._in_schedule = False
+
+    def wait(self, pred, timeout: float, what: str, key: str) -> None:
+        remaining = self.t_limit - self.c.t
+        if remaining <= 0:
+            raise TimelineError(f"{key}: scenario timeout {self.t_limit:g} s reached before {what}")
+        ok = self.c.wait_until(pred, timeout_sim=min(timeout, remaining), on_pump=self._tick)
+        if not ok:
+            if timeout >= remaining:
+                raise TimelineError(f"{key}: scenario timeout {self.t_limit:g} s reached "
+                                    f"waiting for {what}")
+            raise TimelineError(f"{key}: {what} did not happen within {timeout:g} s")
+
+    def run(self) -> None:
+        for st in self.sc.timeline:
+            if st.at is not None:
+                self.wait(lambda: self.c.t >= st.at, math.inf, f"t={st.at:g} s", st.key)
+            elif st.after is not None:
+                t0 = self.c.t
+                self.wait(lambda: self.c.t >= t0 + st.after, math.inf,
+                          f"{st.after:g} s delay", st.key)
+            if st.on is not None:
+                self.wait(lambda: self.happened(st.on), st.timeout, str(st.on), st.key)
+            self.do(st)
+            self._tick()
+
+    def do(self, st: Step) -> None:
+        """Carry out one step's action and record it."""
+        a, args, c = st.action, st.args, self.c
+        detail = ""
+        try:
+            if a == "wait":
+                self.wait(lambda: self.happened(args["event"]), st.timeout, str(args["event"]),
+                          st.key)
+                detail = str(args["event"])
+            elif a == "arm":
+                c.arm(args["force"])
+            elif a == "disarm":
+                c.disarm(args["force"])
+            elif a == "takeoff":
+                # As MAVSDK does: the altitude goes in MIS_TAKEOFF_ALT, the command has NaNs.
+                c.set_param("MIS_TAKEOFF_ALT", args["alt"], mavlink.MAV_PARAM_TYPE_REAL32)
+                nan = math.nan
+                c.command(mavlink.MAV_CMD_NAV_TAKEOFF, nan, nan, nan, nan, nan, nan, nan)
+                self.takeoff_alt = args["alt"]
+                self.target = (c.n, c.e, args["alt"])
+                self.rec.route.append((c.n, c.e))
+                detail = f"{args['alt']:g} m"
+            elif a == "land":
+                c.command(mavlink.MAV_CMD_NAV_LAND, 0, 0, 0, math.nan, math.nan, math.nan, math.nan)
+                self._altitude_change()
+            elif a == "rtl":
+                c.set_mode("RTL")
+                self.rec.route.append((0.0, 0.0))
+                self._altitude_change()
+            elif a == "hold":
+                c.set_mode("HOLD")
+            elif a == "mode":
+                c.set_mode(args["mode"])
+                if args["mode"] in ("LAND", "RTL"):
+                    self._altitude_change()
+            elif a == "mission":
+                self._mission(args)
+                detail = f"{len(args['waypoints'])} waypoints"
+                if args["start"]:
+                    self._start_mission()
+            elif a == "start_mission":
+                self._start_mission()
+            elif a == "goto":
+                n, e, alt = self.local(args["target"])
+                self._reposition(args["target"], args["yaw"])
+                self.target = (n, e, alt)
+                self.rec.route.append((n, e))
+                detail = f"n={n:.1f} e={e:.1f} alt={alt:.1f}"
+            elif a == "yaw":
+                n, e, alt = self.target if self.target else (c.n, c.e, -c.d)
+                self._reposition(Waypoint(alt, n=n, e=e), args["yaw"])
+                detail = f"{args['yaw']:g} deg"
+            elif a == "speed":
+                c.command(mavlink.MAV_CMD_DO_CHANGE_SPEED, 1, args["speed"], -1)
+            elif a == "param":
+                for name, val in args["values"].items():
+                    c.set_param(name, val)
+                detail = ", ".join(f"{k}={v}" for k, v in args["values"].items())
+            elif a == "lambda":
+                for m, lam in args["values"].items():
+                    c.set_param(f"SIM_MOT{m}_LAMBDA", lam, mavlink.MAV_PARAM_TYPE_REAL32)
+                # The first lambda step is the fault onset, even at 1.0 (a campaign's
+                # healthy reference run is judged over the same window).
+                self._fault()
+                detail = ", ".join(f"lambda{m}={v:g}" for m, v in args["values"].items())
+            elif a in ("fail_motor", "clear_motor"):
+                ftype = FAILURE_TYPE_OFF if a == "fail_motor" else FAILURE_TYPE_OK
+                for m in args["motors"]:
+                    c.command(mavlink.MAV_CMD_INJECT_FAILURE, FAILURE_UNIT_SYSTEM_MOTOR, ftype, m)
+                if a == "fail_motor":
+                    self._fault()
+                detail = "motors " + ",".join(map(str, args["motors"]))
+        except LinkError as e:
+            raise TimelineError(f"{st.key} {a}: {e}") from None
+        self.rec.actions.append((c.t, st.key, a or "delay", detail))
+        if st.label:
+            self.rec.labels[st.label] = c.t
+
+    def _fault(self) -> None:
+        if self.rec.fault_t is None:
+            self.rec.fault_t = self.c.t
+
+    def _altitude_change(self) -> None:
+        if self.rec.fault_t is not None and self.rec.altitude_end_t is None:
+            self.rec.altitude_end_t = self.c.t
+
+    def _reposition(self, wp: Waypoint, yaw_deg: float | None) -> None:
+        lat, lon, alt = self.global_(wp)
+        yaw = math.radians(yaw_deg) if yaw_deg is not None else math.nan
+        self.c.command_int(mavlink.MAV_CMD_DO_REPOSITION, MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                           -1, mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE, 0, yaw, lat, lon, alt)
+
+    def _mission(self, args: dict) -> None:
+        items = []
+        if args["speed"] is not None:  # as MAVSDK uploads a speed change
+            items.append({"frame": MAV_FRAME_MISSION, "command": mavlink.MAV_CMD_DO_CHANGE_SPEED,
+                          "p1": 1, "p2": args["speed"], "p3": -1, "p4": 0, "z": math.nan})
+        self._seq_of_wp = {}
+        wps = []
+        for k, wp in enumerate(args["waypoints"]):
+            lat, lon, alt = self.global_(wp)
+            self._seq_of_wp[len(items)] = k
+            items.append({"frame": MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+                          "command": mavlink.MAV_CMD_NAV_WAYPOINT, "p1": args["hold"],
+                          "p2": args["acceptance_radius"], "p3": 0, "p4": math.nan,
+                          "x": lat, "y": lon, "z": alt})
+            wps.append(self.local(wp))
+        self.c.upload_mission(items)
+        self._last_wp_seq = len(items) - 1
+        self.rec.waypoints = wps
+        self.rec.route.extend((n, e) for n, e, _ in wps)
+        self.rec.mission_start_t = None
+        self.rec.mission_complete_t = None
+
+    def _start_mission(self) -> None:
+        if not self.rec.waypoints:
+            raise TimelineError("start_mission: no mission uploaded")
+        self.c.set_mode("MISSION")
+        self.rec.mission_start_t = self.c.t
