@@ -1,0 +1,215 @@
+"""Parameters a user changed, saved per instance and loaded at the next start.
+
+File: ``<state_dir>/instance-<N>/params.json`` with ``{"format": 1, "params": {NAME: value}}``
+(state_dir: ``--state-dir``, else ``$XDG_STATE_HOME/sitl``, else ``~/.local/state/sitl``).
+
+Crash safety: every save writes a temporary file in the same directory, fsyncs it, renames
+it over the old file (atomic on POSIX) and fsyncs the directory. A SIGKILL at any moment
+leaves either the old or the new file, never a mix; leftover temporary files are removed at
+the next load. A file that cannot be read or parsed is renamed aside to
+``params.json.corrupt-<UTC time>`` (kept for inspection), reported in one line, and the
+vehicle starts on its defaults.
+
+Only parameters declared with ``persist=True`` are saved (fault parameters such as
+SIM_MOTn_LAMBDA start at their config value on every launch). Saving is cheap to request
+(`ParamPersist.mark`): the app calls `flush` after each loop iteration, so a burst of
+PARAM_SETs costs one write.
+"""
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+FORMAT = 1
+FILE_NAME = "params.json"
+MAX_FILE_BYTES = 1 << 20  # [B] a params file larger than this is treated as corrupt
+
+
+def default_state_dir() -> Path:
+    """``$XDG_STATE_HOME/sitl`` or ``~/.local/state/sitl``."""
+    base = os.environ.get("XDG_STATE_HOME") or os.path.join(os.path.expanduser("~"), ".local", "state")
+    return Path(base) / "sitl"
+
+
+def params_path(instance: int, state_dir: str | Path | None = None) -> Path:
+    root = Path(state_dir) if state_dir is not None else default_state_dir()
+    return root / f"instance-{int(instance)}" / FILE_NAME
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that a crash leaves the old or the new content."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+    try:
+        view = memoryview(data)
+        while view:
+            n = os.write(fd, view)
+            view = view[n:]
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+    os.replace(tmp, path)
+    dfd = os.open(path.parent, os.O_RDONLY)
+    try:
+        os.fsync(dfd)  # make the rename itself durable
+    finally:
+        os.close(dfd)
+
+
+def _remove_stale_tmp(path: Path) -> None:
+    try:
+        for p in path.parent.glob(f".{path.name}.tmp-*"):
+            try:
+                p.unlink()
+            except OSError:
+                pass
+    except OSError:
+        pass
+
+
+def _set_aside(path: Path, reason: str, warn: Callable[[str], None]) -> None:
+    stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+    aside = path.with_name(f"{path.name}.corrupt-{stamp}")
+    n = 1
+    while aside.exists():
+        aside = path.with_name(f"{path.name}.corrupt-{stamp}-{n}")
+        n += 1
+    try:
+        os.replace(path, aside)
+        warn(f"sitl: saved parameters {path} unreadable ({reason}); kept as {aside.name}, "
+             f"starting on defaults")
+    except OSError as e:
+        warn(f"sitl: saved parameters {path} unreadable ({reason}) and could not be moved "
+             f"aside ({e.strerror}); starting on defaults")
+
+
+def read_saved(path: Path, warn: Callable[[str], None]) -> dict[str, Any]:
+    """The saved ``{name: value}`` mapping, or {} (no file, or corrupt: set aside)."""
+    _remove_stale_tmp(path)
+    try:
+        with open(path, "rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)
+    except FileNotFoundError:
+        return {}
+    except OSError as e:
+        _set_aside(path, e.strerror or str(e), warn)
+        return {}
+    if len(raw) > MAX_FILE_BYTES:
+        _set_aside(path, f"larger than {MAX_FILE_BYTES} bytes", warn)
+        return {}
+    try:
+        doc = json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError) as e:
+        _set_aside(path, f"invalid JSON: {e}", warn)
+        return {}
+    if (not isinstance(doc, dict) or doc.get("format") != FORMAT
+            or not isinstance(doc.get("params"), dict)):
+        _set_aside(path, "not a sitl params file", warn)
+        return {}
+    return doc["params"]
+
+
+def _stderr(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
+class ParamPersist:
+    """Keeps the saved file of one instance in step with a `sitl.params.ParamStore`.
+
+    Usage: ``pp = ParamPersist(store, path); pp.load(); ...; pp.flush()`` (after each loop
+    iteration and at exit). `load` applies the saved values and subscribes to later changes;
+    a change made afterwards (by a user over MAVLink) marks the file dirty.
+    """
+
+    def __init__(self, store: Any, path: str | Path, warn: Callable[[str], None] = _stderr):
+        self.store = store
+        self.path = Path(path)
+        self.warn = warn
+        self.saved: dict[str, Any] = {}  # what the file holds (or will, after flush)
+        self.dirty = False
+        self.writes = 0
+        self.errors = 0
+
+    def load(self) -> dict[str, Any]:
+        """Apply saved values to the store (unknown names, non-persistent params and
+        invalid values are skipped, named in one line), then follow the store's changes.
+        Returns what was applied."""
+        saved = read_saved(self.path, self.warn)
+        applied: dict[str, Any] = {}
+        skipped: list[str] = []
+        for name, value in saved.items():
+            decl = self.store.decl(name) if isinstance(name, str) else None
+            if decl is None or not decl.persist:
+                skipped.append(str(name))
+                continue
+            err = self.store.set(name, value)
+            if err:
+                skipped.append(f"{name} ({err})")
+            else:
+                applied[name] = self.store[name]
+        if skipped:
+            self.warn(f"sitl: ignored saved parameters in {self.path}: {', '.join(skipped[:10])}"
+                      + (" ..." if len(skipped) > 10 else ""))
+        self.saved = dict(applied)
+        self.store.subscribe(self._on_change)
+        return applied
+
+    def _on_change(self, name: str, value: Any) -> None:
+        decl = self.store.decl(name)
+        if decl is None or not decl.persist:
+            return
+        if self.saved.get(name, _MISSING) == value:
+            return
+        self.saved[name] = value
+        self.dirty = True
+
+    def mark(self, name: str, value: Any) -> None:
+        """Record a user change explicitly (same as the store listener)."""
+        self._on_change(name, value)
+
+    def flush(self) -> bool:
+        """Write the file if anything changed since the last write. Returns True if it
+        wrote. A failing write is reported (once per failure streak) and retried on the
+        next flush; the running vehicle is never affected."""
+        if not self.dirty:
+            return False
+        doc = {"format": FORMAT, "params": {k: self.saved[k] for k in sorted(self.saved)}}
+        data = (json.dumps(doc, indent=1, allow_nan=False) + "\n").encode()
+        try:
+            atomic_write(self.path, data)
+        except (OSError, ValueError) as e:
+            if self.errors == 0:
+                self.warn(f"sitl: cannot save parameters to {self.path}: {e}")
+            self.errors += 1
+            return False
+        self.errors = 0
+        self.dirty = False
+        self.writes += 1
+        return True
+
+
+def wipe(instance: int, state_dir: str | Path | None = None) -> bool:
+    """``sitl run --wipe-params``: delete the saved file of ``instance``. True if one existed."""
+    path = params_path(instance, state_dir)
+    _remove_stale_tmp(path)
+    try:
+        path.unlink()
+        return True
+    except FileNotFoundError:
+        return False
+
+
+class _Missing:
+    def __eq__(self, other: object) -> bool:  # never equal to a value
+        return False
+
+    def __repr__(self) -> str:
+        return "<missing>"
+
+
+_MISSING = _Missing()
