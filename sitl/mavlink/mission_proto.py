@@ -1,0 +1,234 @@
+"""Mission protocol (mission_type 0 only; fence and rally are not advertised).
+
+Upload:   MISSION_COUNT -> MISSION_REQUEST_INT(seq) ... -> MISSION_ITEM_INT -> MISSION_ACK.
+          One upload at a time; the partner's retransmissions are answered by re-requesting
+          the expected seq; a silent partner is re-asked every REQUEST_RETRY_S and the
+          upload is cancelled after MAX_RETRIES.
+Download: MISSION_REQUEST_LIST -> MISSION_COUNT; MISSION_REQUEST(_INT)(seq) -> the stored
+          item, verbatim (stateless by seq, so client retries are harmless).
+Clear:    MISSION_CLEAR_ALL -> MISSION_ACK. Set current: MISSION_SET_CURRENT -> MISSION_CURRENT.
+
+The commander holds the one stored mission and decides which items it supports
+(``mission_check``); refused items end the upload with the matching MAV_MISSION_RESULT.
+"""
+from __future__ import annotations
+
+import math
+import re
+import time
+
+from pymavlink.dialects.v20 import common as mav
+
+from sitl.api import MissionItem, Severity
+
+MISSION_TYPE_MISSION = 0
+REQUEST_RETRY_S = 0.5      # [s] wall time (clients time out and retry in wall time)
+MAX_RETRIES = 5
+MAX_ITEMS = 1000
+GLOBAL_FRAMES = (0, 3, 5, 6, 10, 11)    # x/y are lat/lon (float deg in MISSION_ITEM)
+_PARAM_RE = re.compile(r"param\s*([1-7])")
+
+
+def _error_code(reason: str) -> int:
+    """MAV_MISSION_RESULT that best matches a commander refusal reason."""
+    low = reason.lower()
+    if "frame" in low:
+        return mav.MAV_MISSION_UNSUPPORTED_FRAME
+    m = _PARAM_RE.search(low)
+    if m:
+        return mav.MAV_MISSION_INVALID_PARAM1 + int(m.group(1)) - 1
+    if "command" in low or "unsupported" in low or "not supported" in low:
+        return mav.MAV_MISSION_UNSUPPORTED
+    return mav.MAV_MISSION_INVALID
+
+
+def item_from_msg(msg) -> MissionItem:
+    """MISSION_ITEM_INT (or legacy float MISSION_ITEM, converted to degE7) -> MissionItem."""
+    x, y = msg.x, msg.y
+    if msg.get_type() == "MISSION_ITEM":
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ValueError("x/y must be finite")
+        if msg.frame in GLOBAL_FRAMES:
+            x, y = round(x * 1e7), round(y * 1e7)
+        else:
+            x, y = round(x * 1e4), round(y * 1e4)
+    return MissionItem(seq=msg.seq, frame=msg.frame, command=msg.command, current=msg.current,
+                       autocontinue=msg.autocontinue, param1=msg.param1, param2=msg.param2,
+                       param3=msg.param3, param4=msg.param4, x=int(x), y=int(y), z=msg.z,
+                       mission_type=msg.mission_type)
+
+
+def item_to_msg(it: MissionItem, target: tuple[int, int], as_int: bool):
+    ts, tc = target
+    if as_int:
+        return mav.MAVLink_mission_item_int_message(
+            ts, tc, it.seq, it.frame, it.command, it.current, it.autocontinue, it.param1,
+            it.param2, it.param3, it.param4, it.x, it.y, it.z, it.mission_type)
+    scale = 1e-7 if it.frame in GLOBAL_FRAMES else 1e-4
+    return mav.MAVLink_mission_item_message(
+        ts, tc, it.seq, it.frame, it.command, it.current, it.autocontinue, it.param1,
+        it.param2, it.param3, it.param4, it.x * scale, it.y * scale, it.z, it.mission_type)
+
+
+class _Upload:
+    def __init__(self, ctx, count: int, use_int: bool):
+        self.ctx = ctx
+        self.count = count
+        self.items: list[MissionItem] = []
+        self.use_int = use_int
+        self.last_s = time.monotonic()
+        self.retries = 0
+
+
+class MissionProtocol:
+    def __init__(self, node):
+        self.node = node
+        self.upload: _Upload | None = None
+
+    # --- helpers
+    def _ack(self, ctx, result: int, mission_type: int = MISSION_TYPE_MISSION) -> None:
+        self.node.reply(ctx, mav.MAVLink_mission_ack_message(
+            ctx.sysid, ctx.compid, result, mission_type, 0))
+
+    def _request(self, up: _Upload) -> None:
+        seq = len(up.items)
+        ctx = up.ctx
+        if up.use_int:
+            m = mav.MAVLink_mission_request_int_message(ctx.sysid, ctx.compid, seq, 0)
+        else:
+            m = mav.MAVLink_mission_request_message(ctx.sysid, ctx.compid, seq, 0)
+        up.last_s = time.monotonic()
+        self.node.reply(ctx, m)
+
+    def _type_ok(self, msg, ctx) -> bool:
+        mt = getattr(msg, "mission_type", 0)
+        if mt != MISSION_TYPE_MISSION:
+            self._ack(ctx, mav.MAV_MISSION_UNSUPPORTED, mt)
+            return False
+        return True
+
+    def _refuse(self, ctx, code: int, why: str) -> None:
+        self.upload = None
+        self.node.statustext(Severity.WARNING, f"Mission upload refused: {why}")
+        self._ack(ctx, code)
+
+    # --- upload
+    def on_count(self, msg, ctx) -> None:
+        if not self.node.for_us(msg, ctx) or not self._type_ok(msg, ctx):
+            return
+        cm = self.node.vehicle.commander
+        if msg.count == 0:
+            self.upload = None
+            r = cm.mission_clear()
+            self._ack(ctx, mav.MAV_MISSION_ACCEPTED if r.ok else mav.MAV_MISSION_DENIED)
+            if not r.ok:
+                self.node.explain_refusal(r.reason)
+            return
+        if msg.count > MAX_ITEMS:
+            self._refuse(ctx, mav.MAV_MISSION_NO_SPACE, f"{msg.count} items (max {MAX_ITEMS})")
+            return
+        # MAVSDK for PX4 only accepts MISSION_REQUEST_INT; always use it.
+        self.upload = _Upload(ctx, msg.count, use_int=True)
+        self._request(self.upload)
+
+    def on_item(self, msg, ctx) -> None:
+        if not self.node.for_us(msg, ctx) or not self._type_ok(msg, ctx):
+            return
+        up = self.upload
+        if up is None:
+            # An item nobody asked for (e.g. a late retransmission after the final ACK).
+            return
+        if (ctx.addr, ctx.sysid) != (up.ctx.addr, up.ctx.sysid):
+            self._ack(ctx, mav.MAV_MISSION_DENIED)  # another client mid-upload: busy
+            return
+        expected = len(up.items)
+        if msg.seq != expected:
+            self._request(up)  # out of order or duplicate: ask again for what we need
+            return
+        try:
+            item = item_from_msg(msg)
+        except ValueError as e:
+            self._refuse(ctx, mav.MAV_MISSION_INVALID, f"item {msg.seq}: {e}")
+            return
+        reason = self.node.vehicle.commander.mission_check(item)
+        if reason:
+            self._refuse(ctx, _error_code(reason), f"item {msg.seq}: {reason}")
+            return
+        up.items.append(item)
+        up.retries = 0
+        if len(up.items) < up.count:
+            self._request(up)
+            return
+        self.upload = None
+        r = self.node.vehicle.commander.mission_set(up.items)
+        if r.ok:
+            self._ack(ctx, mav.MAV_MISSION_ACCEPTED)
+        else:
+            self.node.explain_refusal(r.reason)
+            self._ack(ctx, mav.MAV_MISSION_ERROR)
+
+    def poll(self) -> None:
+        """Re-request a missing item after a silence; give up after MAX_RETRIES."""
+        up = self.upload
+        if up is None or time.monotonic() - up.last_s < REQUEST_RETRY_S:
+            return
+        up.retries += 1
+        if up.retries > MAX_RETRIES:
+            self._refuse(up.ctx, mav.MAV_MISSION_OPERATION_CANCELLED,
+                         f"no item {len(up.items)} after {MAX_RETRIES} requests")
+            return
+        self._request(up)
+
+    # --- download
+    def on_request_list(self, msg, ctx) -> None:
+        if not self.node.for_us(msg, ctx) or not self._type_ok(msg, ctx):
+            return
+        n = len(self.node.vehicle.commander.mission_items)
+        self.node.reply(ctx, mav.MAVLink_mission_count_message(ctx.sysid, ctx.compid, n, 0, 0))
+
+    def on_request(self, msg, ctx) -> None:
+        if not self.node.for_us(msg, ctx) or not self._type_ok(msg, ctx):
+            return
+        items = self.node.vehicle.commander.mission_items
+        if not 0 <= msg.seq < len(items):
+            self.node.statustext(Severity.WARNING,
+                                 f"Mission request: no item {msg.seq} (have {len(items)})")
+            self._ack(ctx, mav.MAV_MISSION_INVALID_SEQUENCE)
+            return
+        it = items[msg.seq]
+        self.node.reply(ctx, item_to_msg(it, (ctx.sysid, ctx.compid),
+                                         as_int=msg.get_type() == "MISSION_REQUEST_INT"))
+
+    def on_ack(self, msg, ctx) -> None:
+        pass  # end of a download: nothing to release (downloads are stateless)
+
+    # --- clear / current
+    def on_clear_all(self, msg, ctx) -> None:
+        if not self.node.for_us(msg, ctx) or not self._type_ok(msg, ctx):
+            return
+        self.upload = None
+        r = self.node.vehicle.commander.mission_clear()
+        if not r.ok:
+            self.node.explain_refusal(r.reason)
+        self._ack(ctx, mav.MAV_MISSION_ACCEPTED if r.ok else mav.MAV_MISSION_DENIED)
+
+    def on_set_current(self, msg, ctx) -> None:
+        if not self.node.for_us(msg, ctx):
+            return
+        r = self.node.vehicle.commander.mission_set_current(msg.seq)
+        if not r.ok:
+            self.node.explain_refusal(r.reason)
+        self.node.reply(ctx, self.node.streams.build("MISSION_CURRENT"))
+
+    def handlers(self) -> dict:
+        return {
+            "MISSION_COUNT": self.on_count,
+            "MISSION_ITEM_INT": self.on_item,
+            "MISSION_ITEM": self.on_item,
+            "MISSION_REQUEST_LIST": self.on_request_list,
+            "MISSION_REQUEST_INT": self.on_request,
+            "MISSION_REQUEST": self.on_request,
+            "MISSION_ACK": self.on_ack,
+            "MISSION_CLEAR_ALL": self.on_clear_all,
+            "MISSION_SET_CURRENT": self.on_set_current,
+        }

@@ -1,0 +1,259 @@
+"""MavlinkNode: all MAVLink links of one vehicle = transport + codec + handler table +
+stream table. The only place that knows all four; each stays unaware of the others.
+
+- Received datagrams are parsed and handled at once, in the asyncio datagram callback.
+- `poll()` (called by the app after each chunk of physics ticks) sends the streams due in
+  sim time, STATUSTEXT for new vehicle events, and re-requests stalled mission items.
+- Answers go to the source address on the link they came from; telemetry and STATUSTEXT
+  go to every peer of every link.
+"""
+from __future__ import annotations
+
+import collections
+import logging
+import re
+import time
+from typing import Callable
+
+from pymavlink.dialects.v20 import common as mav
+
+from sitl.api import Event, Severity
+from sitl.mavlink import handlers
+from sitl.mavlink.codec import Decoder, Encoder
+from sitl.mavlink.links import link_specs
+from sitl.mavlink.mission_proto import MissionProtocol
+from sitl.mavlink.noise import SensorNoise
+from sitl.mavlink.streams import Streams
+from sitl.mavlink.transport import Link
+
+log = logging.getLogger("sitl.mavlink")
+
+COMPID = 1                   # MAV_COMP_ID_AUTOPILOT1
+STATUSTEXT_LEN = 50
+PEER_EXPIRE_EVERY_S = 1.0    # [s] wall
+MAX_EVENTS_QUEUED = 256
+MAX_ERRORS_LOGGED = 20
+_LAMBDA_RE = re.compile(r"^SIM_MOT(\d)_LAMBDA$")
+
+
+class MavlinkNode:
+    def __init__(self, vehicle, cfg, instance: int, signing_key: bytes | None = None):
+        self.vehicle = vehicle
+        self.cfg = cfg
+        self.instance = instance
+        self.sysid = int(vehicle.sysid)
+        self.enc = Encoder(self.sysid, COMPID, signing_key)
+        self.dec = Decoder(signing_key)
+        self.epoch_us = int(time.time() * 1e6)  # unix time at sim time 0 (SYSTEM_TIME)
+        sec = cfg.section("mavlink")
+        self.links = [Link(spec, sec["max_peers"], sec["peer_timeout"], self._on_datagram,
+                           allow_remote=sec["allow_remote"])
+                      for spec in link_specs(cfg, instance)]
+        self.streams = Streams(self, rate_scale=sec["rate_scale"])
+        for link in self.links:
+            self.streams.add_link(link, vehicle.t_us)
+        self.mission = MissionProtocol(self)
+        self.table = handlers.table(self.mission)
+        self.noise = SensorNoise(cfg.section("sensors"),
+                                 seed=getattr(vehicle, "seed", 0) + instance)
+        self._taps: list[Callable[[bytes, int], None]] = []
+        self._events: collections.deque[Event] = collections.deque(maxlen=MAX_EVENTS_QUEUED)
+        self._refusals = 0       # "refused" events seen (to avoid a duplicate STATUSTEXT)
+        self._refusals_before = 0
+        self._errors: dict[str, int] = {}
+        self.bad_inputs = 0
+        self._statustext_id = 0
+        self._last_expire = time.monotonic()
+        self.started = False
+        vehicle.subscribe(self._on_event)
+        vehicle.params.subscribe(self._on_param)
+
+    # --- lifecycle --------------------------------------------------------------------
+    async def start(self) -> None:
+        for link in self.links:
+            try:
+                await link.open()
+            except OSError as e:
+                self.close()
+                raise OSError(e.errno, f"MAVLink link {link.name}: cannot bind "
+                                       f"{link.spec.bind_host}:{link.spec.local_port}: "
+                                       f"{e.strerror}") from None
+        self.started = True
+        # SYS_STATUS before the first HEARTBEAT (MAVSDK's health reads it), both at once.
+        for link in self.links:
+            self.streams.due_now(link, ("SYS_STATUS", "HEARTBEAT"))
+        self.poll()
+
+    def close(self) -> None:
+        for link in self.links:
+            link.close()
+        self.started = False
+
+    def add_tap(self, fn: Callable[[bytes, int], None]) -> None:
+        self._taps.append(fn)
+
+    # --- per chunk ----------------------------------------------------------------------
+    def poll(self) -> None:
+        now = time.monotonic()
+        if now - self._last_expire >= PEER_EXPIRE_EVERY_S:
+            self._last_expire = now
+            for link in self.links:
+                link.peers.expire(now)
+        self.mission.poll()
+        while self._events:
+            self._send_event(self._events.popleft())
+        self.streams.poll(self.vehicle.t_us, self._send_links)
+
+    def _send_links(self, data: bytes, links: list) -> None:
+        for link in links:
+            link.broadcast(data)
+
+    # --- sending ------------------------------------------------------------------------
+    def encode(self, msg) -> bytes:
+        data = self.enc.encode(msg)
+        if self._taps:
+            t = self.vehicle.t_us
+            for fn in self._taps:
+                fn(data, t)
+        return data
+
+    def reply(self, ctx, msg) -> None:
+        ctx.link.send_to(self.encode(msg), ctx.addr)
+
+    def broadcast(self, msg) -> None:
+        data = self.encode(msg)
+        for link in self.links:
+            link.broadcast(data)
+
+    def statustext(self, severity: Severity, text: str) -> None:
+        """STATUSTEXT to every peer; texts over 50 chars go as MAVLink 2 chunks."""
+        raw = text.encode("ascii", errors="replace")
+        if len(raw) <= STATUSTEXT_LEN:
+            self.broadcast(mav.MAVLink_statustext_message(int(severity), raw, 0, 0))
+            return
+        self._statustext_id = self._statustext_id % 65535 + 1
+        chunks = [raw[i:i + STATUSTEXT_LEN] for i in range(0, len(raw), STATUSTEXT_LEN)]
+        if len(chunks[-1]) == STATUSTEXT_LEN:
+            chunks.append(b"")  # the terminating chunk
+        for k, c in enumerate(chunks):
+            self.broadcast(mav.MAVLink_statustext_message(int(severity), c,
+                                                          self._statustext_id, k))
+
+    # --- receiving ----------------------------------------------------------------------
+    def _on_datagram(self, link, data: bytes, addr, new: bool) -> None:
+        if new and self.started:
+            # First contact: a heartbeat at once speeds up discovery on listen links.
+            link.send_to(self.encode(self.streams.build("HEARTBEAT")), addr)
+        bad0 = self.dec.bad
+        msgs = self.dec.parse(data)
+        self.bad_inputs += self.dec.bad - bad0
+        t = self.vehicle.t_us
+        for msg in msgs:
+            if self._taps:
+                buf = bytes(msg.get_msgbuf())
+                for fn in self._taps:
+                    fn(buf, t)
+            src = msg.get_srcSystem()
+            if src == self.sysid and msg.get_srcComponent() == COMPID:
+                continue  # our own frame looped back
+            h = self.table.get(msg.get_type())
+            if h is None:
+                continue
+            ctx = handlers.Ctx(link, addr, src, msg.get_srcComponent())
+            self._refusals_before = self._refusals
+            try:
+                h(self, msg, ctx)
+            except Exception as e:  # never let one message stop the receive path
+                self.log_error(msg.get_type(), e)
+
+    def for_us(self, msg, ctx) -> bool:
+        ts = getattr(msg, "target_system", 0)
+        tc = getattr(msg, "target_component", 0)
+        return ts in (0, self.sysid) and tc in (0, COMPID)
+
+    def count_bad(self, what: str) -> None:
+        self.bad_inputs += 1
+
+    def log_error(self, where: str, e: Exception) -> None:
+        n = self._errors.get(where, 0) + 1
+        self._errors[where] = n
+        if n <= MAX_ERRORS_LOGGED:
+            log.error("mavlink %s: %s: %s", where, type(e).__name__, e, exc_info=n == 1)
+
+    # --- vehicle side ---------------------------------------------------------------------
+    def _on_event(self, ev: Event) -> None:
+        if ev.kind == "refused":
+            self._refusals += 1
+        self._events.append(ev)
+
+    def _send_event(self, ev: Event) -> None:
+        if ev.text:
+            self.statustext(ev.severity, ev.text)
+        if ev.kind == "mission_item_reached" and "seq" in ev.data:
+            self.broadcast(mav.MAVLink_mission_item_reached_message(int(ev.data["seq"])))
+            self.broadcast(self.streams.build("MISSION_CURRENT"))
+        elif ev.kind in ("mission_complete", "mode"):
+            self.broadcast(self.streams.build("MISSION_CURRENT"))
+
+    def explain_refusal(self, reason: str) -> None:
+        """STATUSTEXT for a refused request, unless the commander emitted a "refused" event
+        for it (then it is already queued)."""
+        if self._refusals > self._refusals_before:
+            return
+        self.statustext(Severity.WARNING, reason or "Request refused")
+
+    def _on_param(self, name: str, value) -> None:
+        m = _LAMBDA_RE.match(name)
+        if m is None:
+            return
+        i = int(m.group(1))
+        lam = float(value)
+        if lam >= 1.0:
+            text, sev = f"Motor {i} fault cleared (lambda 1.00)", Severity.NOTICE
+        else:
+            text, sev = f"Motor {i} fault injected: lambda {lam:.2f}", Severity.WARNING
+        self.vehicle.emit(sev, text, "fault", motor=i, lam=lam)
+
+    def note_fault(self, motors: list[int], lam: float, cleared: bool) -> None:
+        """Called by INJECT_FAILURE after the SIM_MOTn_LAMBDA params changed (the param
+        listener already announced each motor)."""
+
+    def gcs_heartbeat(self, ctx) -> None:
+        v = self.vehicle
+        fn = getattr(v, "gcs_heartbeat", None)
+        if fn is None:
+            fs = getattr(v, "failsafe", None)
+            fn = getattr(fs, "gcs_heartbeat", None)
+        if fn is not None:
+            fn(v.t_us)
+
+    def offboard_setpoint(self, sp) -> None:
+        self.vehicle.commander.offboard_setpoint(sp)
+
+    def prearm_ok(self) -> bool:
+        cm = self.vehicle.commander
+        f = getattr(cm, "prearm_ok", None)
+        if f is None:
+            return True
+        return bool(f() if callable(f) else f)
+
+    def home_ned(self) -> tuple[float, float, float]:
+        h = getattr(self.vehicle.commander, "home_ned", None)
+        return tuple(h) if h is not None else (0.0, 0.0, 0.0)
+
+    def f_max(self) -> float:
+        return float(self.vehicle.model.f_max)
+
+    def battery_now(self):
+        """(voltage V, current A, remaining 0..1, consumed mAh, energy J, time left s,
+        MAV_BATTERY_CHARGE_STATE) from the vehicle's battery model."""
+        b = getattr(self.vehicle, "battery", None)
+        if b is None:
+            return (-1.0, -1.0, -1.0, -1, -1, 0, mav.MAV_BATTERY_CHARGE_STATE_UNDEFINED)
+        p = self.vehicle.params
+        try:
+            cs = b.charge_state(p["BAT_LOW_THR"], p["BAT_CRIT_THR"], p["BAT_EMERGEN_THR"])
+        except KeyError:
+            cs = mav.MAV_BATTERY_CHARGE_STATE_OK
+        return (b.voltage, b.current, b.remaining, b.consumed_mah, b.energy_j,
+                b.time_remaining, cs)

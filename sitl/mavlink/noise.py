@@ -1,0 +1,111 @@
+"""Seeded sensor noise for the sensor messages (HIGHRES_IMU, GPS_RAW_INT, SCALED_PRESSURE),
+and optionally the state messages. Constant bias + white Gaussian noise per sample, from
+the ``sensors:`` config section; one `random.Random` per vehicle so runs are reproducible
+(seed = sensors.seed + vehicle seed + instance).
+"""
+from __future__ import annotations
+
+import math
+import random
+
+# Earth magnetic field at the default home (Zurich), NED [gauss]; only the direction matters
+# to clients (heading), the magnitude is plausible.
+MAG_NED = (0.216, 0.017, 0.424)
+
+
+def _vec3(value, key: str) -> tuple[float, float, float]:
+    if (not isinstance(value, (list, tuple)) or len(value) != 3
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                       and math.isfinite(v) for v in value)):
+        raise ValueError(f"sensors.{key}: expected a list of 3 finite numbers, got {value!r}")
+    return (float(value[0]), float(value[1]), float(value[2]))
+
+
+class SensorNoise:
+    """Noise source. All methods return new tuples; units as their inputs."""
+
+    def __init__(self, sec: dict, seed: int = 0):
+        self.enabled = bool(sec.get("noise", True))
+        self.on_state = bool(sec.get("noise_on_state", False))
+        self.rng = random.Random(int(sec.get("seed", 0)) + int(seed))
+        on = 1.0 if self.enabled else 0.0
+        self.gyro_sd = on * float(sec.get("gyro_noise", 0.0))
+        self.accel_sd = on * float(sec.get("accel_noise", 0.0))
+        self.mag_sd = on * float(sec.get("mag_noise", 0.0))
+        self.baro_sd = on * float(sec.get("baro_noise", 0.0))
+        self.gps_h_sd = on * float(sec.get("gps_noise_h", 0.0))
+        self.gps_v_sd = on * float(sec.get("gps_noise_v", 0.0))
+        self.gps_vel_sd = on * float(sec.get("gps_noise_vel", 0.0))
+        self.att_sd = on * float(sec.get("attitude_noise", 0.0))
+        z = (0.0, 0.0, 0.0)
+        self.gyro_bias = tuple(on * b for b in _vec3(sec.get("gyro_bias", z), "gyro_bias"))
+        self.accel_bias = tuple(on * b for b in _vec3(sec.get("accel_bias", z), "accel_bias"))
+        self.gps_bias = tuple(on * b for b in _vec3(sec.get("gps_bias_ned", z), "gps_bias_ned"))
+        self.baro_bias = on * float(sec.get("baro_bias", 0.0))
+
+    def _n3(self, v, sd: float, bias=(0.0, 0.0, 0.0)):
+        g = self.rng.gauss
+        if sd <= 0.0:
+            return (v[0] + bias[0], v[1] + bias[1], v[2] + bias[2])
+        return (v[0] + bias[0] + g(0.0, sd), v[1] + bias[1] + g(0.0, sd),
+                v[2] + bias[2] + g(0.0, sd))
+
+    def gyro(self, omega_frd):
+        """[rad/s] FRD."""
+        return self._n3(omega_frd, self.gyro_sd, self.gyro_bias)
+
+    def accel(self, f_frd):
+        """Specific force [m/s^2] FRD."""
+        return self._n3(f_frd, self.accel_sd, self.accel_bias)
+
+    def mag(self, m_frd):
+        """[gauss] FRD."""
+        return self._n3(m_frd, self.mag_sd)
+
+    def baro_alt(self, alt: float) -> float:
+        """[m]"""
+        n = self.rng.gauss(0.0, self.baro_sd) if self.baro_sd > 0.0 else 0.0
+        return alt + self.baro_bias + n
+
+    def gps_offset_ned(self):
+        """Position error [m] NED (bias + noise)."""
+        g = self.rng.gauss
+        h, v = self.gps_h_sd, self.gps_v_sd
+        b = self.gps_bias
+        return (b[0] + (g(0.0, h) if h > 0 else 0.0), b[1] + (g(0.0, h) if h > 0 else 0.0),
+                b[2] + (g(0.0, v) if v > 0 else 0.0))
+
+    def gps_vel(self, v_ned):
+        """[m/s] NED."""
+        return self._n3(v_ned, self.gps_vel_sd)
+
+    def euler(self, e):
+        """[rad] roll, pitch, yaw (yaw wrapped to [-pi, pi))."""
+        r, p, y = self._n3(e, self.att_sd)
+        return (r, p, (y + math.pi) % (2.0 * math.pi) - math.pi)
+
+
+def rotate_ned_to_frd(q, v):
+    """Vector v in NED -> FRD, with q = (w, x, y, z) the rotation FRD -> NED."""
+    w, x, y, z = q
+    # R^T v, R from the unit quaternion
+    r00 = 1 - 2 * (y * y + z * z); r01 = 2 * (x * y - w * z); r02 = 2 * (x * z + w * y)
+    r10 = 2 * (x * y + w * z); r11 = 1 - 2 * (x * x + z * z); r12 = 2 * (y * z - w * x)
+    r20 = 2 * (x * z - w * y); r21 = 2 * (y * z + w * x); r22 = 1 - 2 * (x * x + y * y)
+    a, b, c = v
+    return (r00 * a + r10 * b + r20 * c, r01 * a + r11 * b + r21 * c,
+            r02 * a + r12 * b + r22 * c)
+
+
+def quat_from_euler(roll: float, pitch: float, yaw: float):
+    """(w, x, y, z) for the ZYX (yaw-pitch-roll) rotation FRD -> NED."""
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
+
+
+def pressure_hpa(alt_amsl: float) -> float:
+    """ISA static pressure [hPa] at altitude [m] AMSL (troposphere)."""
+    return 1013.25 * (1.0 - 2.25577e-5 * alt_amsl) ** 5.25588

@@ -1,0 +1,100 @@
+"""Parameter protocol over the one declaration table (sitl.params.ParamStore), as PX4 does it:
+
+- PARAM_VALUE carries the 16-char id, the type (INT32 6, REAL32 9), a stable 0-based index
+  (alphabetical, from the store) and the true count; ints are encoded bytewise in the float.
+- PARAM_REQUEST_LIST sends every parameter; PARAM_REQUEST_READ by index when >= 0, else by
+  name (unknown: no answer, as PX4).
+- PARAM_SET applies only with the declared type and inside the range; otherwise the
+  unchanged value is echoed and a STATUSTEXT says why. Accepted changes are broadcast.
+"""
+from __future__ import annotations
+
+import math
+
+from pymavlink.dialects.v20 import common as mav
+
+from sitl.api import Severity
+from sitl.mavlink.codec import float_to_int_bytewise, int_to_float_bytewise
+from sitl.params import MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32, ParamStore
+
+TYPE_NAMES = {MAV_PARAM_TYPE_INT32: "INT32", MAV_PARAM_TYPE_REAL32: "REAL32"}
+
+
+def _id_str(raw) -> str:
+    """param_id as text: pymavlink gives str (or bytes); strip NULs, tolerate garbage."""
+    if isinstance(raw, (bytes, bytearray)):
+        raw = raw.decode("ascii", errors="replace")
+    return str(raw).split("\x00", 1)[0]
+
+
+def param_value(store: ParamStore, name: str) -> mav.MAVLink_param_value_message:
+    p = store.decl(name)
+    v = store[name]
+    if p.mav_type == MAV_PARAM_TYPE_INT32:
+        fv = int_to_float_bytewise(int(v))
+    else:
+        fv = float(v)
+    return mav.MAVLink_param_value_message(name.encode(), fv, p.mav_type, len(store),
+                                           store.index(name))
+
+
+def handle_request_list(node, msg, ctx) -> None:
+    if not node.for_us(msg, ctx):
+        return
+    store = node.vehicle.params
+    for p in store.decls:
+        node.reply(ctx, param_value(store, p.name))
+
+
+def handle_request_read(node, msg, ctx) -> None:
+    if not node.for_us(msg, ctx):
+        return
+    store = node.vehicle.params
+    idx = msg.param_index
+    if idx >= 0:
+        p = store.by_index(idx)
+        if p is None:
+            node.statustext(Severity.WARNING, f"Param index {idx} out of range (0..{len(store) - 1})")
+            return
+        name = p.name
+    else:
+        name = _id_str(msg.param_id)
+        if store.decl(name) is None:
+            return
+    node.reply(ctx, param_value(store, name))
+
+
+def handle_set(node, msg, ctx) -> None:
+    if not node.for_us(msg, ctx):
+        return
+    store = node.vehicle.params
+    name = _id_str(msg.param_id)
+    p = store.decl(name)
+    if p is None:
+        node.statustext(Severity.WARNING, f"Param set refused: unknown parameter {name[:24]!r}")
+        return
+    if msg.param_type != p.mav_type:
+        got = TYPE_NAMES.get(msg.param_type, str(msg.param_type))
+        node.statustext(Severity.WARNING,
+                        f"Param {name}: type {got} refused, it is {TYPE_NAMES[p.mav_type]}")
+        node.reply(ctx, param_value(store, name))
+        return
+    if p.mav_type == MAV_PARAM_TYPE_INT32:
+        value = float_to_int_bytewise(msg.param_value)
+    else:
+        value = float(msg.param_value)
+    err = store.set(name, value) if (p.mav_type == MAV_PARAM_TYPE_INT32
+                                    or math.isfinite(value)) else f"{name}: {value} is not finite"
+    if err:
+        node.statustext(Severity.WARNING, f"Param set refused: {err}")
+        node.reply(ctx, param_value(store, name))
+        return
+    # Accepted: every GCS learns the new value (PX4 broadcasts PARAM_VALUE).
+    node.broadcast(param_value(store, name))
+
+
+HANDLERS = {
+    "PARAM_REQUEST_LIST": handle_request_list,
+    "PARAM_REQUEST_READ": handle_request_read,
+    "PARAM_SET": handle_set,
+}

@@ -1,0 +1,144 @@
+"""Telemetry: a table message -> (builder, default rate), and a per-link scheduler gated
+on SIM time (next_due += period), so rates hold at any speed factor. Each due message is
+built and encoded once per poll and the same bytes go to every link that wants it.
+
+Builders read the vehicle's ground truth (`VehicleState`, NED/FRD); the sensor messages
+(HIGHRES_IMU, GPS_RAW_INT, SCALED_PRESSURE) add the seeded noise, and the state messages
+do too when ``sensors.noise_on_state`` is set.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+from pymavlink.dialects.v20 import common as mav
+
+from sitl.mavlink import telemetry as tm
+
+
+@dataclass(frozen=True)
+class StreamDef:
+    name: str
+    msg_id: int
+    hz: float                    # default rate; 0 = only on request
+    build: Callable[[object], object]
+
+
+def _def(name: str, hz: float, build) -> StreamDef:
+    return StreamDef(name, getattr(mav, f"MAVLINK_MSG_ID_{name}"), hz, build)
+
+
+# Order matters at start-up: SYS_STATUS before the first HEARTBEAT (MAVSDK health).
+TABLE: tuple[StreamDef, ...] = (
+    _def("SYS_STATUS", 2.0, tm.sys_status),
+    _def("HEARTBEAT", 1.0, tm.heartbeat),
+    _def("EXTENDED_SYS_STATE", 5.0, tm.extended_sys_state),
+    _def("ATTITUDE", 50.0, tm.attitude),
+    _def("ATTITUDE_QUATERNION", 50.0, tm.attitude_quaternion),
+    _def("GLOBAL_POSITION_INT", 50.0, tm.global_position_int),
+    _def("LOCAL_POSITION_NED", 50.0, tm.local_position_ned),
+    _def("GPS_RAW_INT", 5.0, tm.gps_raw_int),
+    _def("HOME_POSITION", 0.5, tm.home_position),
+    _def("BATTERY_STATUS", 1.0, tm.battery_status),
+    _def("VFR_HUD", 10.0, tm.vfr_hud),
+    _def("SERVO_OUTPUT_RAW", 50.0, tm.servo_output_raw),
+    _def("ACTUATOR_OUTPUT_STATUS", 50.0, tm.actuator_output_status),
+    _def("HIGHRES_IMU", 50.0, tm.highres_imu),
+    _def("SCALED_PRESSURE", 5.0, tm.scaled_pressure),
+    _def("MISSION_CURRENT", 1.0, tm.mission_current),
+    _def("SYSTEM_TIME", 1.0, tm.system_time),
+    _def("AUTOPILOT_VERSION", 0.0, tm.autopilot_version),
+)
+BY_NAME = {d.name: d for d in TABLE}
+BY_ID = {d.msg_id: d for d in TABLE}
+UNSCALED = ("HEARTBEAT",)   # rate_scale never slows the heartbeat (clients drop the link)
+
+
+class Streams:
+    """Per-link schedules: ``_sched[link][name] = [period_us (0 off), next_due_us]``."""
+
+    def __init__(self, node, rate_scale: float = 1.0):
+        self.node = node
+        self.rate_scale = rate_scale
+        self._sched: dict[object, dict[str, list[int]]] = {}
+        self.errors = 0
+
+    def _default_period(self, d: StreamDef, link) -> int:
+        hz = link.spec.rates.get(d.name, None)
+        if hz is None:
+            hz = d.hz * (1.0 if d.name in UNSCALED else self.rate_scale)
+        return int(round(1e6 / hz)) if hz and hz > 0 else 0
+
+    def add_link(self, link, t_us: int) -> None:
+        self._sched[link] = {d.name: [self._default_period(d, link), t_us] for d in TABLE}
+
+    # --- lookup / control
+    def name_of(self, msg_id: int) -> str | None:
+        d = BY_ID.get(msg_id)
+        return d.name if d else None
+
+    def build(self, name: str):
+        return BY_NAME[name].build(self.node)
+
+    def build_by_id(self, msg_id: int):
+        d = BY_ID.get(msg_id)
+        return None if d is None else d.build(self.node)
+
+    def set_interval(self, link, name: str, interval_us: float) -> None:
+        """SET_MESSAGE_INTERVAL semantics: -1 stop, 0 default, > 0 interval [us]."""
+        s = self._sched[link][name]
+        if interval_us < 0:
+            s[0] = 0
+        elif interval_us == 0:
+            s[0] = self._default_period(BY_NAME[name], link)
+        else:
+            s[0] = max(1, int(interval_us))
+        s[1] = self.node.vehicle.t_us  # take effect now
+
+    def interval_us(self, link, name: str) -> int:
+        p = self._sched[link][name][0]
+        return p if p > 0 else -1
+
+    def rate_hz(self, link, name: str) -> float:
+        p = self._sched[link][name][0]
+        return 1e6 / p if p > 0 else 0.0
+
+    # --- the per-poll work
+    def poll(self, t_us: int, send: Callable[[bytes, list], None]) -> None:
+        """Send every message due at sim time ``t_us`` (once per link, even if a chunk
+        spans several periods: a late stream resyncs instead of bursting)."""
+        sched = self._sched
+        for d in TABLE:
+            due = None
+            for link, s in sched.items():
+                sl = s[d.name]
+                p = sl[0]
+                if p <= 0 or t_us < sl[1]:
+                    continue
+                sl[1] += p
+                if sl[1] <= t_us:
+                    sl[1] = t_us + p
+                if due is None:
+                    due = [link]
+                else:
+                    due.append(link)
+            if due is None:
+                continue
+            try:
+                msg = d.build(self.node)
+            except Exception as e:  # a builder bug must not stop the heartbeat
+                self.errors += 1
+                self.node.log_error(f"stream {d.name}", e)
+                continue
+            send(self.node.encode(msg), due)
+
+    def due_now(self, link, names: tuple[str, ...]) -> None:
+        """Make the named streams due at once on ``link`` (first contact, start-up)."""
+        t = self.node.vehicle.t_us
+        for n in names:
+            self._sched[link][n][1] = t
+
+
+def finite_or(v: float, default: float) -> float:
+    return v if math.isfinite(v) else default

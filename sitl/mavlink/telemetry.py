@@ -1,0 +1,227 @@
+"""Message builders: vehicle state -> one pymavlink message each (see streams.TABLE).
+
+Units at the boundary: MAVLink's (degE7, mm, cm/s, cdeg, mV, cA, hPa). Time fields are the
+vehicle's sim time since its start (time_boot_ms, time_usec). Motor i = output channel i
+(SERVO_OUTPUT_RAW servo{i}_raw, ACTUATOR_OUTPUT_STATUS actuator[i-1]), PWM 1000..2000 us
+linear in commanded thrust f_cmd / f_max, 900 us when disarmed (PX4's PWM_MAIN_DIS).
+"""
+from __future__ import annotations
+
+import math
+
+from pymavlink.dialects.v20 import common as mav
+
+from sitl.api import LandedState, Mode
+from sitl.mavlink.noise import MAG_NED, pressure_hpa, quat_from_euler, rotate_ned_to_frd
+
+S = mav  # shorter
+SENSORS = (S.MAV_SYS_STATUS_SENSOR_3D_GYRO | S.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+           | S.MAV_SYS_STATUS_SENSOR_3D_MAG | S.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+           | S.MAV_SYS_STATUS_SENSOR_GPS | S.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+           | S.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION | S.MAV_SYS_STATUS_SENSOR_YAW_POSITION
+           | S.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL | S.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL
+           | S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS | S.MAV_SYS_STATUS_AHRS
+           | S.MAV_SYS_STATUS_SENSOR_BATTERY | S.MAV_SYS_STATUS_PREARM_CHECK)
+CAPABILITIES = (S.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT | S.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+                | S.MAV_PROTOCOL_CAPABILITY_MISSION_INT | S.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | S.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+                | S.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
+                | S.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                | S.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+                | S.MAV_PROTOCOL_CAPABILITY_FLIGHT_TERMINATION | S.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
+SW_VERSION = (1 << 24) | (15 << 16) | (0 << 8) | 255   # reported as PX4 v1.15.0 (release)
+PWM_DISARMED, PWM_MIN, PWM_MAX = 900, 1000, 2000
+UINT16_MAX = 65535
+INT16_MAX = 32767
+
+
+def _cdeg(yaw: float) -> int:
+    d = math.degrees(yaw) % 360.0
+    return int(d * 100) % 36000
+
+
+def _pos_vel(n):
+    """(lat, lon, alt_amsl, pos_ned, v_ned) — ground truth, or noisy when noise_on_state."""
+    st = n.vehicle.state
+    if not n.noise.on_state:
+        return st.lat_deg, st.lon_deg, st.alt_amsl, st.pos_ned, st.v_ned
+    off = n.noise.gps_offset_ned()
+    pos = (st.pos_ned[0] + off[0], st.pos_ned[1] + off[1], st.pos_ned[2] + off[2])
+    lat, lon, alt = n.vehicle.home.ned_to_lla(*pos)
+    return lat, lon, alt, pos, n.noise.gps_vel(st.v_ned)
+
+
+def _att(n):
+    """(euler, q, omega) — ground truth, or noisy when noise_on_state."""
+    st = n.vehicle.state
+    if not n.noise.on_state:
+        return st.euler, st.q_frd_ned, st.omega_frd
+    e = n.noise.euler(st.euler)
+    return e, quat_from_euler(*e), n.noise.gyro(st.omega_frd)
+
+
+def _ms(n) -> int:
+    return (n.vehicle.t_us // 1000) & 0xFFFFFFFF
+
+
+def heartbeat(n):
+    cm = n.vehicle.commander
+    armed = bool(cm.armed)
+    base = S.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (S.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
+    status = S.MAV_STATE_ACTIVE if armed else S.MAV_STATE_STANDBY
+    return S.MAVLink_heartbeat_message(int(n.vehicle.params["MAV_TYPE"]),
+                                       S.MAV_AUTOPILOT_PX4, base, cm.mode.value, status, 3)
+
+
+def sys_status(n):
+    v = n.vehicle
+    health = SENSORS
+    if any(lam < 1.0 for lam in v.state.lam):
+        health &= ~S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+    if not n.prearm_ok():
+        health &= ~S.MAV_SYS_STATUS_PREARM_CHECK
+    volt, cur, rem = n.battery_now()[:3]
+    return S.MAVLink_sys_status_message(
+        SENSORS, SENSORS, health, 200, int(volt * 1000) if volt >= 0 else UINT16_MAX,
+        int(cur * 100) if cur >= 0 else -1, int(rem * 100) if rem >= 0 else -1,
+        0, 0, 0, 0, 0, 0)
+
+
+def extended_sys_state(n):
+    ls = int(n.vehicle.commander.landed_state)
+    return S.MAVLink_extended_sys_state_message(S.MAV_VTOL_STATE_UNDEFINED, ls)
+
+
+def attitude(n):
+    e, _q, w = _att(n)
+    return S.MAVLink_attitude_message(_ms(n), e[0], e[1], e[2], w[0], w[1], w[2])
+
+
+def attitude_quaternion(n):
+    _e, q, w = _att(n)
+    return S.MAVLink_attitude_quaternion_message(_ms(n), q[0], q[1], q[2], q[3],
+                                                 w[0], w[1], w[2], [1.0, 0.0, 0.0, 0.0])
+
+
+def global_position_int(n):
+    lat, lon, alt, _pos, vel = _pos_vel(n)
+    home_alt = n.vehicle.home.alt_amsl
+    yaw = _att(n)[0][2]
+    return S.MAVLink_global_position_int_message(
+        _ms(n), int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)),
+        int(round((alt - home_alt) * 1000)), int(round(vel[0] * 100)), int(round(vel[1] * 100)),
+        int(round(vel[2] * 100)), _cdeg(yaw))
+
+
+def local_position_ned(n):
+    _la, _lo, _al, p, v = _pos_vel(n)
+    return S.MAVLink_local_position_ned_message(_ms(n), p[0], p[1], p[2], v[0], v[1], v[2])
+
+
+def gps_raw_int(n):
+    st = n.vehicle.state
+    nz = n.noise
+    off = nz.gps_offset_ned()
+    pos = (st.pos_ned[0] + off[0], st.pos_ned[1] + off[1], st.pos_ned[2] + off[2])
+    lat, lon, alt = n.vehicle.home.ned_to_lla(*pos)
+    vel = nz.gps_vel(st.v_ned)
+    gs = math.hypot(vel[0], vel[1])
+    cog = _cdeg(math.atan2(vel[1], vel[0])) if gs > 0.2 else UINT16_MAX
+    h_acc = int(max(nz.gps_h_sd, 0.3) * 1000)
+    v_acc = int(max(nz.gps_v_sd, 0.5) * 1000)
+    return S.MAVLink_gps_raw_int_message(
+        st.t_us, S.GPS_FIX_TYPE_3D_FIX, int(round(lat * 1e7)), int(round(lon * 1e7)),
+        int(round(alt * 1000)), 80, 120, int(gs * 100), cog, 12,
+        int(round((alt + 47.0) * 1000)), h_acc, v_acc, int(max(nz.gps_vel_sd, 0.1) * 1000), 0, 0)
+
+
+def home_position(n):
+    v = n.vehicle
+    hn, he, hd = n.home_ned()
+    lat, lon, alt = v.home.ned_to_lla(hn, he, hd)
+    return S.MAVLink_home_position_message(
+        int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)), hn, he, hd,
+        [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, v.t_us)
+
+
+def battery_status(n):
+    volt, cur, rem, mah, energy_j, t_rem, charge = n.battery_now()
+    cells = [UINT16_MAX] * 10
+    cells[0] = min(int(volt * 1000), UINT16_MAX - 1)  # PX4: whole pack in voltages[0]
+    return S.MAVLink_battery_status_message(
+        0, S.MAV_BATTERY_FUNCTION_ALL, S.MAV_BATTERY_TYPE_LIPO, INT16_MAX, cells,
+        int(cur * 100), int(mah), int(energy_j / 100.0), int(round(rem * 100)),
+        int(t_rem), charge, [0, 0, 0, 0], 0, 0)
+
+
+def vfr_hud(n):
+    _la, _lo, alt, _p, vel = _pos_vel(n)
+    st = n.vehicle.state
+    gs = math.hypot(vel[0], vel[1])
+    hdg = int(math.degrees(_att(n)[0][2]) % 360.0) % 360
+    f_max = n.f_max()
+    thr = int(round(100.0 * sum(st.f_cmd) / (4.0 * f_max))) if f_max > 0 else 0
+    return S.MAVLink_vfr_hud_message(gs, gs, hdg, max(0, min(100, thr)), alt, -vel[2])
+
+
+def _pwm(n) -> list[int]:
+    if not n.vehicle.commander.armed:
+        return [PWM_DISARMED] * 4
+    f_max = n.f_max()
+    out = []
+    for f in n.vehicle.state.f_cmd:
+        frac = f / f_max if f_max > 0 else 0.0
+        frac = 0.0 if frac < 0.0 else (1.0 if frac > 1.0 else frac)
+        out.append(int(round(PWM_MIN + (PWM_MAX - PWM_MIN) * frac)))
+    return out
+
+
+def servo_output_raw(n):
+    p = _pwm(n)
+    return S.MAVLink_servo_output_raw_message(n.vehicle.t_us & 0xFFFFFFFF, 0, p[0], p[1], p[2],
+                                              p[3], 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
+
+
+def actuator_output_status(n):
+    p = _pwm(n)
+    return S.MAVLink_actuator_output_status_message(
+        n.vehicle.t_us, 4, [float(x) for x in p] + [0.0] * 28)
+
+
+def highres_imu(n):
+    st = n.vehicle.state
+    nz = n.noise
+    a = nz.accel(st.accel_frd)
+    g = nz.gyro(st.omega_frd)
+    m = nz.mag(rotate_ned_to_frd(st.q_frd_ned, MAG_NED))
+    alt = nz.baro_alt(st.alt_amsl)
+    return S.MAVLink_highres_imu_message(
+        st.t_us, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2], pressure_hpa(alt),
+        0.0, alt, 25.0, 0x1FFF, 0)
+
+
+def scaled_pressure(n):
+    alt = n.noise.baro_alt(n.vehicle.state.alt_amsl)
+    return S.MAVLink_scaled_pressure_message(_ms(n), pressure_hpa(alt), 0.0, 2500, 0)
+
+
+def mission_current(n):
+    cm = n.vehicle.commander
+    total = len(cm.mission_items)
+    mode = 1 if cm.mode == Mode.MISSION else 0
+    return S.MAVLink_mission_current_message(int(cm.mission_current), total,
+                                             int(cm.mission_state), mode)
+
+
+def system_time(n):
+    return S.MAVLink_system_time_message(n.epoch_us + n.vehicle.t_us, _ms(n))
+
+
+def autopilot_version(n):
+    uid = 0x5349544C00000000 | (n.sysid & 0xFFFF)  # "SITL" + sysid: stable per instance
+    return S.MAVLink_autopilot_version_message(
+        CAPABILITIES, SW_VERSION, 0, 0, 1, [0] * 8, [0] * 8, [0] * 8, 0x26AC, 0x0011, uid,
+        [0] * 18)
+
+
+__all__ = ["LandedState"]

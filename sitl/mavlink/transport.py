@@ -1,0 +1,176 @@
+"""UDP transport of the MAVLink links: asyncio datagram endpoints, a bounded peer table per
+link, ICMP tolerance. Bytes only: no MAVLink knowledge here.
+
+A link is bound to a local port and has
+- optionally a fixed default remote (``out`` links, as PX4 SITL: the client may start
+  after the vehicle, so "port unreachable" ICMP errors are expected and ignored), and
+- learned peers: every source address a datagram came from (answers go back to the
+  source). The table is bounded (least recently heard evicted) and forgets peers silent
+  for ``peer_timeout`` seconds of wall time (client retries are in wall time).
+"""
+from __future__ import annotations
+
+import asyncio
+import ipaddress
+import socket
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+Addr = tuple  # (host, port) as asyncio reports it
+
+# Named limits.
+MAX_DATAGRAM = 2048        # [bytes] larger datagrams are not MAVLink from a sane client
+SEND_BUFFER_LIMIT = 1 << 20  # [bytes] drop telemetry when the socket backlog exceeds this
+
+
+def is_loopback(host: str) -> bool:
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+@dataclass
+class LinkSpec:
+    """Static description of one link (from the config)."""
+
+    name: str
+    bind_host: str
+    local_port: int                 # 0 = ephemeral
+    remote: Addr | None = None      # fixed default peer (never forgotten), or None
+    rates: dict[str, float] = field(default_factory=dict)  # message name -> Hz overrides
+
+
+class PeerTable:
+    """Bounded set of peer addresses with last-heard wall times."""
+
+    def __init__(self, max_peers: int, timeout_s: float, fixed: Addr | None = None):
+        self.max_peers = max_peers
+        self.timeout_s = timeout_s
+        self.fixed = fixed
+        self._last: dict[Addr, float] = {}
+
+    def heard(self, addr: Addr, now: float | None = None) -> bool:
+        """Note a datagram from ``addr``; True if it is a peer we did not know."""
+        now = time.monotonic() if now is None else now
+        if addr in self._last:
+            self._last[addr] = now
+            return False
+        if len(self._last) >= self.max_peers:
+            oldest = min(self._last, key=self._last.__getitem__)
+            del self._last[oldest]
+        self._last[addr] = now
+        return addr != self.fixed
+
+    def expire(self, now: float | None = None) -> None:
+        now = time.monotonic() if now is None else now
+        for a in [a for a, t in self._last.items() if now - t > self.timeout_s]:
+            del self._last[a]
+
+    def addresses(self) -> list[Addr]:
+        out = list(self._last)
+        if self.fixed is not None and self.fixed not in self._last:
+            out.append(self.fixed)
+        return out
+
+    def __len__(self) -> int:
+        return len(self.addresses())
+
+
+class _Protocol(asyncio.DatagramProtocol):
+    def __init__(self, link: "Link"):
+        self.link = link
+
+    def datagram_received(self, data: bytes, addr) -> None:
+        self.link._received(data, addr)
+
+    def error_received(self, exc: Exception) -> None:
+        # ICMP port unreachable (ECONNREFUSED) and friends: the peer is not listening yet.
+        self.link.errors += 1
+
+    def connection_lost(self, exc) -> None:
+        pass
+
+
+class Link:
+    """One UDP link. ``on_datagram(link, data, addr)`` is called for every accepted
+    datagram, synchronously in the event loop's callback (lowest latency); ``new`` is True
+    on the first datagram from a peer."""
+
+    def __init__(self, spec: LinkSpec, max_peers: int, peer_timeout_s: float,
+                 on_datagram: Callable[["Link", bytes, Addr, bool], None],
+                 allow_remote: bool = False):
+        self.spec = spec
+        self.name = spec.name
+        self.peers = PeerTable(max_peers, peer_timeout_s, spec.remote)
+        self.on_datagram = on_datagram
+        self.allow_remote = allow_remote
+        self.transport: asyncio.DatagramTransport | None = None
+        # Test hook / tap: if set, called instead of the socket (protocol tests, no sockets).
+        self.sink: Callable[[bytes, Addr], None] | None = None
+        self.errors = 0
+        self.dropped = 0
+        self.rx = 0
+        self.tx = 0
+
+    async def open(self) -> None:
+        loop = asyncio.get_running_loop()
+        family = socket.AF_INET6 if ":" in self.spec.bind_host else socket.AF_INET
+        sock = socket.socket(family, socket.SOCK_DGRAM)
+        try:
+            sock.bind((self.spec.bind_host, self.spec.local_port))
+        except OSError:
+            sock.close()
+            raise
+        sock.setblocking(False)
+        self.transport, _ = await loop.create_datagram_endpoint(
+            lambda: _Protocol(self), sock=sock)
+
+    @property
+    def local_addr(self) -> Addr | None:
+        if self.transport is None:
+            return None
+        return self.transport.get_extra_info("sockname")
+
+    def _received(self, data: bytes, addr: Addr) -> None:
+        if not self.allow_remote and not is_loopback(addr[0]):
+            self.dropped += 1
+            return
+        if len(data) > MAX_DATAGRAM:
+            self.dropped += 1
+            return
+        self.rx += 1
+        addr = (addr[0], addr[1])
+        new = self.peers.heard(addr)
+        try:
+            self.on_datagram(self, data, addr, new)
+        except Exception:  # the receive path must never die; handlers log their own errors
+            self.errors += 1
+
+    def send_to(self, data: bytes, addr: Addr) -> None:
+        if self.sink is not None:
+            self.sink(data, addr)
+            self.tx += 1
+            return
+        t = self.transport
+        if t is None or t.is_closing():
+            return
+        if t.get_write_buffer_size() > SEND_BUFFER_LIMIT:
+            self.dropped += 1
+            return
+        try:
+            t.sendto(data, addr)
+            self.tx += 1
+        except (OSError, ValueError, RuntimeError):
+            self.errors += 1
+
+    def broadcast(self, data: bytes) -> None:
+        """Send to every current peer of this link (fixed remote included)."""
+        for a in self.peers.addresses():
+            self.send_to(data, a)
+
+    def close(self) -> None:
+        if self.transport is not None:
+            self.transport.close()
+            self.transport = None

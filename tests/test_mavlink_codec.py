@@ -1,0 +1,92 @@
+"""Codec and transport pieces of the MAVLink node: bytes in, bytes out, no sockets."""
+import math
+import random
+
+from pymavlink.dialects.v20 import common as mav
+
+from sitl.mavlink.codec import Decoder, Encoder, float_to_int_bytewise, int_to_float_bytewise
+from sitl.mavlink.transport import LinkSpec, Link, PeerTable, is_loopback
+
+
+def _hb():
+    return mav.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3)
+
+
+def test_bytewise_roundtrip_matches_px4_encoding():
+    # MAVSDK sent SYS_FAILURE_EN = 1 as 1.4e-45 (int bits in a float)
+    assert math.isclose(int_to_float_bytewise(1), 1.401298464324817e-45)
+    for v in (0, 1, -1, 4001, 2**31 - 1, -2**31):
+        assert float_to_int_bytewise(int_to_float_bytewise(v)) == v
+
+
+def test_encoder_mavlink2_sequence_and_ids():
+    enc = Encoder(sysid=3, compid=1)
+    a = enc.encode(_hb())
+    b = enc.encode(_hb())
+    assert a[0] == 0xFD and b[0] == 0xFD          # MAVLink 2
+    assert a[4] == 0 and b[4] == 1                 # sequence advances once per encode
+    m = Decoder().parse(a)[0]
+    assert (m.get_srcSystem(), m.get_srcComponent(), m.get_type()) == (3, 1, "HEARTBEAT")
+
+
+def test_decoder_accepts_v1_and_v2():
+    tx = mav.MAVLink(None, 255, 190)
+    v1 = _hb().pack(tx, force_mavlink1=True)
+    v2 = _hb().pack(tx)
+    assert v1[0] == 0xFE and v2[0] == 0xFD
+    d = Decoder()
+    assert [m.get_type() for m in d.parse(v1)] == ["HEARTBEAT"]
+    assert [m.get_type() for m in d.parse(v2 + v1)] == ["HEARTBEAT", "HEARTBEAT"]
+
+
+def test_decoder_drops_bad_crc_truncation_garbage_and_unknown_ids():
+    tx = mav.MAVLink(None, 255, 190)
+    good = bytearray(_hb().pack(tx))
+    d = Decoder()
+    bad_crc = bytearray(good)
+    bad_crc[-1] ^= 0xFF
+    assert d.parse(bytes(bad_crc)) == []
+    assert d.parse(bytes(good[:-3])) == []        # truncated: nothing, and no state leak
+    assert [m.get_type() for m in d.parse(bytes(good))] == ["HEARTBEAT"]
+    # unknown message id 0xABCDEF with a v2 header
+    unknown = bytes([0xFD, 1, 0, 0, 0, 255, 190, 0xEF, 0xCD, 0xAB, 0, 0, 0])
+    assert d.parse(unknown) == []
+    rng = random.Random(1)
+    for _ in range(2000):
+        n = rng.randrange(0, 300)
+        blob = bytes(rng.randrange(256) for _ in range(n))
+        d.parse(blob)                             # never raises
+    assert [m.get_type() for m in d.parse(bytes(good))] == ["HEARTBEAT"]
+    assert d.bad > 0
+
+
+def test_peer_table_bounded_and_forgets_silent_peers():
+    t = PeerTable(max_peers=3, timeout_s=5.0, fixed=("127.0.0.1", 14550))
+    assert t.addresses() == [("127.0.0.1", 14550)]
+    assert t.heard(("127.0.0.1", 1), now=0.0) is True
+    assert t.heard(("127.0.0.1", 1), now=1.0) is False
+    t.heard(("127.0.0.1", 2), now=2.0)
+    t.heard(("127.0.0.1", 3), now=3.0)
+    t.heard(("127.0.0.1", 4), now=4.0)           # evicts the least recently heard (1)
+    assert ("127.0.0.1", 1) not in t.addresses()
+    assert len(t.addresses()) == 4               # 3 learned + the fixed remote
+    t.expire(now=8.5)                            # 2 and 3 silent > 5 s
+    assert sorted(t.addresses()) == [("127.0.0.1", 4), ("127.0.0.1", 14550)]
+    t.expire(now=100.0)
+    assert t.addresses() == [("127.0.0.1", 14550)]  # the fixed remote is never forgotten
+
+
+def test_link_answers_source_and_refuses_non_loopback():
+    got = []
+    sent = []
+    link = Link(LinkSpec("x", "127.0.0.1", 0), 4, 10.0,
+                lambda l, d, a, new: got.append((d, a, new)))
+    link.sink = lambda d, a: sent.append((d, a))
+    link._received(b"abc", ("10.1.2.3", 5000))
+    assert got == [] and link.dropped == 1
+    link._received(b"abc", ("127.0.0.1", 5000))
+    link._received(b"abd", ("127.0.0.1", 5000))
+    assert [g[2] for g in got] == [True, False]
+    link.broadcast(b"hi")
+    assert sent == [(b"hi", ("127.0.0.1", 5000))]
+    assert is_loopback("127.0.0.5") and is_loopback("::1") and not is_loopback("localhost")
