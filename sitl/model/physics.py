@@ -93,17 +93,21 @@ class Quadrotor:
     def set_state(self, pos_nwu=(0.0, 0.0, 0.0), quat=(1.0, 0.0, 0.0, 0.0),
                   v_b=(0.0, 0.0, 0.0), omega_b=(0.0, 0.0, 0.0), f_rotor=None) -> None:
         """Set the rigid-body state (model frames, SI) and the rotor thrusts [N] (rotor
-        speeds follow from them; None: stopped). Airborne unless z <= 0."""
-        n = math.sqrt(sum(c * c for c in quat))
-        qw, qx, qy, qz = (float(c) / n for c in quat)
-        self._s = (float(pos_nwu[0]), float(pos_nwu[1]), float(pos_nwu[2]),
-                   qw, qx, qy, qz, *map(float, v_b), *map(float, omega_b))
+        speeds follow from them; None: stopped). Airborne unless z <= 0 (then on the
+        ground, level, with no touchdown recorded)."""
+        n = math.sqrt(sum(float(c) * float(c) for c in quat))
+        self._set_rigid(tuple(map(float, pos_nwu)), tuple(float(c) / n for c in quat),
+                        tuple(map(float, v_b)), tuple(map(float, omega_b)))
         f = [0.0] * 4 if f_rotor is None else [float(x) for x in f_rotor]
         self.rotor_speed = [_sqrt(max(x, 0.0) * self._inv_k_f) for x in f]
         self.f_actual = f
         self.on_ground = False
-        if pos_nwu[2] <= 0.0:
+        if self._z() <= 0.0:
             self._ground_contact()
+            self.touchdown_speed = 0.0
+
+    def _set_rigid(self, pos, quat, v_b, omega_b) -> None:
+        self._s = (*pos, *quat, *v_b, *omega_b)
 
     # --- the step -----------------------------------------------------------------------
     def step(self, f_cmd, dt: float) -> None:
@@ -160,9 +164,10 @@ class Quadrotor:
             self.f_actual = [f1, f2, f3, f4]
             ik = self._inv_k_f
             self.rotor_speed = [_sqrt(c1 * ik), _sqrt(c2 * ik), _sqrt(c3 * ik), _sqrt(c4 * ik)]
-        self.on_ground = False
         if self._z() < 0.0:
             self._ground_contact()
+        else:
+            self.on_ground = False
 
     def _hold(self, f1, f2, f3, f4, a1, a2, a3, a4) -> None:
         """On the ground with thrust below weight: the rigid-body state stays exactly."""
@@ -171,7 +176,8 @@ class Quadrotor:
 
     # --- ground contact (kinematic clamp, as ArduPilot SITL) -----------------------------
     def _ground_contact(self) -> None:
-        """Below the ground plane: record the touchdown speed, then sit level at rest."""
+        """Below the ground plane: record the touchdown speed (if it was airborne before
+        this step), then sit level at rest, keeping x, y and the heading."""
         vz = self.v_nwu[2]
         if not self.on_ground:
             self.touchdown_speed = max(0.0, -vz)

@@ -43,23 +43,13 @@ class SimplifiedQuadrotor(Quadrotor):
     def _set_ground(self, x: float, y: float, psi: float) -> None:
         self._s = (x, y, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, _wrap(psi), 0.0, 0.0, 0.0)
 
-    def set_state(self, pos_nwu=(0.0, 0.0, 0.0), quat=(1.0, 0.0, 0.0, 0.0),
-                  v_b=(0.0, 0.0, 0.0), omega_b=(0.0, 0.0, 0.0), f_rotor=None) -> None:
-        """As `Quadrotor.set_state`; attitude and velocity are converted to Euler angles
-        and inertial velocity."""
-        n = math.sqrt(sum(c * c for c in quat))
-        rot = quat_to_rotation(*(float(c) / n for c in quat))
+    def _set_rigid(self, pos, quat, v_b, omega_b) -> None:
+        """Attitude and velocity are converted to Euler angles and inertial velocity."""
+        rot = quat_to_rotation(*quat)
         phi, theta, psi = rotation_to_euler(rot)
-        u, v, w = map(float, v_b)
+        u, v, w = v_b
         vi = tuple(row[0] * u + row[1] * v + row[2] * w for row in rot)
-        self._s = (float(pos_nwu[0]), float(pos_nwu[1]), float(pos_nwu[2]), *vi,
-                   phi, theta, psi, *map(float, omega_b))
-        f = [0.0] * 4 if f_rotor is None else [float(x) for x in f_rotor]
-        self.rotor_speed = [math.sqrt(max(x, 0.0) * self._inv_k_f) for x in f]
-        self.f_actual = f
-        self.on_ground = False
-        if pos_nwu[2] <= 0.0:
-            self._ground_contact()
+        self._s = (*pos, *vi, phi, theta, psi, *omega_b)
 
     # --- read-outs ----------------------------------------------------------------------
     @property

@@ -1,0 +1,100 @@
+"""Many vehicles at once: the full model (same derivative code as the single vehicle) over
+numpy arrays, one column per vehicle. Same step order as `Quadrotor.step`: Lambda ->
+rotor model -> RK4 -> quaternion renormalise -> kinematic ground clamp.
+
+Frames: N-W-Up / F-L-U, as `sitl.model.physics`. For campaigns and studies, where numpy's
+per-call cost is spread over N vehicles.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from sitl.model.airframe import Airframe
+from sitl.model.dynamics import make_full_deriv
+from sitl.model.rk4 import rotor_rho
+
+
+class QuadrotorBatch:
+    """N quadrotors sharing one airframe. Arrays (row = quantity, column = vehicle):
+    ``s`` (13, N) `FULL_STATE`; ``rotor_speed`` (4, N) [rad/s]; ``lam`` (4, N);
+    ``f_cmd``, ``f_actual`` (4, N) [N]; ``on_ground`` (N,); ``touchdown_speed`` (N,) [m/s].
+    """
+
+    def __init__(self, af: Airframe, n: int):
+        self.af, self.n = af, int(n)
+        self._deriv = make_full_deriv(af)
+        self._k_f = af.k_f
+        self._weight = af.m * af.g
+        self.s = np.zeros((13, self.n))
+        self.s[3] = 1.0
+        self.rotor_speed = np.zeros((4, self.n))
+        self.lam = np.ones((4, self.n))
+        self.f_cmd = np.zeros((4, self.n))
+        self.f_actual = np.zeros((4, self.n))
+        self.on_ground = np.ones(self.n, dtype=bool)
+        self.touchdown_speed = np.zeros(self.n)
+
+    def set_lambda(self, i: int, lam) -> None:
+        """Effectiveness of motor i (1..4) for every vehicle (scalar or (N,) array)."""
+        lam = np.broadcast_to(np.asarray(lam, dtype=float), (self.n,))
+        if i not in (1, 2, 3, 4) or not np.all((lam >= 0.0) & (lam <= 1.0)):
+            raise ValueError("motor index must be 1..4 and lambda in [0, 1]")
+        self.lam[i - 1] = lam
+
+    def _prop(self, k, a):
+        f = k * a * a
+        l, d = self.af.l, self.af.d
+        return (f[0] + f[1] + f[2] + f[3], l * (f[3] - f[1]), l * (f[2] - f[0]),
+                d * (f[0] - f[1] + f[2] - f[3]))
+
+    def step(self, f_cmd, dt: float) -> None:
+        """Advance all vehicles by dt [s]; f_cmd (4, N) commanded thrusts [N]."""
+        af = self.af
+        c = np.nan_to_num(np.asarray(f_cmd, dtype=float), nan=0.0)
+        c = np.clip(c, 0.0, af.f_max)
+        self.f_cmd = c
+        k = self.lam * self._k_f
+        if af.rotor_model:
+            wc = np.sqrt(c / self._k_f)
+            e = self.rotor_speed - wc
+            rh2, rh3, rh4, rhn = rotor_rho(dt / af.tau_motor)
+            stages = (self.rotor_speed, wc + e * rh2, wc + e * rh3, wc + e * rh4)
+            a_new = wc + e * rhn
+        else:
+            # Direct thrust: f = lambda f_cmd via an equivalent speed (k a^2 = lambda c).
+            a_new = np.sqrt(c / self._k_f)
+            stages = (a_new,) * 4
+        props = [self._prop(k, a) for a in stages]
+        s0 = self.s
+        D = self._deriv
+        h, hh = dt, 0.5 * dt
+        k1 = np.array(D(*s0[3:], *props[0]))
+        k2 = np.array(D(*(s0[3:] + hh * k1[3:]), *props[1]))
+        k3 = np.array(D(*(s0[3:] + hh * k2[3:]), *props[2]))
+        k4 = np.array(D(*(s0[3:] + h * k3[3:]), *props[3]))
+        s = s0 + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        s[3:7] /= np.sqrt(np.einsum("ij,ij->j", s[3:7], s[3:7]))
+        f_act = k * a_new * a_new
+        held = self.on_ground & (f_act.sum(axis=0) <= self._weight)
+        s[:, held] = s0[:, held]
+        # Ground contact: record the touchdown speed, then sit level at rest (keep yaw).
+        hit = s[2] < 0.0
+        if hit.any():
+            qw, qx, qy, qz = s[3:7, hit]
+            u, v, w = s[7:10, hit]
+            vz = (2.0 * (qx * qz - qw * qy) * u + 2.0 * (qy * qz + qw * qx) * v
+                  + (1.0 - 2.0 * (qx * qx + qy * qy)) * w)
+            fresh = ~self.on_ground[hit]
+            td = self.touchdown_speed[hit]
+            td[fresh] = np.maximum(0.0, -vz[fresh])
+            self.touchdown_speed[hit] = td
+            psi = np.arctan2(2.0 * (qx * qy + qw * qz), 1.0 - 2.0 * (qy * qy + qz * qz))
+            g = np.zeros((13, int(hit.sum())))
+            g[0:2] = s[0:2, hit]
+            g[3] = np.cos(0.5 * psi)
+            g[6] = np.sin(0.5 * psi)
+            s[:, hit] = g
+        self.on_ground = held | hit
+        self.s = s
+        self.rotor_speed = a_new
+        self.f_actual = f_act
