@@ -1,0 +1,356 @@
+#!/usr/bin/env python3
+"""Benchmarks of the whole emulator process, as a user runs it (`python -m sitl run`).
+
+    python tools/bench_sitl.py                      # everything (about 4 minutes)
+    python tools/bench_sitl.py --only rtf --seconds 60
+    python tools/bench_sitl.py --only pacing --seconds 60
+    python tools/bench_sitl.py --only fleet          # vehicles held in real time on one core
+    python tools/bench_sitl.py --only memory
+
+rtf     real-time factor at --speed max: default config (full model, 1 kHz RK4), controller,
+        commander, both MAVLink links at their default rates, Zenoh and logs on; the vehicle
+        is armed and hovering at 10 m for the whole measurement.
+pacing  at --speed 1: sim/wall ratio over the window (drift), worst deviation of sim time
+        from wall time, and each stream's measured rate against its default.
+ack     COMMAND_ACK round-trip latency at --speed 1 (p50, p99), 500 commands.
+fleet   largest --count N (all flying) that one process pinned to one core keeps in real
+        time (sim/wall >= 0.99 over the window).
+memory  resident memory of one process with 1 and with 20 vehicles: per-vehicle cost.
+
+Instances --instance .. +39 are used (default 100: clear of the test ranges).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import signal
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+from pymavlink import mavutil  # noqa: E402
+
+SUMMARY = re.compile(r"([\d.]+) s sim in ([\d.]+) s wall")
+
+
+class Emu:
+    """A `sitl run` child process with its output in a temp folder."""
+
+    def __init__(self, instance: int, *args: str, pin_cpu: int | None = None):
+        self.tmp = Path(tempfile.mkdtemp(prefix="sitl-bench-"))
+        cmd = [sys.executable, "-m", "sitl", "run", "--instance", str(instance),
+               "--log-dir", str(self.tmp / "logs"), *args]
+        if pin_cpu is not None and shutil.which("taskset"):
+            cmd = ["taskset", "-c", str(pin_cpu)] + cmd
+        self.err = open(self.tmp / "stderr.txt", "wb")
+        self.t0 = time.monotonic()
+        self.proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=self.err)
+
+    def stop(self) -> str:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self.err.close()
+        return (self.tmp / "stderr.txt").read_text(errors="replace")
+
+    def rss_mb(self) -> float:
+        for line in Path(f"/proc/{self.proc.pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+        return float("nan")
+
+    def cleanup(self) -> None:
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+
+def connect(instance: int):
+    return mavutil.mavlink_connection(f"udpin:127.0.0.1:{14540 + instance}",
+                                      source_system=245, source_component=190)
+
+
+def takeoff(m, sysid: int, alt: float = 10.0, timeout: float = 10.0) -> bool:
+    """Takeoff then arm (as QGC does); True once both are ACCEPTED."""
+    if m.wait_heartbeat(timeout=timeout) is None:
+        return False
+    ok = 0
+    for cmd, params in ((22, (0, 0, 0, float("nan"), float("nan"), float("nan"), alt)),
+                        (400, (1, 0, 0, 0, 0, 0, 0))):
+        m.mav.command_long_send(sysid, 1, cmd, 0, *params)
+        ack = m.recv_match(type="COMMAND_ACK", blocking=True, timeout=timeout,
+                           condition=f"COMMAND_ACK.command=={cmd}")
+        ok += ack is not None and ack.result == 0
+    return ok == 2
+
+
+class Drain(threading.Thread):
+    """Keep a link alive without parsing its traffic: read and drop datagrams, send a GCS
+    heartbeat every ``hb_period`` wall seconds, and note (wall time, sim time) from each
+    SYSTEM_TIME frame (MAVLink 2 header: msgid in bytes 7-9; time_boot_ms at payload
+    offset 8), cheaply enough to keep up with any speed."""
+
+    def __init__(self, m, hb_period: float = 0.02):
+        super().__init__(daemon=True)
+        self.m, self.hb_period, self.stop = m, hb_period, threading.Event()
+        self.points: list[tuple[float, float]] = []
+
+    def run(self) -> None:
+        sock = self.m.port
+        sock.settimeout(0.005)
+        nxt = 0.0
+        while not self.stop.is_set():
+            try:
+                data = sock.recv(65536)
+                if data[:1] == b"\xfd" and data[7:10] == b"\x02\x00\x00" and len(data) >= 22:
+                    self.points.append((time.monotonic(),
+                                        int.from_bytes(data[18:22], "little") / 1e3))
+            except (socket.timeout, BlockingIOError):
+                pass
+            except OSError:
+                return
+            now = time.monotonic()
+            if now >= nxt:
+                self.m.mav.heartbeat_send(6, 8, 0, 0, 4)  # GCS, invalid autopilot
+                nxt = now + self.hb_period
+
+    def ratio(self, skip_wall: float = 0.5) -> tuple[float, float]:
+        """sim/wall over the points after the first ``skip_wall`` s (stale buffered frames);
+        also returns the sim span [s]."""
+        pts = self.points
+        if len(pts) < 3:
+            return float("nan"), 0.0
+        w_first = pts[0][0] + skip_wall
+        pts = [p for p in pts if p[0] >= w_first] or pts
+        (w0, s0), (w1, s1) = pts[0], pts[-1]
+        return ((s1 - s0) / (w1 - w0) if w1 > w0 else float("nan")), s1 - s0
+
+    def wait_sim(self, sim_s: float, timeout: float) -> None:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if self.ratio()[1] >= sim_s:
+                return
+            time.sleep(0.05)
+
+
+def summary_of(stderr: str) -> tuple[float, float]:
+    hits = SUMMARY.findall(stderr)
+    if not hits:
+        raise RuntimeError("no summary line from the emulator:\n" + stderr[-3000:])
+    sim, wall = hits[-1]
+    return float(sim), float(wall)
+
+
+# --- benchmarks --------------------------------------------------------------------------
+def bench_rtf(inst: int, seconds: float) -> dict:
+    """--speed max, flying, Zenoh and logs on: sim/wall over ``seconds`` of sim time after
+    take-off, from the vehicle's own SYSTEM_TIME as received."""
+    m = connect(inst)
+    emu = Emu(inst, "--speed", "max")
+    try:
+        flying = takeoff(m, 1 + inst)
+        d = Drain(m)
+        d.start()
+        d.wait_sim(seconds, timeout=seconds + 120)
+        d.stop.set()
+        d.join()
+        rtf, span = d.ratio()
+        err = emu.stop()
+        sim, wall = summary_of(err)
+        run = next((emu.tmp / "logs").glob("*"))
+        last = (run / f"sysid{1 + inst}.csv").read_text().splitlines()[-1].split(",")
+        return {"rtf": rtf, "window_sim_s": span, "whole_run_rtf": sim / wall,
+                "armed_and_flying": flying, "alt_at_end_m": -float(last[6]),
+                "mode_at_end": last[1]}
+    finally:
+        m.close()
+        emu.stop()
+        emu.cleanup()
+
+
+def bench_pacing(inst: int, seconds: float) -> dict:
+    """--speed 1: sim/wall ratio and stream rates measured on the API link."""
+    try:
+        from sitl.mavlink.streams import TABLE
+        nominal = {d.name: d.hz for d in TABLE if d.hz > 0}
+    except ImportError:
+        nominal = {}
+    m = connect(inst)
+    emu = Emu(inst, "--speed", "1", "--no-zenoh")
+    try:
+        takeoff(m, 1 + inst)
+        # let the climb finish, then measure
+        t_settle = time.monotonic() + 3.0
+        while time.monotonic() < t_settle:
+            m.recv_match(blocking=True, timeout=0.1)
+        counts: dict[str, int] = {}
+        pts = []  # (wall, sim) from SYSTEM_TIME-like time_boot_ms of ATTITUDE
+        w_start = time.monotonic()
+        end = w_start + seconds
+        while True:
+            msg = m.recv_match(blocking=True, timeout=0.1)
+            now = time.monotonic()
+            if now >= end:
+                break
+            if msg is None or msg.get_srcSystem() != 1 + inst:
+                continue
+            t = msg.get_type()
+            counts[t] = counts.get(t, 0) + 1
+            if t == "ATTITUDE":
+                pts.append((now, msg.time_boot_ms / 1e3))
+        w_span = now - w_start
+        (w0, s0), (w1, s1) = pts[0], pts[-1]
+        ratio = (s1 - s0) / (w1 - w0)
+        # worst deviation of sim time from the fitted line (jitter of the pacing + receipt)
+        dev = max(abs((s - s0) - ratio * (w - w0)) for w, s in pts)
+        rates = {}
+        for name, hz in sorted(nominal.items()):
+            got = counts.get(name, 0) / w_span
+            rates[name] = {"nominal_hz": hz, "measured_hz": round(got, 3),
+                           "error_pct": round((got / hz - 1) * 100, 2)}
+        return {"window_s": round(w_span, 2), "sim_per_wall": ratio,
+                "drift_pct": (ratio - 1) * 100, "max_dev_ms": dev * 1e3, "streams": rates}
+    finally:
+        m.close()
+        emu.stop()
+        emu.cleanup()
+
+
+def bench_ack(inst: int, n: int = 500) -> dict:
+    m = connect(inst)
+    emu = Emu(inst, "--speed", "1")
+    try:
+        m.wait_heartbeat(timeout=10)
+        lat = []
+        for _ in range(n):
+            t = time.perf_counter()
+            m.mav.command_long_send(1 + inst, 1, 512, 0, 148, 0, 0, 0, 0, 0, 0)
+            ack = m.recv_match(type="COMMAND_ACK", blocking=True, timeout=1.0)
+            if ack is not None:
+                lat.append(time.perf_counter() - t)
+            time.sleep(0.005)
+        lat.sort()
+        return {"n": len(lat), "p50_ms": statistics.median(lat) * 1e3,
+                "p99_ms": lat[int(0.99 * len(lat)) - 1] * 1e3, "max_ms": lat[-1] * 1e3}
+    finally:
+        m.close()
+        emu.stop()
+        emu.cleanup()
+
+
+def fleet_ok(inst: int, count: int, seconds: float) -> tuple[bool, float]:
+    """Can one process on one core hold ``count`` flying vehicles in real time?"""
+    conns = [connect(inst + k) for k in range(count)]
+    emu = Emu(inst, "--count", str(count), "--speed", "1", "--no-zenoh", "--no-log",
+              pin_cpu=0)
+    drains = []
+    try:
+        for k, m in enumerate(conns):
+            takeoff(m, 1 + inst + k, timeout=5)
+        for m in conns:
+            d = Drain(m, hb_period=0.5)
+            d.start()
+            drains.append(d)
+        time.sleep(3.0)  # climbing
+        d0 = drains[0]
+        d0.points.clear()
+        time.sleep(seconds)
+        ratio, _ = d0.ratio(skip_wall=0.0)
+        return ratio >= 0.99, ratio
+    finally:
+        for d in drains:
+            d.stop.set()
+        for m in conns:
+            m.close()
+        emu.stop()
+        emu.cleanup()
+
+
+def bench_fleet(inst: int, seconds: float, start: int = 10, limit: int = 40) -> dict:
+    tried = {}
+    n, best = start, 0
+    while n <= limit:
+        ok, ratio = fleet_ok(inst, n, seconds)
+        tried[n] = round(ratio, 4)
+        print(f"  fleet: {n} vehicles -> sim/wall {ratio:.4f}", file=sys.stderr)
+        if not ok:
+            break
+        best = n
+        n += 5 if n < 30 else 2
+    if best == 0:  # below the first step: go down
+        n = start - 2
+        while n >= 1:
+            ok, ratio = fleet_ok(inst, n, seconds)
+            tried[n] = round(ratio, 4)
+            print(f"  fleet: {n} vehicles -> sim/wall {ratio:.4f}", file=sys.stderr)
+            if ok:
+                best = n
+                break
+            n -= 2
+    return {"vehicles_per_core": best, "tried": tried}
+
+
+def bench_memory(inst: int, big: int = 20) -> dict:
+    out = {}
+    for n in (1, big):
+        emu = Emu(inst, "--count", str(n), "--speed", "1", "--no-log")
+        try:
+            m = connect(inst)
+            m.wait_heartbeat(timeout=15)
+            m.close()
+            time.sleep(2.0)
+            out[n] = emu.rss_mb()
+        finally:
+            emu.stop()
+            emu.cleanup()
+    return {"rss_1_mb": out[1], f"rss_{big}_mb": out[big],
+            "per_vehicle_mb": (out[big] - out[1]) / (big - 1)}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="Benchmark the sitl emulator (see module doc).")
+    ap.add_argument("--only", default="rtf,pacing,ack,fleet,memory",
+                    help="comma-separated subset of rtf,pacing,ack,fleet,memory")
+    ap.add_argument("--seconds", type=float, default=60.0,
+                    help="measurement window for rtf (sim s) and pacing (wall s) (default 60)")
+    ap.add_argument("--fleet-seconds", type=float, default=10.0,
+                    help="measurement window of each fleet size (default 10)")
+    ap.add_argument("--instance", type=int, default=100, help="first instance (default 100)")
+    ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
+    a = ap.parse_args(argv)
+    results = {"python": sys.version.split()[0], "cpus": os.cpu_count()}
+    for part in a.only.split(","):
+        print(f"bench: {part} ...", file=sys.stderr, flush=True)
+        if part == "rtf":
+            results["rtf"] = bench_rtf(a.instance, a.seconds)
+        elif part == "pacing":
+            results["pacing"] = bench_pacing(a.instance, a.seconds)
+        elif part == "ack":
+            results["ack"] = bench_ack(a.instance)
+        elif part == "fleet":
+            results["fleet"] = bench_fleet(a.instance, a.fleet_seconds)
+        elif part == "memory":
+            results["memory"] = bench_memory(a.instance)
+        else:
+            ap.error(f"unknown part {part!r}")
+        print(json.dumps({part: results[part]}, indent=1), flush=True)
+    if a.json:
+        Path(a.json).write_text(json.dumps(results, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
