@@ -23,6 +23,7 @@ import csv
 import itertools
 import math
 import os
+import socket
 import sys
 import time
 from dataclasses import dataclass
@@ -34,7 +35,7 @@ from sitl.scenario.schema import Scenario, ScenarioError, _V, validate_scenario
 FIELDS = ("run_id", "motors", "lambda", "onset", "params", "outcome", "passed",
           "max_alt_err", "max_pos_err", "t_recover", "max_tilt", "crashed", "crash_t",
           "touchdown_speed", "final_dist_home", "sim_time", "wall_time", "startup_time",
-          "instance", "failures")
+          "instance", "worker", "failures")
 OUTCOME_CODE = {"pass": 0, "fail": 1, "error": 2, "crash": 3}
 UNITS = {"max_alt_err": "m", "max_pos_err": "m", "t_recover": "s", "max_tilt": "deg",
          "outcome_code": "0 pass 1 fail 2 error 3 crash"}
@@ -173,7 +174,17 @@ def campaign_config_extra() -> dict:
 
 
 def execute_run(run: dict) -> dict:
-    """One campaign run -> one CSV row (a top-level function: executors pickle it)."""
+    """One campaign run -> one CSV row (a top-level function: executors pickle it). A run
+    that breaks becomes an `error` row rather than stopping the campaign."""
+    try:
+        return _execute_run(run)
+    except Exception as e:  # noqa: BLE001
+        return {"run_id": run["run_id"], "motors": "+".join(map(str, run["motors"])),
+                "lambda": run["lambda"], "onset": run["onset"], "outcome": "error",
+                "passed": 0, "crashed": 0, "failures": f"{type(e).__name__}: {e}"[:500]}
+
+
+def _execute_run(run: dict) -> dict:
     from sitl.scenario.expect import compute_metrics
     from sitl.scenario.runner import INSTANCE_POOL, run_scenario
     sc = build_scenario(run)
@@ -196,6 +207,7 @@ def execute_run(run: dict) -> dict:
            "touchdown_speed": met.touchdown_speed, "final_dist_home": met.final_dist_home,
            "sim_time": res.sim_time, "wall_time": res.wall_time,
            "startup_time": res.startup_time, "instance": res.instance,
+           "worker": f"{socket.gethostname()}:{os.getpid()}",
            "failures": " | ".join(res.failures)[:500]}
     for k, x in run["params"].items():
         row[f"param:{k}"] = x
@@ -273,9 +285,13 @@ def main_campaign(args) -> int:
     if not args.resume and csv_path.exists():
         csv_path.unlink()
     runs = spec.runs()
+    if getattr(args, "limit", None):
+        runs = runs[:args.limit]
     todo = [r for r in runs if r["run_id"] not in done]
     for r in todo:
         r["speed"] = args.speed
+        if getattr(args, "instances", None):
+            r["pool"] = list(args.instances)
         if getattr(args, "keep_runs", False):
             r["out_dir"] = str(out / "runs" / r["run_id"])
     extra_fields = [f"param:{k}" for k in sorted(spec.params)]

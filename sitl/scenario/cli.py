@@ -21,6 +21,17 @@ def _speed(text: str) -> str:
     return text
 
 
+def _pool(text: str) -> tuple[int, ...]:
+    try:
+        a, _, b = text.partition("-")
+        lo, hi = int(a), int(b or a)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected A-B (instance numbers), got {text!r}") from None
+    if not 0 <= lo <= hi or lo <= 10 <= hi:
+        raise argparse.ArgumentTypeError(f"bad instance range {text!r} (10 is never used)")
+    return tuple(range(lo, hi + 1))
+
+
 def register(subparsers) -> None:
     """Add the `test` and `campaign` subcommands to an argparse subparsers object."""
     p = subparsers.add_parser(
@@ -52,6 +63,10 @@ def register(subparsers) -> None:
     c.add_argument("--cluster", metavar="ADDRESS", default=None,
                    help="Dask scheduler address (tcp://host:port): spread runs over that cluster")
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
+    c.add_argument("--instances", type=_pool, default=None, metavar="A-B",
+                   help="emulator instance numbers the runs may take (default 18-27)")
+    c.add_argument("--limit", type=int, default=None, metavar="N",
+                   help="only the first N runs of the cross product (trials, benchmarks)")
     c.add_argument("--keep-runs", action="store_true",
                    help="keep every run's logs and telemetry in DIR/runs/<run id>/")
     c.set_defaults(func=_cmd_campaign)

@@ -1,0 +1,106 @@
+"""`sitl campaign` with the local process executor: a 4-run sweep (2 motors x 2 lambdas)
+produces its CSV and heatmaps; Ctrl-C leaves a valid CSV; --resume finishes what is missing
+and never reruns a finished run. Instances 20-23."""
+from __future__ import annotations
+
+import csv
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+INSTANCES = "20-23"
+
+BASE = """
+name: mini
+timeout: 40
+telemetry_hz: 10
+timeline:
+  - arm: true
+  - takeoff: 3
+  - wait: {event: takeoff_complete, timeout: 20}
+  - at: 12
+expect:
+  no_crash: true
+  alt_error_after_fault: 1.0
+"""
+SPEC = """
+name: mini
+base: base.yaml
+sweep:
+  motors: [1, 2]
+  lambda: [1.0, 0.8]
+  onset: [7]
+"""
+
+
+def rows(path: Path) -> list[dict]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def campaign(tmp: Path, *extra: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "sitl", "campaign", str(tmp / "spec.yaml"),
+                             "--out", str(tmp / "out"), "--jobs", "2", "--instances", INSTANCES,
+                             "--no-progress", *extra],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+@pytest.fixture(scope="module")
+def camp(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("camp")
+    (tmp / "base.yaml").write_text(textwrap.dedent(BASE))
+    (tmp / "spec.yaml").write_text(textwrap.dedent(SPEC))
+    return tmp
+
+
+def test_interrupt_then_resume(camp):
+    out = camp / "out"
+    # 1) start, interrupt (SIGINT = Ctrl-C) once the first row is in: the CSV stays valid
+    p = campaign(camp)
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 120 and p.poll() is None:
+        f = out / "results.csv"
+        if f.is_file() and len(f.read_text().splitlines()) >= 2:
+            break
+        time.sleep(0.1)
+    if p.poll() is None:
+        p.send_signal(signal.SIGINT)
+    so, se = p.communicate(timeout=60)
+    first = rows(out / "results.csv")
+    assert 1 <= len(first) <= 4, so + se
+    assert all(r["outcome"] in ("pass", "fail", "crash", "error") for r in first)
+    # 2) resume: only the missing runs run
+    p = campaign(camp, "--resume")
+    so, se = p.communicate(timeout=240)
+    assert p.returncode == 0, so + se
+    assert f"{len(first)} already done, {4 - len(first)} to run" in so
+    second = rows(out / "results.csv")
+    assert sorted(r["run_id"] for r in second) == ["m1_l0.8_t7", "m1_l1_t7", "m2_l0.8_t7",
+                                                   "m2_l1_t7"]
+    assert second[:len(first)] == first  # finished rows untouched
+    # 3) resume again: nothing to do, nothing rerun
+    p = campaign(camp, "--resume")
+    so, se = p.communicate(timeout=60)
+    assert p.returncode == 0 and "4 already done, 0 to run" in so, so + se
+    assert rows(out / "results.csv") == second
+
+
+def test_results_and_heatmaps(camp):
+    out = camp / "out"
+    rs = rows(out / "results.csv")
+    assert len(rs) == 4
+    for r in rs:
+        assert r["outcome"] != "error", r["failures"]
+        float(r["max_alt_err"])  # a number for every run: the fault window was judged
+        assert r["crashed"] in ("0", "1")
+    healthy = [float(r["max_alt_err"]) for r in rs if r["lambda"] == "1"]
+    faulty = [float(r["max_alt_err"]) for r in rs if r["lambda"] == "0.8"]
+    assert max(healthy) < min(faulty) + 0.5  # a healthy motor is no worse than a weak one
+    pngs = list(out.glob("heatmap_*.png"))
+    assert len(pngs) == 2 and all(p.stat().st_size > 5000 for p in pngs)

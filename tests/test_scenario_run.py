@@ -1,0 +1,96 @@
+"""`sitl test` end to end: the real emulator process driven over MAVLink by the runner.
+
+Instances 18-19 (scenario area). One CLI call runs two scenarios of the same short flight:
+one must pass, one has an impossible expectation and must fail naming it with the measured
+value and the limit.
+"""
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+INSTANCES = "18"
+
+SHORT = """
+name: {name}
+timeout: 60
+timeline:
+  - arm: true
+  - takeoff: 3
+  - wait: {{event: takeoff_complete, timeout: 20}}
+  - after: 2
+    label: hovering
+    land: true
+  - wait: {{event: landed, timeout: 30}}
+expect:
+  lands_within: 1.5
+  heading: {{target: 0, tol: 10, at: hovering}}
+  no_crash: true
+  {extra}
+"""
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("scn")
+    ok = tmp / "short.yaml"
+    ok.write_text(textwrap.dedent(SHORT.format(name="short-hover", extra="max_tilt: 20")))
+    bad = tmp / "impossible.yaml"
+    bad.write_text(textwrap.dedent(SHORT.format(name="impossible", extra="max_tilt: 0.001")))
+    junit = tmp / "junit.xml"
+    rep = tmp / "report"
+    r = subprocess.run([sys.executable, "-m", "sitl", "test", str(ok), str(bad), "--junit",
+                        str(junit), "--speed", "max", "--report-dir", str(rep),
+                        "--instance", INSTANCES],
+                       cwd=REPO, capture_output=True, text=True, timeout=240)
+    return r, junit, rep
+
+
+def test_exit_code_and_lines(run):
+    r, _, _ = run
+    out = r.stdout
+    assert r.returncode == 1, out + r.stderr  # one scenario fails
+    assert "PASS short-hover" in out, out
+    assert "FAIL impossible" in out, out
+    # which expectation, measured value vs limit
+    line = next(ln for ln in out.splitlines() if "max_tilt:" in ln)
+    assert "vs limit 0.001 deg" in line, line
+    measured = float(line.split("max_tilt:")[1].split("deg")[0])
+    assert measured > 0.001, line
+
+
+def test_junit(run):
+    _, junit, _ = run
+    root = ET.parse(junit).getroot()
+    suite = root.find("testsuite")
+    assert suite.get("tests") == "2" and suite.get("failures") == "1"
+    cases = {c.get("name"): c for c in suite.findall("testcase")}
+    assert cases["short-hover"].find("failure") is None
+    fail = cases["impossible"].find("failure")
+    assert fail is not None and "max_tilt" in fail.get("message")
+    props = {p.get("name"): float(p.get("value"))
+             for p in cases["impossible"].iter("property")}
+    assert props["max_tilt.limit"] == pytest.approx(0.001)
+    assert props["max_tilt.measured"] > 0.001
+
+
+def test_artifacts(run):
+    _, _, rep = run
+    for name in ("short-hover", "impossible"):
+        d = rep / name
+        assert (d / f"{name}.png").stat().st_size > 10000
+        assert (d / "result.json").is_file()
+        assert (d / "telemetry.csv").is_file()
+        truth = list((d / "logs").glob("**/sysid*.csv"))
+        assert truth, list(d.iterdir())
+    import json
+    res = json.loads((rep / "short-hover" / "result.json").read_text())
+    assert res["passed"] and res["trace_source"].endswith(".csv")  # judged on ground truth
+    lands = next(c for c in res["checks"] if c["name"] == "lands_within")
+    assert lands["measured"] < 1.5
