@@ -180,15 +180,20 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def _describe(app, args) -> str:
+    """What a user needs to connect: per vehicle its links (from the node's link table)."""
     lines = []
     for s in app.slots:
         i, sysid = s.vehicle.instance, s.vehicle.sysid
-        lines.append(f"sitl: vehicle sysid {sysid} (instance {i}): MAVLink GCS udp "
-                     f"127.0.0.1:{GCS_LOCAL + i} -> {GCS_REMOTE}, API udp 127.0.0.1:"
-                     f"{API_LOCAL + i} -> {API_REMOTE + i}")
-        if i + API_REMOTE == GCS_REMOTE:
-            lines.append(f"sitl: warning: instance {i} sends its API link to {GCS_REMOTE}, "
-                         "the GCS port (as PX4 SITL does)")
+        links = []
+        for link in getattr(s.node, "links", ()):
+            sp = link.spec
+            dest = f" -> {sp.remote[0]}:{sp.remote[1]}" if sp.remote else " (listening)"
+            links.append(f"{sp.name} udp {sp.bind_host}:{sp.local_port}{dest}")
+            if sp.name == "api" and sp.remote and sp.remote[1] == GCS_REMOTE:
+                lines.append(f"sitl: warning: instance {i} sends its API link to "
+                             f"{GCS_REMOTE}, the GCS port (as PX4 SITL would)")
+        lines.append(f"sitl: vehicle sysid {sysid} (instance {i}): MAVLink "
+                     + (", ".join(links) or "off"))
     if app.bridge is not None:
         where = app.bridge.endpoint or f"as configured in {args.zenoh_config}"
         lines.append(f"sitl: Zenoh peer {where}, keys sitl/<sysid>/{{pose,motors,status,"
