@@ -265,3 +265,16 @@ def test_simplified_derivative_function_on_arrays():
     a = d(*(np.array([x, x]) for x in args))
     b = d1(*args)
     assert np.allclose(np.array(a)[:, 0], b, rtol=1e-15, atol=0)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_principal_axes_specialisation_equals_general_code(seed):
+    rng = np.random.default_rng(seed)
+    af = dataclasses.replace(TABLE1, ixx=rng.uniform(1e-3, 1e-2), iyy=rng.uniform(1e-3, 1e-2),
+                             izz=rng.uniform(1e-3, 1e-2), k_t=rng.uniform(0, 1))
+    fast, gen = make_full_deriv(af), make_full_deriv(af, general=True)
+    assert fast is not gen and fast.__code__ is not gen.__code__
+    args = (*unit_quat(rng), *rng.uniform(-5, 5, 6), rng.uniform(0, 10), *rng.uniform(-1, 1, 3))
+    a, b = np.array(fast(*args)), np.array(gen(*args))
+    assert np.abs(a - b).max() < 1e-12 * max(1.0, np.abs(b).max())

@@ -35,14 +35,19 @@ def propulsion(af: Airframe, f1, f2, f3, f4):
     return (f1 + f2 + f3 + f4, l * (f4 - f2), l * (f3 - f1), d * (f1 - f2 + f3 - f4))
 
 
-def make_full_deriv(af: Airframe):
+def make_full_deriv(af: Airframe, general: bool = False):
     """Return ``deriv(qw, qx, qy, qz, u, v, w, p, q, r, fz, tx, ty, tz)`` giving
     (xd, yd, zd, qwd, qxd, qyd, qzd, ud, vd, wd, pd, qd, rd) of the full model.
 
     quaternion (w, x, y, z) rotates body F-L-U into inertial N-W-Up; u, v, w [m/s] body
     velocity of O_B; p, q, r [rad/s] body rates; fz [N] total thrust; tx, ty, tz [N m]
     propulsion moments about O_B. Position rates are of O_B in N-W-Up.
+
+    With r_g = 0 and a diagonal inertia the same equations lose their zero terms; that
+    specialisation is used unless ``general`` (tests compare the two).
     """
+    if not general and af.r_g == (0.0, 0.0, 0.0) and af.ixy == af.ixz == af.iyz == 0.0:
+        return _make_principal_deriv(af)
     m_inv = 1.0 / af.m
     g = af.g
     kt = af.k_t
@@ -104,6 +109,46 @@ def make_full_deriv(af: Airframe):
                 0.5 * (qw * q + qz * p - qx * r),
                 0.5 * (qw * r + qx * q - qy * p),
                 ud, vd, wd, pd, qd, rd)
+
+    return deriv
+
+
+def _make_principal_deriv(af: Airframe):
+    """`make_full_deriv` for r_g = 0 and I = diag(Ixx, Iyy, Izz): the CG is O_B and
+    Euler's equations are in principal axes."""
+    m_inv = 1.0 / af.m
+    g = af.g
+    kt_m = af.k_t * m_inv
+    kr = af.k_r
+    ax, ay, az = 1.0 / af.ixx, 1.0 / af.iyy, 1.0 / af.izz
+    cx, cy, cz = af.iyy - af.izz, af.izz - af.ixx, af.ixx - af.iyy
+
+    def deriv(qw, qx, qy, qz, u, v, w, p, q, r, fz, tx, ty, tz):
+        xx = qx * qx
+        yy = qy * qy
+        zz = qz * qz
+        xy = qx * qy
+        xz = qx * qz
+        yz = qy * qz
+        wx = qw * qx
+        wy = qw * qy
+        wz = qw * qz
+        r31 = 2.0 * (xz - wy)
+        r32 = 2.0 * (yz + wx)
+        r33 = 1.0 - 2.0 * (xx + yy)
+        return ((1.0 - 2.0 * (yy + zz)) * u + 2.0 * ((xy - wz) * v + (xz + wy) * w),
+                2.0 * ((xy + wz) * u + (yz - wx) * w) + (1.0 - 2.0 * (xx + zz)) * v,
+                r31 * u + r32 * v + r33 * w,
+                -0.5 * (qx * p + qy * q + qz * r),
+                0.5 * (qw * p + qy * r - qz * q),
+                0.5 * (qw * q + qz * p - qx * r),
+                0.5 * (qw * r + qx * q - qy * p),
+                r * v - q * w - kt_m * u - g * r31,
+                p * w - r * u - kt_m * v - g * r32,
+                q * u - p * v + (fz * m_inv - kt_m * w) - g * r33,
+                (tx - kr * p + cx * q * r) * ax,
+                (ty - kr * q + cy * r * p) * ay,
+                (tz - kr * r + cz * p * q) * az)
 
     return deriv
 

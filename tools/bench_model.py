@@ -1,0 +1,115 @@
+#!/usr/bin/env python3
+"""Benchmark the physics on one core; prints one line per benchmark:
+
+    full: N steps/s
+    simplified: N steps/s
+    batch1000: N vehicle-steps/s
+
+Targets (issue 2): full >= 60,000 steps/s; batch >= 1,000,000 vehicle-steps/s at N = 1000.
+Each benchmark is a function in BENCHMARKS returning (rate, unit); add a line there for a
+new one. Run from the repository root: ``python tools/bench_model.py [--seconds S]``.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+import numpy as np  # noqa: E402
+
+from sitl.config import load_config  # noqa: E402
+from sitl.model.batch import QuadrotorBatch  # noqa: E402
+from sitl.model.airframe import Airframe  # noqa: E402
+from sitl.model.physics import Quadrotor  # noqa: E402
+
+DT = 0.001  # [s]
+
+
+def _timed(fn, seconds: float) -> float:
+    """Call fn(n) with growing n until it runs >= seconds; return calls per second."""
+    n = 100
+    while True:
+        t0 = time.perf_counter()
+        fn(n)
+        el = time.perf_counter() - t0
+        if el >= seconds:
+            return n / el
+        n = int(n * max(2.0, 1.2 * seconds / max(el, 1e-6)))
+
+
+def _airborne(model: str) -> Quadrotor:
+    """Default config (rotor model on), in the air, tumbling slowly, motors busy."""
+    q = Quadrotor.from_config(load_config(overrides={"physics": {"model": model}}))
+    f = q.m * q.g / 4
+    q.set_state(pos_nwu=(0.0, 0.0, 1e6), v_b=(1.0, -0.5, 0.2), omega_b=(0.1, 0.2, 0.3),
+                f_rotor=(f,) * 4)
+    return q
+
+
+def _single(model: str, seconds: float):
+    q = _airborne(model)
+    f = q.m * q.g / 4
+    cmds = [(f * (1 + 0.01 * math.sin(i)), f, f * (1 - 0.01 * math.sin(i)), f)
+            for i in range(64)]
+
+    def run(n):
+        step = q.step
+        for i in range(n):
+            step(cmds[i & 63], DT)
+    rate = _timed(run, seconds)
+    assert not q.on_ground
+    return rate, "steps/s"
+
+
+def bench_full(seconds):
+    return _single("full", seconds)
+
+
+def bench_simplified(seconds):
+    return _single("simplified", seconds)
+
+
+def bench_batch1000(seconds):
+    n = 1000
+    af = Airframe.from_config(load_config())
+    b = QuadrotorBatch(af, n)
+    f = af.m * af.g / 4
+    b.s[2] = 1e6
+    b.s[10:13] = np.random.default_rng(0).uniform(-0.3, 0.3, (3, n))
+    b.rotor_speed[:] = math.sqrt(f / af.k_f)
+    b.on_ground[:] = False
+    cmd = np.full((4, n), f)
+
+    def run(k):
+        for _ in range(k):
+            b.step(cmd, DT)
+    return _timed(run, seconds) * n, "vehicle-steps/s"
+
+
+BENCHMARKS = [
+    ("full", bench_full),
+    ("simplified", bench_simplified),
+    ("batch1000", bench_batch1000),
+]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=1.0, help="time per benchmark [s]")
+    ap.add_argument("--only", default="", help="comma-separated benchmark names")
+    args = ap.parse_args(argv)
+    only = {s for s in args.only.split(",") if s}
+    for name, fn in BENCHMARKS:
+        if only and name not in only:
+            continue
+        rate, unit = fn(args.seconds)
+        print(f"{name}: {rate:.0f} {unit}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
