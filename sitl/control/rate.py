@@ -1,0 +1,84 @@
+"""Body-rate loop (PX4 mc_rate_control structure): PID on the FRD body rates with
+feed-forward, integrator limit and anti-windup from the allocation's saturation flags.
+
+Output: normalised torques in [-1, 1] about the FRD axes (1 = the largest torque the
+airframe can make about that axis), as PX4's rate controller produces them.
+"""
+from __future__ import annotations
+
+import math
+
+_I_FADE = 1.0 / math.radians(400.0) ** 2   # PX4 fades integration out at large rate errors
+
+
+class RateController:
+    """Three decoupled PIDs. Gains and limits are plain attributes (set by `configure`)."""
+
+    def __init__(self) -> None:
+        self.kp = [0.0, 0.0, 0.0]
+        self.ki = [0.0, 0.0, 0.0]
+        self.kd = [0.0, 0.0, 0.0]
+        self.kff = [0.0, 0.0, 0.0]
+        self.ilim = [0.3, 0.3, 0.3]
+        self._unpack()
+        self.reset()
+
+    def configure(self, params) -> None:
+        """Read MC_*RATE_* gains from a ParamStore-like mapping (not on the hot path)."""
+        for i, ax, short in ((0, "ROLL", "RR"), (1, "PITCH", "PR"), (2, "YAW", "YR")):
+            k = params[f"MC_{ax}RATE_K"]
+            self.kp[i] = k * params[f"MC_{ax}RATE_P"]
+            self.ki[i] = k * params[f"MC_{ax}RATE_I"]
+            self.kd[i] = k * params[f"MC_{ax}RATE_D"]
+            self.kff[i] = params[f"MC_{ax}RATE_FF"]
+            self.ilim[i] = params[f"MC_{short}_INT_LIM"]
+        self._unpack()
+
+    def _unpack(self) -> None:
+        (self._kp0, self._kp1, self._kp2) = self.kp
+        (self._ki0, self._ki1, self._ki2) = self.ki
+        (self._kd0, self._kd1, self._kd2) = self.kd
+        (self._kf0, self._kf1, self._kf2) = self.kff
+        (self._il0, self._il1, self._il2) = self.ilim
+
+    def reset(self) -> None:
+        """Clear integrators and the derivative memory (on the ground, at arming)."""
+        self.i0 = self.i1 = self.i2 = 0.0
+        self._w0 = self._w1 = self._w2 = 0.0
+
+    def update(self, sp0: float, sp1: float, sp2: float, w0: float, w1: float, w2: float,
+               dt: float, sat: int, integrate: bool) -> tuple[float, float, float]:
+        """One step. sp*/w*: setpoint and measured FRD rates [rad/s]; dt [s];
+        sat: saturation bit flags from the allocation (bit 2k: axis k saturated positive,
+        bit 2k+1: negative) to stop the integrator winding further into the limit.
+        Returns the normalised torque (roll, pitch, yaw)."""
+        e0 = sp0 - w0
+        e1 = sp1 - w1
+        e2 = sp2 - w2
+        inv = 1.0 / dt
+        u0 = self._kp0 * e0 + self.i0 - self._kd0 * (w0 - self._w0) * inv + self._kf0 * sp0
+        u1 = self._kp1 * e1 + self.i1 - self._kd1 * (w1 - self._w1) * inv + self._kf1 * sp1
+        u2 = self._kp2 * e2 + self.i2 - self._kd2 * (w2 - self._w2) * inv + self._kf2 * sp2
+        self._w0 = w0
+        self._w1 = w1
+        self._w2 = w2
+        if integrate:
+            if not ((sat & 1 and e0 > 0.0) or (sat & 2 and e0 < 0.0)):
+                f = 1.0 - e0 * e0 * _I_FADE
+                if f > 0.0:
+                    i = self.i0 + f * self._ki0 * e0 * dt
+                    lim = self._il0
+                    self.i0 = lim if i > lim else (-lim if i < -lim else i)
+            if not ((sat & 4 and e1 > 0.0) or (sat & 8 and e1 < 0.0)):
+                f = 1.0 - e1 * e1 * _I_FADE
+                if f > 0.0:
+                    i = self.i1 + f * self._ki1 * e1 * dt
+                    lim = self._il1
+                    self.i1 = lim if i > lim else (-lim if i < -lim else i)
+            if not ((sat & 16 and e2 > 0.0) or (sat & 32 and e2 < 0.0)):
+                f = 1.0 - e2 * e2 * _I_FADE
+                if f > 0.0:
+                    i = self.i2 + f * self._ki2 * e2 * dt
+                    lim = self._il2
+                    self.i2 = lim if i > lim else (-lim if i < -lim else i)
+        return u0, u1, u2

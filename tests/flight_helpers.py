@@ -1,0 +1,58 @@
+"""Helpers for the in-process flight tests (tests/test_flight_*.py, test_commander_*.py):
+build a Vehicle from the default config, run it in sim time, wait on predicates."""
+from __future__ import annotations
+
+import math
+
+from sitl.config import load_config
+from sitl.vehicle import Vehicle
+
+
+def make_vehicle(params: dict | None = None, overrides: dict | None = None) -> Vehicle:
+    v = Vehicle(load_config(overrides=overrides))
+    for k, val in (params or {}).items():
+        assert v.params.set(k, val) is None
+    return v
+
+
+def run_for(v: Vehicle, seconds: float, each=None) -> None:
+    """Advance ``seconds`` of sim time, calling each(v) after every tick if given."""
+    end = v.t_us + int(round(seconds * 1e6))
+    if each is None:
+        v.run_until(end)
+        return
+    while v.t_us < end:
+        v.tick()
+        each(v)
+
+
+def wait_until(v: Vehicle, pred, timeout: float) -> float:
+    """Tick until pred(v) holds; return the sim time waited [s]; fail after timeout [s]."""
+    t0 = v.t_us
+    end = t0 + int(timeout * 1e6)
+    while not pred(v):
+        if v.t_us >= end:
+            raise AssertionError(f"condition not met within {timeout} s of sim time")
+        v.tick()
+    return (v.t_us - t0) / 1e6
+
+
+def hover_at(alt: float = 10.0, params: dict | None = None, settle: float = 6.0) -> Vehicle:
+    """A vehicle armed, taken off to ``alt`` [m] and settled in Hold."""
+    v = make_vehicle(params)
+    run_for(v, 0.2)
+    assert v.commander.arm().ok
+    assert v.commander.takeoff(alt).ok
+    wait_until(v, lambda v: v.commander.mode.name == "HOLD", 30.0)
+    run_for(v, settle)
+    return v
+
+
+def tilt(v: Vehicle) -> float:
+    """Angle between body z and the vertical [rad]."""
+    qw, qx, qy, qz = v.state.q_frd_ned
+    return math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (qx * qx + qy * qy))))
+
+
+def kinds(v: Vehicle, kind: str) -> list:
+    return [e for e in v.events if e.kind == kind]
