@@ -1,0 +1,106 @@
+"""configs/default.yaml and the model's config entries: units, defaults, validation."""
+import re
+
+import pytest
+
+from sitl.config import DEFAULT_CONFIG, ConfigError, load_config, read_yaml
+from sitl.model.frames import Home
+from sitl.model.physics import Quadrotor
+from sitl.paramdefs import model as model_defs
+
+MODEL_KEYS = [p for p in model_defs.PARAMS if p.section is not None]
+
+
+def yaml_lines():
+    """{dotted key: comment} from default.yaml (two-level mapping)."""
+    out, section = {}, None
+    for line in DEFAULT_CONFIG.read_text().splitlines():
+        m = re.match(r"^(\w+):\s*(#.*)?$", line)
+        if m:
+            section = m.group(1)
+            continue
+        m = re.match(r"^  (\w+):\s*[^#]*?(#\s*(.*))?$", line)
+        if m and section:
+            out[f"{section}.{m.group(1)}"] = m.group(3) or ""
+    return out
+
+
+def test_every_model_key_is_in_default_yaml_with_its_unit():
+    lines = yaml_lines()
+    for p in MODEL_KEYS:
+        assert p.key in lines, f"{p.key} missing from {DEFAULT_CONFIG}"
+        unit = p.unit or "-"
+        assert lines[p.key].startswith(f"[{unit}]"), f"{p.key}: comment must start with [{unit}]"
+
+
+def test_default_yaml_values_are_the_declared_defaults():
+    raw = read_yaml(DEFAULT_CONFIG)
+    for p in MODEL_KEYS:
+        value = raw[p.section][p.name]
+        assert p.coerce(value) == pytest.approx(p.default, rel=1e-12) if p.kind == "float" \
+            else p.coerce(value) == p.default, p.key
+
+
+def test_default_config_is_table1():
+    cfg = load_config()
+    assert (cfg["vehicle.arm_length"], cfg["vehicle.mass"], cfg["vehicle.ixx"],
+            cfg["vehicle.iyy"], cfg["vehicle.izz"], cfg["vehicle.d"], cfg["vehicle.g"]) == \
+        (0.255, 0.5, 5.9e-3, 5.9e-3, 1.16e-3, 2.4e-3, 9.81)
+    assert cfg["motor.f_max"] * 4 / (cfg["vehicle.mass"] * cfg["vehicle.g"]) == pytest.approx(2.0)
+    assert cfg["physics.model"] == "full" and cfg["physics.rate_hz"] == 1000
+    quad = Quadrotor.from_config(cfg)
+    assert quad.on_ground and quad.f_max == pytest.approx(2.4525)
+    Home.from_config(cfg)
+
+
+def write(tmp_path, text):
+    p = tmp_path / "bad.yaml"
+    p.write_text(text)
+    return p
+
+
+@pytest.mark.parametrize("text,key,reason", [
+    ("vehicle:\n  masss: 1.0\n", "vehicle.masss", "unknown key"),
+    ("vehicle:\n  mass: heavy\n", "vehicle.mass", "expected a number"),
+    ("vehicle:\n  mass: -1\n", "vehicle.mass", "below the minimum"),
+    ("motor:\n  f_max: 1.0e+9\n", "motor.f_max", "above the maximum"),
+    ("physics:\n  model: fancy\n", "physics.model", "not one of"),
+    ("physics:\n  rate_hz: 999.5\n", "physics.rate_hz", "expected an integer"),
+    ("motor:\n  model: true\n", "motor.model", "expected a string"),
+    ("vehicle:\n  k_t: .nan\n", "vehicle.k_t", "not finite"),
+    ("vehicel:\n  mass: 1.0\n", "vehicel", "unknown section"),
+    ("home:\n  home_lat: 95\n", "home.home_lat", "above the maximum"),
+])
+def test_bad_entries_name_file_key_and_reason(tmp_path, text, key, reason):
+    path = write(tmp_path, text)
+    with pytest.raises(ConfigError) as e:
+        load_config(path)
+    assert e.value.file == str(path) and e.value.key == key and reason in e.value.reason
+    assert str(path) in str(e.value) and key in str(e.value)
+
+
+def test_inconsistent_rotor_coefficients_refused(tmp_path):
+    path = write(tmp_path, "vehicle:\n  d: 0.01\n")
+    cfg = load_config(path)  # each entry is in range ...
+    with pytest.raises(ConfigError) as e:  # ... but C_Q r / C_T no longer equals d
+        Quadrotor.from_config(cfg)
+    assert e.value.key == "motor.c_q" and e.value.file == str(path)
+    assert "vehicle.d" in e.value.reason and "1.25e-03" in e.value.reason.replace("0.00125", "1.25e-03")
+    fixed = write(tmp_path, "vehicle:\n  d: 0.01\nmotor:\n  c_q: 0.00125\n")
+    assert Quadrotor.from_config(load_config(fixed)).d == 0.01
+
+
+@pytest.mark.parametrize("text,key", [
+    ("vehicle:\n  ixy: 0.01\n", "vehicle.ixy"),                   # not positive definite
+    ("vehicle:\n  izz: 0.02\n", "vehicle.izz"),                   # 5.9e-3 + 5.9e-3 < 0.02
+])
+def test_impossible_inertia_refused(tmp_path, text, key):
+    with pytest.raises(ConfigError) as e:
+        Quadrotor.from_config(load_config(write(tmp_path, text)))
+    assert e.value.key == key
+
+
+def test_simplified_and_direct_selectable(tmp_path):
+    cfg = load_config(write(tmp_path, "physics:\n  model: simplified\nmotor:\n  model: direct\n"))
+    quad = Quadrotor.from_config(cfg)
+    assert type(quad).__name__ == "SimplifiedQuadrotor" and not quad.rotor_model
