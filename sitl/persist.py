@@ -118,6 +118,51 @@ def _stderr(line: str) -> None:
     print(line, file=sys.stderr, flush=True)
 
 
+def load_valid(path: Path, decl: Callable[[str], Any],
+               warn: Callable[[str], None] = _stderr) -> dict[str, Any]:
+    """The saved values that may be applied: declared, ``persist=True`` and valid for the
+    declaration (``decl(name)`` -> Param or None). Skipped entries are named in one line."""
+    applied: dict[str, Any] = {}
+    skipped: list[str] = []
+    for name, value in read_saved(path, warn).items():
+        p = decl(name) if isinstance(name, str) else None
+        if p is None or not p.persist or p.section is not None:
+            skipped.append(str(name))
+            continue
+        try:
+            applied[name] = p.coerce(value)
+        except ValueError as e:
+            skipped.append(f"{name} ({e})")
+    if skipped:
+        warn(f"sitl: ignored saved parameters in {path}: {', '.join(skipped[:10])}"
+             + (" ..." if len(skipped) > 10 else ""))
+    return applied
+
+
+def prepare(cfg: Any, instance: int, state_dir: str | Path | None = None, wipe_params: bool = False,
+            warn: Callable[[str], None] = _stderr) -> tuple[Any, dict[str, Any], Path]:
+    """For the app, before building the vehicle of ``instance``: (a copy of ``cfg`` whose
+    ``params`` include the saved values, the saved values, the file path). With
+    ``wipe_params`` the file is deleted first (one line says so). Attach afterwards with
+    ``ParamPersist(vehicle.params, path).attach(saved)``."""
+    import dataclasses
+
+    from sitl import paramdefs
+
+    path = params_path(instance, state_dir)
+    if wipe_params:
+        if wipe(instance, state_dir):
+            warn(f"sitl: saved parameters of instance {instance} wiped ({path}); "
+                 f"starting on defaults")
+        saved: dict[str, Any] = {}
+    else:
+        by_name = {p.name: p for p in paramdefs.MAVLINK}
+        saved = load_valid(path, by_name.get, warn)
+    if saved:
+        cfg = dataclasses.replace(cfg, params={**cfg.params, **saved})
+    return cfg, saved, path
+
+
 class ParamPersist:
     """Keeps the saved file of one instance in step with a `sitl.params.ParamStore`.
 
@@ -136,28 +181,18 @@ class ParamPersist:
         self.errors = 0
 
     def load(self) -> dict[str, Any]:
-        """Apply saved values to the store (unknown names, non-persistent params and
-        invalid values are skipped, named in one line), then follow the store's changes.
-        Returns what was applied."""
-        saved = read_saved(self.path, self.warn)
-        applied: dict[str, Any] = {}
-        skipped: list[str] = []
-        for name, value in saved.items():
-            decl = self.store.decl(name) if isinstance(name, str) else None
-            if decl is None or not decl.persist:
-                skipped.append(str(name))
-                continue
-            err = self.store.set(name, value)
-            if err:
-                skipped.append(f"{name} ({err})")
-            else:
-                applied[name] = self.store[name]
-        if skipped:
-            self.warn(f"sitl: ignored saved parameters in {self.path}: {', '.join(skipped[:10])}"
-                      + (" ..." if len(skipped) > 10 else ""))
+        """Apply saved values to the store (see `load_valid`), then follow the store's
+        changes. Returns what was applied."""
+        applied = load_valid(self.path, self.store.decl, self.warn)
+        self.store.update(applied.items())
+        self.attach(applied)
+        return applied
+
+    def attach(self, applied: dict[str, Any]) -> None:
+        """Follow the store's changes from now on; ``applied``: what the store already holds
+        from the file (e.g. put into the config before the vehicle was built)."""
         self.saved = dict(applied)
         self.store.subscribe(self._on_change)
-        return applied
 
     def _on_change(self, name: str, value: Any) -> None:
         decl = self.store.decl(name)

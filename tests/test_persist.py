@@ -187,3 +187,25 @@ def test_sigkill_during_write_burst_never_corrupts(tmp_path):
         assert g > previous
         previous = g
     assert previous < 10000
+
+
+def test_prepare_puts_saved_values_into_a_config_copy(tmp_path):
+    from sitl.config import validate
+    from sitl.persist import prepare
+    cfg = validate({"params": {"GF_ACTION": 3}}, "t.yaml")
+    s = store()
+    pp = ParamPersist(s, params_path(7, tmp_path))
+    pp.load()
+    s.set("GF_ACTION", 5)
+    s.set("SIM_MOT1_LAMBDA", 0.1)
+    pp.flush()
+    lines = []
+    vcfg, saved, path = prepare(cfg, 7, tmp_path, warn=lines.append)
+    assert saved == {"GF_ACTION": 5} and path == params_path(7, tmp_path)
+    assert vcfg.params["GF_ACTION"] == 5 and vcfg.params["SIM_MOT1_LAMBDA"] == 1.0
+    assert cfg.params["GF_ACTION"] == 3  # the shared config is untouched
+    assert lines == []
+    vcfg, saved, _ = prepare(cfg, 7, tmp_path, wipe_params=True, warn=lines.append)
+    assert saved == {} and vcfg.params["GF_ACTION"] == 3
+    assert len(lines) == 1 and "wiped" in lines[0]
+    assert not path.exists()
