@@ -31,14 +31,11 @@ def float_to_int_bytewise(f: float) -> int:
 
 
 class Encoder:
-    """Packs messages from (sysid, compid) as MAVLink 2 (optionally signed)."""
+    """Packs messages from (sysid, compid) as MAVLink 2 (signing: see signing.py, which
+    configures ``self.mav``)."""
 
-    def __init__(self, sysid: int, compid: int = 1, signing_key: bytes | None = None):
+    def __init__(self, sysid: int, compid: int = 1):
         self.mav = MAVLink(None, srcSystem=sysid, srcComponent=compid)
-        if signing_key is not None:
-            self.mav.signing.secret_key = bytes(signing_key)
-            self.mav.signing.sign_outgoing = True
-            self.mav.signing.link_id = 0
 
     @property
     def sysid(self) -> int:
@@ -52,16 +49,12 @@ class Encoder:
 
 
 class Decoder:
-    """Parses datagrams. ``bad`` counts frames dropped (bad prefix, CRC, length,
-    signature, unknown id)."""
+    """Parses datagrams. ``bad`` counts frames dropped (bad prefix, CRC, length, unknown
+    id). Signatures are not checked here but by the signing policy (signing.py)."""
 
-    def __init__(self, signing_key: bytes | None = None, allow_unsigned: bool = True):
+    def __init__(self):
         self.mav = MAVLink(None)
         self.mav.robust_parsing = True
-        if signing_key is not None:
-            self.mav.signing.secret_key = bytes(signing_key)
-            if allow_unsigned:
-                self.mav.signing.allow_unsigned_callback = lambda _m, _id: True
         self.bad = 0
         self.received = 0
 

@@ -32,6 +32,11 @@ AMSL_FRAMES = (0, 5)         # MAV_FRAME_GLOBAL(_INT)
 REL_FRAMES = (3, 6, 10, 11)  # relative alt, terrain (no terrain model: relative to home)
 
 
+def _f32(v: float) -> float:
+    """A float32 param as its shortest decimal (0.6, not 0.6000000238)."""
+    return float(f"{v:.7g}") if isinstance(v, float) else float(v)
+
+
 class Denied(Exception):
     """A field has a value the command cannot take; str() names the field and why."""
 
@@ -50,7 +55,7 @@ class Cmd:
         v = self.p[i]
         if not math.isfinite(v):
             raise Denied(f"param{i} ({name}) must be a finite number, got {v}")
-        return float(v)
+        return _f32(v)
 
     def opt(self, i: int, name: str, zero_is_default: bool = True) -> float | None:
         """An optional number: NaN (and 0 when zero_is_default) -> None; +-Inf denied."""
@@ -61,7 +66,7 @@ class Cmd:
             raise Denied(f"param{i} ({name}) must be finite or NaN, got {v}")
         if zero_is_default and v == 0:
             return None
-        return float(v)
+        return _f32(v)
 
 
 def from_result(node, r: Result) -> int:
@@ -297,7 +302,6 @@ def cmd_inject_failure(node, c: Cmd) -> int:
         err = params.set(f"SIM_MOT{i}_LAMBDA", lam)
         if err:
             raise Denied(err)
-    node.note_fault(list(motors), lam, ftype == FAILURE_OK)
     return ACCEPTED
 
 

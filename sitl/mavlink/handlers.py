@@ -6,7 +6,6 @@ stops the receive path.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mav
@@ -69,7 +68,7 @@ def handle_command(node, msg, ctx: Ctx) -> None:
 
 def handle_heartbeat(node, msg, ctx: Ctx) -> None:
     if msg.type == MAV_TYPE_GCS:
-        node.gcs_heartbeat(ctx)
+        node.gcs_heartbeat(ctx, msg)
 
 
 def handle_ping(node, msg, ctx: Ctx) -> None:
@@ -164,6 +163,3 @@ def table(mission) -> dict:
         t[name] = (lambda f: lambda node, msg, ctx: f(msg, ctx))(fn)
     return t
 
-
-def finite(*vals: float) -> bool:
-    return all(math.isfinite(v) for v in vals)

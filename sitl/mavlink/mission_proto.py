@@ -37,6 +37,10 @@ def _error_code(reason: str) -> int:
     m = _PARAM_RE.search(low)
     if m:
         return mav.MAV_MISSION_INVALID_PARAM1 + int(m.group(1)) - 1
+    if "latitude" in low or "position" in low:
+        return mav.MAV_MISSION_INVALID_PARAM5_X
+    if "altitude" in low:
+        return mav.MAV_MISSION_INVALID_PARAM7
     if "command" in low or "unsupported" in low or "not supported" in low:
         return mav.MAV_MISSION_UNSUPPORTED
     return mav.MAV_MISSION_INVALID
@@ -88,7 +92,7 @@ class MissionProtocol:
     # --- helpers
     def _ack(self, ctx, result: int, mission_type: int = MISSION_TYPE_MISSION) -> None:
         self.node.reply(ctx, mav.MAVLink_mission_ack_message(
-            ctx.sysid, ctx.compid, result, mission_type, 0))
+            ctx.sysid, ctx.compid, result, mission_type))
 
     def _request(self, up: _Upload) -> None:
         seq = len(up.items)
@@ -150,7 +154,13 @@ class MissionProtocol:
         except ValueError as e:
             self._refuse(ctx, mav.MAV_MISSION_INVALID, f"item {msg.seq}: {e}")
             return
-        reason = self.node.vehicle.commander.mission_check(item)
+        reason = None
+        for k, v in enumerate((item.param1, item.param2, item.param3, item.param4), 1):
+            if math.isinf(v):
+                reason = f"param{k} is infinite"
+        if math.isinf(item.z):
+            reason = "param7 (altitude) is infinite"
+        reason = reason or self.node.vehicle.commander.mission_check(item)
         if reason:
             self._refuse(ctx, _error_code(reason), f"item {msg.seq}: {reason}")
             return
@@ -184,7 +194,7 @@ class MissionProtocol:
         if not self.node.for_us(msg, ctx) or not self._type_ok(msg, ctx):
             return
         n = len(self.node.vehicle.commander.mission_items)
-        self.node.reply(ctx, mav.MAVLink_mission_count_message(ctx.sysid, ctx.compid, n, 0, 0))
+        self.node.reply(ctx, mav.MAVLink_mission_count_message(ctx.sysid, ctx.compid, n, 0))
 
     def on_request(self, msg, ctx) -> None:
         if not self.node.for_us(msg, ctx) or not self._type_ok(msg, ctx):

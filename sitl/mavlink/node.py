@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import collections
 import logging
-import re
 import time
 from typing import Callable
 
@@ -23,6 +22,7 @@ from sitl.mavlink.codec import Decoder, Encoder
 from sitl.mavlink.links import link_specs
 from sitl.mavlink.mission_proto import MissionProtocol
 from sitl.mavlink.noise import SensorNoise
+from sitl.mavlink.signing import SigningPolicy
 from sitl.mavlink.streams import Streams
 from sitl.mavlink.transport import Link
 
@@ -33,7 +33,6 @@ STATUSTEXT_LEN = 50
 PEER_EXPIRE_EVERY_S = 1.0    # [s] wall
 MAX_EVENTS_QUEUED = 256
 MAX_ERRORS_LOGGED = 20
-_LAMBDA_RE = re.compile(r"^SIM_MOT(\d)_LAMBDA$")
 
 
 class MavlinkNode:
@@ -42,8 +41,12 @@ class MavlinkNode:
         self.cfg = cfg
         self.instance = instance
         self.sysid = int(vehicle.sysid)
-        self.enc = Encoder(self.sysid, COMPID, signing_key)
-        self.dec = Decoder(signing_key)
+        self.enc = Encoder(self.sysid, COMPID)
+        self.dec = Decoder()
+        # MAVLink 2 signing (optional): sign all we send, refuse unsigned state changes.
+        self.signing = SigningPolicy(signing_key) if signing_key is not None else None
+        if self.signing is not None:
+            self.signing.configure_encoder(self.enc.mav)
         self.epoch_us = int(time.time() * 1e6)  # unix time at sim time 0 (SYSTEM_TIME)
         sec = cfg.section("mavlink")
         self.links = [Link(spec, sec["max_peers"], sec["peer_timeout"], self._on_datagram,
@@ -66,7 +69,6 @@ class MavlinkNode:
         self._last_expire = time.monotonic()
         self.started = False
         vehicle.subscribe(self._on_event)
-        vehicle.params.subscribe(self._on_param)
 
     # --- lifecycle --------------------------------------------------------------------
     async def start(self) -> None:
@@ -100,6 +102,11 @@ class MavlinkNode:
             for link in self.links:
                 link.peers.expire(now)
         self.mission.poll()
+        if self.signing is not None:
+            self.signing.refresh(self.enc.mav)
+            line = self.signing.report(now)
+            if line:
+                self.statustext(Severity.WARNING, line)
         while self._events:
             self._send_event(self._events.popleft())
         self.streams.poll(self.vehicle.t_us, self._send_links)
@@ -156,6 +163,8 @@ class MavlinkNode:
             src = msg.get_srcSystem()
             if src == self.sysid and msg.get_srcComponent() == COMPID:
                 continue  # our own frame looped back
+            if self.signing is not None and not self.signing.accept(msg):
+                continue
             h = self.table.get(msg.get_type())
             if h is None:
                 continue
@@ -165,6 +174,9 @@ class MavlinkNode:
                 h(self, msg, ctx)
             except Exception as e:  # never let one message stop the receive path
                 self.log_error(msg.get_type(), e)
+        # what the commander said while handling (refusal reasons ...) goes out now
+        while self._events:
+            self._send_event(self._events.popleft())
 
     def for_us(self, msg, ctx) -> bool:
         ts = getattr(msg, "target_system", 0)
@@ -202,23 +214,10 @@ class MavlinkNode:
             return
         self.statustext(Severity.WARNING, reason or "Request refused")
 
-    def _on_param(self, name: str, value) -> None:
-        m = _LAMBDA_RE.match(name)
-        if m is None:
+    def gcs_heartbeat(self, ctx, msg=None) -> None:
+        """A GCS HEARTBEAT keeps the data link alive (with signing: only signed ones)."""
+        if self.signing is not None and msg is not None and not self.signing.authentic(msg):
             return
-        i = int(m.group(1))
-        lam = float(value)
-        if lam >= 1.0:
-            text, sev = f"Motor {i} fault cleared (lambda 1.00)", Severity.NOTICE
-        else:
-            text, sev = f"Motor {i} fault injected: lambda {lam:.2f}", Severity.WARNING
-        self.vehicle.emit(sev, text, "fault", motor=i, lam=lam)
-
-    def note_fault(self, motors: list[int], lam: float, cleared: bool) -> None:
-        """Called by INJECT_FAILURE after the SIM_MOTn_LAMBDA params changed (the param
-        listener already announced each motor)."""
-
-    def gcs_heartbeat(self, ctx) -> None:
         v = self.vehicle
         fn = getattr(v, "gcs_heartbeat", None)
         if fn is None:

@@ -82,11 +82,13 @@ def handle_set(node, msg, ctx) -> None:
     if p.mav_type == MAV_PARAM_TYPE_INT32:
         value = float_to_int_bytewise(msg.param_value)
     else:
-        value = float(msg.param_value)
+        # the float32 on the wire, as its shortest decimal (0.7, not 0.699999988)
+        value = float(f"{msg.param_value:.7g}") if math.isfinite(msg.param_value) \
+            else float(msg.param_value)
     err = store.set(name, value) if (p.mav_type == MAV_PARAM_TYPE_INT32
                                     or math.isfinite(value)) else f"{name}: {value} is not finite"
     if err:
-        node.statustext(Severity.WARNING, f"Param set refused: {err}")
+        node.statustext(Severity.WARNING, err)
         node.reply(ctx, param_value(store, name))
         return
     # Accepted: every GCS learns the new value (PX4 broadcasts PARAM_VALUE).

@@ -1,0 +1,230 @@
+"""Heartbeat, streams, link-level messages and the command table: bytes in, bytes out, no
+sockets (tests/mavlink_rig.py)."""
+import math
+
+import pytest
+from pymavlink.dialects.v20 import common as mav
+
+from sitl.api import Mode
+from tests.mavlink_rig import CLIENT_ADDR, Rig, acks, of_type, texts
+
+NAN = math.nan
+
+
+@pytest.fixture
+def rig():
+    return Rig(instance=1)
+
+
+def test_first_messages_sys_status_then_heartbeat_px4_identity(rig):
+    rig.node.poll()
+    msgs = rig.all_sent("api")
+    types = [m.get_type() for m in msgs]
+    assert types.index("SYS_STATUS") < types.index("HEARTBEAT")
+    hb = of_type(msgs, "HEARTBEAT")[0]
+    assert (hb.type, hb.autopilot) == (mav.MAV_TYPE_QUADROTOR, mav.MAV_AUTOPILOT_PX4)
+    assert hb.base_mode & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    assert not hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
+    assert hb.system_status == mav.MAV_STATE_STANDBY
+    assert Mode.from_custom_mode(hb.custom_mode) == rig.vehicle.commander.mode
+    assert hb.get_srcSystem() == rig.sysid == 2 and hb.get_srcComponent() == 1
+    assert hb.get_header().mlen and msgs[0]._msgbuf[0] == 0xFD     # MAVLink 2
+    ss = of_type(msgs, "SYS_STATUS")[0]
+    for bit in (1, 2, 4, 32, 0x10000000):   # gyro, accel, mag, GPS, pre-arm: MAVSDK health
+        assert ss.onboard_control_sensors_present & bit
+        assert ss.onboard_control_sensors_enabled & bit
+        assert ss.onboard_control_sensors_health & bit
+
+
+EXPECTED_HZ = {"HEARTBEAT": 1, "SYS_STATUS": 2, "EXTENDED_SYS_STATE": 5, "ATTITUDE": 50,
+               "ATTITUDE_QUATERNION": 50, "GLOBAL_POSITION_INT": 50, "LOCAL_POSITION_NED": 50,
+               "GPS_RAW_INT": 5, "HOME_POSITION": 0.5, "BATTERY_STATUS": 1, "VFR_HUD": 10,
+               "SERVO_OUTPUT_RAW": 50, "ACTUATOR_OUTPUT_STATUS": 50, "HIGHRES_IMU": 50,
+               "MISSION_CURRENT": 1, "SYSTEM_TIME": 1}
+
+
+def test_stream_rates_in_sim_time(rig):
+    rig.node.poll()
+    rig.drain()
+    rig.run(10.0, poll_every_s=0.007)  # chunks not a divisor of the periods
+    msgs = rig.all_sent("gcs")
+    for name, hz in EXPECTED_HZ.items():
+        n = len(of_type(msgs, name))
+        assert abs(n - 10 * hz) <= 1, (name, n)
+    # time fields follow the vehicle's sim time
+    att = of_type(msgs, "ATTITUDE")
+    assert abs(att[-1].time_boot_ms - rig.vehicle.t_us // 1000) <= 25
+    assert att[-1].time_boot_ms > att[0].time_boot_ms
+
+
+def test_set_message_interval_per_link_and_stop(rig):
+    r = rig.cmd(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_ATTITUDE, 100000)  # 10 Hz
+    assert [a.result for a in acks(r)] == [mav.MAV_RESULT_ACCEPTED]
+    r = rig.cmd(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_VFR_HUD, -1)
+    assert [a.result for a in acks(r)] == [mav.MAV_RESULT_ACCEPTED]
+    rig.drain()
+    rig.run(2.0)
+    assert abs(len(of_type(rig.replies(), "ATTITUDE")) - 20) <= 1
+    assert len(of_type(rig.replies(), "VFR_HUD")) == 0
+    assert abs(len(of_type(rig.all_sent("gcs"), "ATTITUDE")) - 100) <= 1   # other link untouched
+    rig.cmd(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_ATTITUDE, 0)        # default
+    rig.drain()
+    rig.run(1.0)
+    assert abs(len(of_type(rig.replies(), "ATTITUDE")) - 50) <= 1
+    r = rig.cmd(mav.MAV_CMD_SET_MESSAGE_INTERVAL, NAN, 1000)
+    assert [a.result for a in acks(r)] == [mav.MAV_RESULT_DENIED] and texts(r)
+    r = rig.cmd(mav.MAV_CMD_GET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_VFR_HUD)
+    assert of_type(r, "MESSAGE_INTERVAL")[0].interval_us == -1
+
+
+def test_request_message_autopilot_version_home_and_unknown(rig):
+    r = rig.cmd(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+    assert [m.get_type() for m in r][:2] == ["COMMAND_ACK", "AUTOPILOT_VERSION"]
+    assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED
+    cap = of_type(r, "AUTOPILOT_VERSION")[0].capabilities
+    for bit in (1, 2, 4, 8, 16, 64, 128, 2048, 8192):
+        assert cap & bit, bit
+    assert not cap & mav.MAV_PROTOCOL_CAPABILITY_FTP
+    assert of_type(r, "AUTOPILOT_VERSION")[0].flight_sw_version & 0xFF == 255
+    r = rig.cmd(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_HOME_POSITION)
+    assert [m.get_type() for m in r][:2] == ["COMMAND_ACK", "HOME_POSITION"]
+    hp = of_type(r, "HOME_POSITION")[0]
+    assert abs(hp.latitude * 1e-7 - rig.cfg["home.home_lat"]) < 1e-4
+    for mid in (395, 397, 435, 12345):  # COMPONENT_INFORMATION/METADATA, AVAILABLE_MODES ...
+        r = rig.cmd(mav.MAV_CMD_REQUEST_MESSAGE, mid)
+        assert [a.result for a in acks(r)] == [mav.MAV_RESULT_UNSUPPORTED]
+    r = rig.cmd(mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 1)
+    assert [m.get_type() for m in r][:2] == ["COMMAND_ACK", "AUTOPILOT_VERSION"]
+
+
+def test_exactly_one_ack_per_command_and_unknown_unsupported(rig):
+    for _ in range(3):   # retransmissions each get their ACK
+        r = rig.cmd(31999)
+        assert [(a.command, a.result) for a in acks(r)] == [(31999, mav.MAV_RESULT_UNSUPPORTED)]
+        assert acks(r)[0].target_system == 255 and acks(r)[0].target_component == 190
+        assert acks(r)[0].get_srcComponent() == 1
+    r = rig.cmd(mav.MAV_CMD_REQUEST_MESSAGE, 148, target=77)     # not for us: dropped
+    assert acks(r) == []
+    r = rig.send(mav.MAVLink_command_long_message(rig.sysid, 154, 400, 0, 1, 0, 0, 0, 0, 0, 0))
+    assert acks(r) == []                                           # another component
+    r = rig.send(mav.MAVLink_command_long_message(0, 0, 31999, 0, 0, 0, 0, 0, 0, 0, 0))
+    assert len(acks(r)) == 1                                       # broadcast target
+
+
+def test_non_finite_params_denied_with_reason(rig):
+    for p1 in (NAN, math.inf, 2.0):
+        r = rig.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, p1)
+        assert [a.result for a in acks(r)] == [mav.MAV_RESULT_DENIED]
+        assert any("param1" in t for t in texts(r)), texts(r)
+    assert not rig.vehicle.commander.armed
+    r = rig.cmd(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, math.inf)
+    assert [a.result for a in acks(r)] == [mav.MAV_RESULT_DENIED]
+    assert any("param7" in t for t in texts(r))
+    r = rig.cmd(mav.MAV_CMD_DO_SET_MODE, 1, NAN, 0)
+    assert [a.result for a in acks(r)] == [mav.MAV_RESULT_DENIED]
+    r = rig.cmd(mav.MAV_CMD_DO_SET_MODE, 1, 99, 0)
+    assert [a.result for a in acks(r)] == [mav.MAV_RESULT_DENIED] and texts(r)
+
+
+def test_ping_and_timesync(rig):
+    rig.run(0.5)
+    r = rig.send(mav.MAVLink_ping_message(123456, 7, 0, 0))
+    p = of_type(r, "PING")[0]
+    assert (p.time_usec, p.seq, p.target_system, p.target_component) == (123456, 7, 255, 190)
+    assert rig.send(mav.MAVLink_ping_message(1, 1, rig.sysid, 1)) == []   # an answer: ignored
+    r = rig.send(mav.MAVLink_timesync_message(0, 987654321))
+    ts = of_type(r, "TIMESYNC")[0]
+    assert ts.ts1 == 987654321 and ts.tc1 == rig.vehicle.t_us * 1000
+
+
+def test_answers_go_to_the_source_and_source_becomes_peer(rig):
+    other = ("127.0.0.1", 40123)
+    r = rig.cmd(31999, addr=other)
+    assert len(acks(r)) == 1
+    assert acks(rig.replies(CLIENT_ADDR)) == []
+    assert other in rig.link.peers.addresses()
+    rig.drain()
+    rig.run(1.1)
+    assert of_type(rig.replies(other), "HEARTBEAT")   # telemetry reaches the new peer
+
+
+def test_v1_frames_accepted(rig):
+    r = rig.send(mav.MAVLink_command_long_message(rig.sysid, 1, 31999, 0, 0, 0, 0, 0, 0, 0, 0),
+                 v1=True)
+    assert len(acks(r)) == 1
+
+
+def test_arm_takeoff_hold_land_cycle_via_commands(rig):
+    rig.run(1.0)
+    r = rig.cmd(mav.MAV_CMD_NAV_TAKEOFF, NAN, NAN, NAN, NAN, NAN, NAN, NAN)  # MAVSDK style
+    assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED, texts(r)
+    r = rig.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+    assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED, texts(r)
+    rig.run(0.2)
+    hb = of_type(rig.all_sent(), "HEARTBEAT")
+    rig.run(1.0)
+    hb = of_type(rig.all_sent(), "HEARTBEAT")[-1]
+    assert hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED and hb.system_status == mav.MAV_STATE_ACTIVE
+    rig.run(8.0)
+    assert -rig.vehicle.state.pos_ned[2] > 1.5
+    r = rig.cmd(mav.MAV_CMD_NAV_LAND)
+    assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED
+    rig.run(25.0)
+    assert not rig.vehicle.commander.armed       # auto-disarm after touchdown
+
+
+def test_inject_failure_motor(rig):
+    r = rig.cmd(mav.MAV_CMD_INJECT_FAILURE, 101, 1, 2)        # motor 2 OFF
+    assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED
+    assert rig.vehicle.params["SIM_MOT2_LAMBDA"] == 0.0
+    rig.run(0.1)
+    assert any("motor 2" in t.lower() for t in texts(rig.replies()))
+    r = rig.cmd(mav.MAV_CMD_INJECT_FAILURE, 101, 4, 0, 0.6)   # WRONG, all motors, lambda 0.6
+    assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED
+    assert [rig.vehicle.params[f"SIM_MOT{i}_LAMBDA"] for i in (1, 2, 3, 4)] == [0.6] * 4
+    rig.run(0.01)
+    assert rig.vehicle.state.lam == pytest.approx((0.6, 0.6, 0.6, 0.6))
+    r = rig.cmd(mav.MAV_CMD_INJECT_FAILURE, 101, 0, 0)        # OK -> all healthy
+    assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED
+    assert [rig.vehicle.params[f"SIM_MOT{i}_LAMBDA"] for i in (1, 2, 3, 4)] == [1.0] * 4
+    for p in ((101, 4, 1, NAN), (101, 4, 1, 1.5), (101, 1, 5), (101, 1, 1.5), (101, NAN, 1)):
+        r = rig.cmd(mav.MAV_CMD_INJECT_FAILURE, *p)
+        assert [a.result for a in acks(r)] == [mav.MAV_RESULT_DENIED], p
+        assert texts(r), p
+    for p in ((4, 1, 0), (101, 2, 1), (101, 7, 1)):          # GPS, STUCK, INTERMITTENT
+        r = rig.cmd(mav.MAV_CMD_INJECT_FAILURE, *p)
+        assert [a.result for a in acks(r)] == [mav.MAV_RESULT_UNSUPPORTED], p
+    rig.vehicle.params.set("SYS_FAILURE_EN", 0)
+    r = rig.cmd(mav.MAV_CMD_INJECT_FAILURE, 101, 1, 1)
+    assert [a.result for a in acks(r)] == [mav.MAV_RESULT_DENIED]
+    assert rig.vehicle.params["SIM_MOT1_LAMBDA"] == 1.0
+
+
+def test_set_mode_message_and_do_set_mode(rig):
+    r = rig.send(mav.MAVLink_set_mode_message(rig.sysid, 1, Mode.POSCTL.value))
+    assert acks(r) == [] and texts(r)            # no sticks yet: refused, and says why
+    assert rig.vehicle.commander.mode == Mode.HOLD
+    rig.send(mav.MAVLink_manual_control_message(rig.sysid, 0, 0, 500, 0, 0))  # QGC joystick
+    r = rig.send(mav.MAVLink_set_mode_message(rig.sysid, 1, Mode.POSCTL.value))
+    assert acks(r) == []                                     # QGC expects no ACK
+    assert rig.vehicle.commander.mode == Mode.POSCTL
+    assert rig.vehicle.commander.sticks.throttle == 0.0      # z 500 = centre
+    r = rig.cmd(mav.MAV_CMD_DO_SET_MODE, 1 | 128, 4, 3)      # 128 is never an arm request
+    assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED
+    assert rig.vehicle.commander.mode == Mode.HOLD and not rig.vehicle.commander.armed
+    r = rig.cmd(mav.MAV_CMD_DO_SET_MODE, 29, 4, 3)           # pymavlink set_mode('LOITER')
+    assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED
+
+
+def test_offboard_needs_a_setpoint_stream(rig):
+    r = rig.cmd(mav.MAV_CMD_DO_SET_MODE, 1, 6, 0)
+    assert acks(r)[0].result == mav.MAV_RESULT_TEMPORARILY_REJECTED
+    assert texts(r)
+    # stream position setpoints at 20 Hz sim time, then switch
+    for _ in range(20):
+        rig.send(mav.MAVLink_set_position_target_local_ned_message(
+            0, rig.sysid, 1, 1, 2552, 0, 0, -2, 0, 0, 0, 0, 0, 0, 0, 0))
+        rig.run(0.05)
+    r = rig.cmd(mav.MAV_CMD_DO_SET_MODE, 1, 6, 0)
+    assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED, texts(r)
+    assert rig.vehicle.commander.mode == Mode.OFFBOARD
