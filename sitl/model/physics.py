@@ -53,6 +53,7 @@ class Quadrotor:
         ``physics.model`` is ``simplified``. Raises ConfigError on inconsistent entries."""
         af = Airframe.from_config(cfg)
         if cls is Quadrotor and af.simplified:
+            from sitl.model.simplified import SimplifiedQuadrotor
             return SimplifiedQuadrotor(af)
         return cls(af)
 
@@ -283,4 +284,10 @@ def euler_to_quat(phi, theta, psi):
             cp * st * cf + sp * ct * sf, sp * ct * cf - cp * st * sf)
 
 
-from sitl.model.simplified import SimplifiedQuadrotor  # noqa: E402  (subclass needs Quadrotor)
+def __getattr__(name: str):
+    # SimplifiedQuadrotor subclasses Quadrotor, so it lives in its own module; re-exported
+    # lazily here to avoid an import cycle.
+    if name == "SimplifiedQuadrotor":
+        from sitl.model.simplified import SimplifiedQuadrotor
+        return SimplifiedQuadrotor
+    raise AttributeError(name)
