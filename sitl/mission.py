@@ -145,8 +145,12 @@ class MissionTask:
         c.mission_state = COMPLETE
         self.kind = "done"
         c.emit(Severity.INFO, "Mission finished, loitering", "mission_complete")
-        x, y, z = st.pos_ned
-        self.leg = GotoTask(x, y, z) if not c.landed else None
+        last = self.leg
+        if isinstance(last, GotoTask):     # loiter at the last waypoint (PX4)
+            x, y, z, yaw = last.tx, last.ty, last.tz, last.tyaw
+        else:
+            (x, y, z), yaw = st.pos_ned, math.nan
+        self.leg = GotoTask(x, y, z, yaw) if not c.landed else None
         if self.leg is not None:
             self.leg.enter(c, st)
 

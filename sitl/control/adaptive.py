@@ -18,7 +18,7 @@ import math
 class AdaptiveAltitude:
     def __init__(self, m: float, g: float, k_t: float = 0.0) -> None:
         self.m, self.g, self.k_t = m, g, k_t
-        self.c1, self.c2, self.rho = 2.0, 3.0, 0.4
+        self.c1, self.c2, self.rho = 2.0, 3.0, 0.05
         self.theta_min, self.theta_max = 0.3, 1.5
         self.reset()
 

@@ -89,7 +89,7 @@ PARAMS: list[Param] = [
           "backstepping law with projection.", kind="int", choices=(0, 1)),
     Param("CTL_ALT_C1", 2.0, "1/s", 0.1, 20.0, "Adaptive law: gain c_z1 on the altitude error e_z1."),
     Param("CTL_ALT_C2", 3.0, "1/s", 0.1, 20.0, "Adaptive law: gain c_z2 on the error e_z2."),
-    Param("CTL_ALT_RHO", 0.4, "s/m^2", 0.0, 20.0, "Adaptive law: adaptation rate rho of theta1_hat."),
+    Param("CTL_ALT_RHO", 0.05, "s/m^2", 0.0, 5.0, "Adaptive law: adaptation rate rho of theta1_hat."),
     Param("CTL_ALT_TH_MIN", 0.3, "1", 0.05, 1.0,
           "Adaptive law: lower projection bound of theta1_hat (collective effectiveness)."),
     Param("CTL_ALT_TH_MAX", 1.5, "1", 1.0, 5.0,
