@@ -1,8 +1,8 @@
 """`sitl test` end to end: the real emulator process driven over MAVLink by the runner.
 
 Instances 18-19 (scenario area). One CLI call runs two scenarios of the same short flight:
-one must pass, one has an impossible expectation and must fail naming it with the measured
-value and the limit.
+one must pass, one has an impossible expectation (heading 180 deg where nothing ever yaws the
+vehicle) and must fail naming it with the measured value and the limit.
 """
 from __future__ import annotations
 
@@ -30,9 +30,8 @@ timeline:
   - wait: {{event: landed, timeout: 30}}
 expect:
   lands_within: 1.5
-  heading: {{target: 0, tol: 10, at: hovering}}
   no_crash: true
-  {extra}
+  heading: {{target: {heading}, tol: 10, at: hovering}}
 """
 
 
@@ -40,9 +39,9 @@ expect:
 def run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("scn")
     ok = tmp / "short.yaml"
-    ok.write_text(textwrap.dedent(SHORT.format(name="short-hover", extra="max_tilt: 20")))
+    ok.write_text(textwrap.dedent(SHORT.format(name="short-hover", heading=0)))
     bad = tmp / "impossible.yaml"
-    bad.write_text(textwrap.dedent(SHORT.format(name="impossible", extra="max_tilt: 0.001")))
+    bad.write_text(textwrap.dedent(SHORT.format(name="impossible", heading=180)))
     junit = tmp / "junit.xml"
     rep = tmp / "report"
     r = subprocess.run([sys.executable, "-m", "sitl", "test", str(ok), str(bad), "--junit",
@@ -59,10 +58,10 @@ def test_exit_code_and_lines(run):
     assert "PASS short-hover" in out, out
     assert "FAIL impossible" in out, out
     # which expectation, measured value vs limit
-    line = next(ln for ln in out.splitlines() if "max_tilt:" in ln)
-    assert "vs limit 0.001 deg" in line, line
-    measured = float(line.split("max_tilt:")[1].split("deg")[0])
-    assert measured > 0.001, line
+    line = next(ln for ln in out.splitlines() if "heading:" in ln)
+    assert "vs tolerance 10 deg" in line, line
+    off_by = float(line.split("off by")[1].split("deg")[0])
+    assert 170 <= off_by <= 180, line
 
 
 def test_junit(run):
@@ -73,11 +72,11 @@ def test_junit(run):
     cases = {c.get("name"): c for c in suite.findall("testcase")}
     assert cases["short-hover"].find("failure") is None
     fail = cases["impossible"].find("failure")
-    assert fail is not None and "max_tilt" in fail.get("message")
+    assert fail is not None and "heading" in fail.get("message")
     props = {p.get("name"): float(p.get("value"))
              for p in cases["impossible"].iter("property")}
-    assert props["max_tilt.limit"] == pytest.approx(0.001)
-    assert props["max_tilt.measured"] > 0.001
+    assert props["heading.limit"] == pytest.approx(10)
+    assert props["heading.measured"] > 170
 
 
 def test_artifacts(run):

@@ -1,7 +1,6 @@
-# Complete loss of motor 1 (MAV_CMD_INJECT_FAILURE motor 1 OFF) in a hover at 20 m.
+# Complete loss of motor 1 (MAV_CMD_INJECT_FAILURE, motor 1 OFF) in a hover at 20 m.
 name: motor-loss-20m
-description: Motor 1 off at 20 m. EXPECTED OUTCOME written down honestly - see the comment
-  on `expect` below; this scenario checks that the emulator shows it.
+description: Motor 1 off at 20 m. The expected outcome is a crash, written down as such.
 timeout: 120
 timeline:
   - arm: true
@@ -9,9 +8,12 @@ timeline:
   - wait: {event: takeoff_complete, timeout: 40}
   - after: 3
     fail_motor: 1
-  - wait: {event: [landed, crash], timeout: 40}
+  - wait: {event: [landed, {altitude_below: 0.2}], timeout: 40}
   - after: 2
-# A quadrotor with one rotor gone cannot hold yaw and roll/pitch at once; the controller
-# here (like stock PX4 for a quad) has no rotor-loss mode, so the vehicle falls.
+# What the emulator does today (observed, not wished): with one rotor at zero thrust the
+# quadrotor rolls over within about half a second (the controller has no rotor-loss mode,
+# like stock PX4 on a quad); the flip detector reports "crash detected: flip" and kills
+# the motors, and the vehicle falls from ~20 m, hitting the ground at well over 3 m/s a
+# couple of seconds after the failure. So the expectation IS a crash, soon after the fault.
 expect:
-  crash: {within: 15}            # [s] after the failure
+  crash: {within: 6}             # [s] after the failure: the impact, judged on ground truth

@@ -15,5 +15,5 @@ timeline:
 expect:
   heading: {target: 90, tol: 10, at: at_goto}
   lands_within: 2.0
-  max_tilt: 35
+  max_tilt: 45                   # [deg] (PX4 MPC_TILTMAX_AIR default)
   no_crash: true

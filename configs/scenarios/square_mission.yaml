@@ -22,5 +22,5 @@ expect:
   mission_complete_within: 90   # [s] from mission start
   waypoints_reached: 2.0        # [m] closest approach to every waypoint
   lands_within: 2.0             # [m] from home
-  max_tilt: 35                  # [deg]
+  max_tilt: 45                  # [deg] (PX4 MPC_TILTMAX_AIR default)
   no_crash: true

@@ -297,6 +297,9 @@ def main_campaign(args) -> int:
     extra_fields = [f"param:{k}" for k in sorted(spec.params)]
     fields = list(FIELDS) + extra_fields
     new_file = not csv_path.exists() or csv_path.stat().st_size == 0
+    if not args.cluster:  # forked workers inherit these imports instead of each redoing them
+        import sitl.scenario.runner  # noqa: F401
+        import sitl.scenario.timeline  # noqa: F401
     ex = make_executor(args.cluster, args.jobs)
     print(f"campaign {spec.name}: {len(runs)} runs, {len(done)} already done, "
           f"{len(todo)} to run on {ex.describe()}", flush=True)

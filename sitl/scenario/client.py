@@ -237,12 +237,28 @@ class VehicleClient:
                      check=False)
         self.wait_until(lambda: self.home is not None, timeout_sim=5.0)
 
-    def set_rates(self, hz: float, msgs=("LOCAL_POSITION_NED", "ATTITUDE",
-                                         "GLOBAL_POSITION_INT")) -> None:
-        """Ask for the state messages at ``hz`` (SET_MESSAGE_INTERVAL)."""
-        for name in msgs:
-            mid = getattr(mavlink, f"MAVLINK_MSG_ID_{name}")
-            self.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mid, 1e6 / hz, check=False)
+    STATE_MSGS = ("LOCAL_POSITION_NED", "ATTITUDE", "GLOBAL_POSITION_INT")
+    # Streams this client never reads: stopped so neither side spends time on them.
+    UNUSED_MSGS = ("ATTITUDE_QUATERNION", "SERVO_OUTPUT_RAW", "ACTUATOR_OUTPUT_STATUS",
+                   "HIGHRES_IMU", "VFR_HUD", "GPS_RAW_INT", "SCALED_PRESSURE",
+                   "BATTERY_STATUS")
+
+    def set_rates(self, hz: float) -> None:
+        """Ask for the state messages at ``hz`` and stop the unused ones
+        (SET_MESSAGE_INTERVAL, interval -1 = stop)."""
+        cmd = mavlink.MAV_CMD_SET_MESSAGE_INTERVAL
+        self._acks.pop(cmd, None)
+        sent = 0
+        for name in self.STATE_MSGS + self.UNUSED_MSGS:  # pipelined: one round trip in all
+            mid = getattr(mavlink, f"MAVLINK_MSG_ID_{name}", None)
+            if mid is not None:
+                interval = 1e6 / hz if name in self.STATE_MSGS else -1
+                self.conn.mav.command_long_send(self.sysid, 1, cmd, 0, mid, interval,
+                                                0, 0, 0, 0, 0)
+                sent += 1
+        t0 = time.monotonic()
+        while len(self._acks.get(cmd, ())) < sent and time.monotonic() - t0 < 1.0:
+            self.pump(0.02)
 
     # ---- commands ---------------------------------------------------------------------
     def command(self, cmd: int, p1=0.0, p2=0.0, p3=0.0, p4=0.0, p5=0.0, p6=0.0, p7=0.0,

@@ -195,7 +195,9 @@ def compute_metrics(rec: RunRecord, tr: Trace, recover_threshold: float = 0.5) -
     if not len(tr):
         return m
     m.crash_t, m.crash_why, m.touchdown_speed = crash_check(tr)
-    if rec.crash_reported_t is not None and (m.crash_t is None or rec.crash_reported_t < m.crash_t):
+    # The trajectory gives the impact; a vehicle report (flip detector) counts when the
+    # trajectory shows none (e.g. the run ended before the vehicle reached the ground).
+    if rec.crash_reported_t is not None and m.crash_t is None:
         m.crash_t, m.crash_why = rec.crash_reported_t, "the vehicle reported a crash"
     m.crashed = m.crash_t is not None
     tilts = [tr.tilt_deg(i) for i in range(len(tr)) if not tr.on_ground[i]]

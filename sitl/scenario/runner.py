@@ -165,8 +165,16 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
             client.close()
     res.record = rec
     res.error = rec.timeline_error
+    if rec.timeline_error:
+        hint = _emulator_error(work / "emulator-stderr.txt")
+        if hint:
+            rec.timeline_error += f" [emulator: {hint}]"
     truth = find_truth_csv(work / "logs")
     tr = trace_from_truth_csv(truth) if truth else None
+    if truth is not None:
+        t_crash = _crash_event(truth.with_name(truth.stem + "-events.csv"), rec.end_t)
+        if t_crash is not None:
+            rec.crash_reported_t = t_crash
     if tr is None and client is not None:
         tr = trace_from_telemetry(client.tel.pos, client.tel.att)
     if tr is not None and len(tr):
@@ -201,6 +209,31 @@ def _clip(tr: Trace, t_end: float) -> Trace:
     return tr
 
 
+def _emulator_error(p: Path) -> str:
+    """The last exception line the emulator logged, if any (helps tell an emulator bug
+    from a vehicle that could not do what the scenario asked)."""
+    try:
+        lines = p.read_text(errors="replace").splitlines()
+    except OSError:
+        return ""
+    errs = [ln.strip() for ln in lines if "Error:" in ln or "Exception:" in ln]
+    return errs[-1][:200] if errs else ""
+
+
+def _crash_event(path: Path, t_end: float) -> float | None:
+    """Sim time of the first ``crash`` event in the emulator's events CSV (by header)."""
+    import csv
+    try:
+        with open(path, newline="") as f:
+            for row in csv.DictReader(f):
+                if row.get("kind") == "crash":
+                    t = float(row.get("t_s", "nan"))
+                    return t if t <= t_end + 1e-6 or t_end <= 0 else None
+    except (OSError, ValueError):
+        pass
+    return None
+
+
 def _tail(p: Path, n: int = 300) -> str:
     try:
         return p.read_text(errors="replace")[-n:].strip().replace("\n", " | ")
@@ -211,6 +244,8 @@ def _tail(p: Path, n: int = 300) -> str:
 def _save(res: ScenarioResult, sc: Scenario, work: Path, out: Path, client, plot: bool) -> None:
     out.mkdir(parents=True, exist_ok=True)
     res.out_dir = str(out)
+    if res.trace is not None:
+        res.trace.source = res.trace.source.replace(str(work), str(out))
     for p in work.iterdir():
         dst = out / p.name
         if dst.exists():
