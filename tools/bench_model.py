@@ -4,8 +4,10 @@
     full: N steps/s
     simplified: N steps/s
     batch1000: N vehicle-steps/s
+    control: N ticks/s          (commander + controller + allocation, no physics)
 
 Targets (issue 2): full >= 60,000 steps/s; batch >= 1,000,000 vehicle-steps/s at N = 1000.
+Target (issue 3): control >= 150,000 ticks/s.
 Each benchmark is a function in BENCHMARKS returning (rate, unit); add a line there for a
 new one. Run from the repository root: ``python tools/bench_model.py [--seconds S]``.
 """
@@ -90,10 +92,45 @@ def bench_batch1000(seconds):
     return _timed(run, seconds) * n, "vehicle-steps/s"
 
 
+def bench_control(seconds):
+    """Commander + controller + allocation per physics tick (no physics), hovering in Hold:
+    outer loops at their configured rates, on states recorded in flight."""
+    import copy
+
+    from sitl.vehicle import Vehicle
+    v = Vehicle(load_config())
+    v.run_until(200_000)
+    v.commander.arm()
+    v.commander.takeoff(5.0)
+    v.run_until(12_000_000)
+    states = []
+    for _ in range(64):
+        v.run_until(v.t_us + 7_000)
+        states.append(copy.copy(v.state))
+    c, ctl, div = v.commander, v.controller, v._outer_div
+
+    def run(n):
+        cnt = 0
+        upd, cupd, sp = ctl.update, c.update, c.sp
+        t = v.t_us
+        for i in range(n):
+            st = states[i & 63]
+            cnt -= 1
+            outer = cnt <= 0
+            if outer:
+                cnt = div
+                cupd(st, t, ctl.thrust)
+            upd(st, sp, outer)
+    rate = _timed(run, seconds)
+    assert c.armed and c.mode.name == "HOLD"
+    return rate, "ticks/s"
+
+
 BENCHMARKS = [
     ("full", bench_full),
     ("simplified", bench_simplified),
     ("batch1000", bench_batch1000),
+    ("control", bench_control),
 ]
 
 
