@@ -104,3 +104,8 @@ def test_simplified_and_direct_selectable(tmp_path):
     cfg = load_config(write(tmp_path, "physics:\n  model: simplified\nmotor:\n  model: direct\n"))
     quad = Quadrotor.from_config(cfg)
     assert type(quad).__name__ == "SimplifiedQuadrotor" and not quad.rotor_model
+
+
+def test_airframe_defaults_are_the_config_defaults():
+    from sitl.model.airframe import Airframe
+    assert Airframe() == Airframe.from_config(load_config())

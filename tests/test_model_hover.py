@@ -74,3 +74,16 @@ def test_set_lambda_validates_and_applies_next_step(quad):
     for bad in ((0, 0.5), (5, 0.5), (1, -0.1), (1, 1.5), (1, math.nan)):
         with pytest.raises(ValueError):
             quad.set_lambda(*bad)
+
+
+@pytest.mark.parametrize("on_ground", [False, True])
+def test_readout_equals_the_properties(quad, on_ground):
+    f = quad.m * quad.g / 4
+    quad.set_state(pos_nwu=(1.0, -2.0, 0.0 if on_ground else 5.0),
+                   quat=(0.9, 0.1, -0.2, 0.3), v_b=(1.0, 0.5, -0.2), omega_b=(0.2, -0.1, 0.4),
+                   f_rotor=(f * 1.1, f, f * 0.9, f))
+    quad.step((f * 1.1, f, f * 0.9, f), 0.001)
+    props = (quad.pos_nwu, quad.v_nwu, quad.quat, quad.omega_b, quad.specific_force_b)
+    for a, b in zip(quad.readout(), props):
+        assert a == pytest.approx(b, abs=1e-12)
+    assert quad.on_ground == on_ground

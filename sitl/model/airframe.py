@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from sitl.paramdefs.model import PARAMS as MODEL_PARAMS
+
 # One motor table for the mixer and the physics ("+" frame, paper's numbering).
 # (x / l, y / l, yaw-reaction sign): M1 front CW, M2 right CCW, M3 rear CW, M4 left CCW.
 # A clockwise rotor (seen from above) pushes the body counter-clockwise: +d about +z_B.
@@ -22,33 +24,42 @@ MOTORS: tuple[tuple[float, float, float], ...] = (
 # Relative tolerance of the tie d = C_Q r / C_T between config entries.
 D_TIE_RTOL = 1e-6
 
+_DECLARED = {p.key: p.default for p in MODEL_PARAMS if p.section is not None}
+
+
+def _default(key: str):
+    """The declared default of a model config entry (one declaration per parameter)."""
+    return _DECLARED[key]
+
 
 @dataclass(frozen=True)
 class Airframe:
-    """Physical constants of one quadrotor. SI units; vectors in body F-L-U."""
+    """Physical constants of one quadrotor. SI units; vectors in body F-L-U. Defaults are
+    the declared config defaults (sitl/paramdefs/model.py)."""
 
-    m: float = 0.5                  # [kg]
-    g: float = 9.81                 # [m/s^2]
-    l: float = 0.255                # [m] arm length
-    d: float = 2.4e-3               # [m] yaw torque / thrust of a rotor
-    ixx: float = 5.9e-3             # [kg m^2] about the CG
-    iyy: float = 5.9e-3             # [kg m^2]
-    izz: float = 1.16e-3            # [kg m^2]
-    ixy: float = 0.0                # [kg m^2] products, eq. 13 sign convention
-    ixz: float = 0.0                # [kg m^2]
-    iyz: float = 0.0                # [kg m^2]
-    r_g: tuple[float, float, float] = (0.0, 0.0, 0.0)  # [m] CG offset from O_B
-    k_t: float = 0.1                # [N s/m]
-    k_r: float = 1.0e-3             # [N m s/rad]
-    f_max: float = 2.4525           # [N] per motor
-    rotor_model: bool = True        # rotor-speed lag on (False: the paper's direct thrust)
-    tau_motor: float = 0.02         # [s] rotor speed time constant
-    c_t: float = 0.0125             # [1]
-    c_q: float = 3.0e-4             # [1]
-    radius: float = 0.1             # [m]
-    disc_area: float = 0.031415926535897934  # [m^2]
-    rho: float = 1.225              # [kg/m^3]
-    simplified: bool = False        # physics.model == "simplified"
+    m: float = _default("vehicle.mass")             # [kg]
+    g: float = _default("vehicle.g")                # [m/s^2]
+    l: float = _default("vehicle.arm_length")       # [m] arm length
+    d: float = _default("vehicle.d")                # [m] yaw torque / thrust of a rotor
+    ixx: float = _default("vehicle.ixx")            # [kg m^2] about the CG
+    iyy: float = _default("vehicle.iyy")            # [kg m^2]
+    izz: float = _default("vehicle.izz")            # [kg m^2]
+    ixy: float = _default("vehicle.ixy")            # [kg m^2] products, eq. 13 convention
+    ixz: float = _default("vehicle.ixz")            # [kg m^2]
+    iyz: float = _default("vehicle.iyz")            # [kg m^2]
+    r_g: tuple[float, float, float] = (_default("vehicle.cg_x"), _default("vehicle.cg_y"),
+                                       _default("vehicle.cg_z"))  # [m] CG offset from O_B
+    k_t: float = _default("vehicle.k_t")            # [N s/m]
+    k_r: float = _default("vehicle.k_r")            # [N m s/rad]
+    f_max: float = _default("motor.f_max")          # [N] per motor
+    rotor_model: bool = _default("motor.model") == "rotor"  # False: direct thrust form
+    tau_motor: float = _default("motor.time_constant")  # [s] rotor speed lag
+    c_t: float = _default("motor.c_t")              # [1]
+    c_q: float = _default("motor.c_q")              # [1]
+    radius: float = _default("motor.radius")        # [m]
+    disc_area: float = _default("motor.disc_area")  # [m^2]
+    rho: float = _default("motor.air_density")      # [kg/m^3]
+    simplified: bool = _default("physics.model") == "simplified"
 
     @property
     def k_f(self) -> float:

@@ -167,11 +167,7 @@ class Home:
 def update_state(model, home: Home, out, t_us: int) -> None:
     """Fill every field of ``out`` (a `sitl.api.VehicleState`, NED/FRD) from ``model``
     (a `sitl.model.physics.Quadrotor`, model frames) at sim time t_us [us]."""
-    x, y, z = model.pos_nwu
-    vx, vy, vz = model.v_nwu
-    qw, qx, qy, qz = model.quat
-    p, q, r = model.omega_b
-    ax, ay, az = model.specific_force_b
+    (x, y, z), (vx, vy, vz), (qw, qx, qy, qz), (p, q, r), (ax, ay, az) = model.readout()
     out.t_us = t_us
     out.pos_ned = (x, -y, -z)
     out.v_ned = (vx, -vy, -vz)

@@ -256,6 +256,21 @@ class Quadrotor:
         ax, ay, az = self._accel_inertial_b()
         return (ax + g * r31, ay + g * r32, az + g * r33)
 
+    def readout(self):
+        """(pos_nwu, v_nwu, quat, omega_b, specific_force_b) in one pass: the read-outs
+        above, for the per-tick state update."""
+        x, y, z, qw, qx, qy, qz, u, v, w, p, q, r = s = self._s
+        (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = quat_to_rotation(qw, qx, qy, qz)
+        g = self.g
+        if self.on_ground:
+            sf = (g * r31, g * r32, g * r33)
+        else:
+            k = self._deriv(*s[3:13], *self._propulsion())
+            sf = (k[7] + q * w - r * v + g * r31, k[8] + r * u - p * w + g * r32,
+                  k[9] + p * v - q * u + g * r33)
+        return ((x, y, z), (r11 * u + r12 * v + r13 * w, r21 * u + r22 * v + r23 * w,
+                            r31 * u + r32 * v + r33 * w), (qw, qx, qy, qz), (p, q, r), sf)
+
     def derivative(self) -> tuple[float, ...]:
         """State derivative at the current state and rotor thrusts (ignoring the ground),
         in the order of `sitl.model.dynamics.FULL_STATE` (for tests and tools)."""

@@ -90,6 +90,9 @@ class SimplifiedQuadrotor(Quadrotor):
         return (r11 * x + r21 * y + r31 * z, r12 * x + r22 * y + r32 * z,
                 r13 * x + r23 * y + r33 * z)
 
+    def readout(self):
+        return (self.pos_nwu, self.v_nwu, self.quat, self.omega_b, self.specific_force_b)
+
     def derivative(self):
         """Rates of `SIMPLE_STATE` at the current state and rotor thrusts (no ground)."""
         return self._deriv(*self._s, *self._propulsion())
