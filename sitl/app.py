@@ -70,6 +70,7 @@ class Slot:
     vehicle: object
     node: object | None = None
     zpub: object | None = None
+    persist: object | None = None   # sitl.persist.ParamPersist (saved parameters)
     closers: list = field(default_factory=list)
     samplers: list[_Sampler] = field(default_factory=list)
     next_sample: int = 1 << 62
@@ -104,11 +105,16 @@ class App:
     log_dir    None: no logs; else each run writes to a new folder below it.
     zenoh      publish telemetry on Zenoh (peer on tcp/127.0.0.1:7447+instance).
     mavlink    False only for in-process tests and benchmarks without sockets.
+    state_dir  saved parameters: None = none (in-process default); the CLI passes a dir.
+    wipe_params  delete the saved parameters first; signing_key  32-byte MAVLink 2 secret.
     """
 
     def __init__(self, cfg: Config, clock: Clock, *, instance: int = 0, count: int = 1,
                  seed: int = 0, log_dir: str | Path | None = None, zenoh: bool = False,
-                 zenoh_config: str | None = None, mavlink: bool = True, out=sys.stderr):
+                 zenoh_config: str | None = None, mavlink: bool = True, out=sys.stderr,
+                 state_dir: str | Path | None = None, wipe_params: bool = False,
+                 signing_key: bytes | None = None):
+        from sitl import persist
         from sitl.vehicle import Vehicle  # noqa: deferred so `sitl --help` stays light
 
         self.cfg, self.clock, self.instance, self.count = cfg, clock, instance, count
@@ -126,13 +132,21 @@ class App:
         self._started = False
         try:
             for k in range(count):
-                v = Vehicle(cfg, instance=instance + k, seed=seed + k,
+                vcfg, saved, ppath = cfg, {}, None
+                if state_dir is not None:  # saved values go in before the vehicle is built
+                    vcfg, saved, ppath = persist.prepare(cfg, instance + k, state_dir,
+                                                         wipe_params, self._warn)
+                v = Vehicle(vcfg, instance=instance + k, seed=seed + k,
                             offset_ne=placement(k, cfg["fleet.spacing"]))
                 self.slots.append(Slot(v))
+                if ppath is not None:
+                    self.slots[-1].persist = persist.ParamPersist(v.params, ppath, self._warn)
+                    self.slots[-1].persist.attach(saved)
             if mavlink:
                 MavlinkNode = _mavlink_node_class()
                 for s in self.slots:
-                    s.node = MavlinkNode(s.vehicle, cfg, s.vehicle.instance)
+                    s.node = MavlinkNode(s.vehicle, cfg, s.vehicle.instance,
+                                         signing_key=signing_key)
             if log_dir is not None:
                 self._open_logs(log_dir)
             if zenoh:
@@ -142,6 +156,9 @@ class App:
             raise
 
     # --- set-up ---------------------------------------------------------------------
+    def _warn(self, line: str) -> None:
+        print(line, file=self.out, flush=True)
+
     def _open_logs(self, log_dir) -> None:
         from sitl.telemetry.flightlog import EventCsv, TruthCsv
         from sitl.telemetry.tlog import TlogWriter
@@ -226,6 +243,8 @@ class App:
                         s.node.poll()
                     if s.zpub is not None:
                         s.zpub.poll()
+                    if s.persist is not None:
+                        s.persist.flush()
                 self.chunks += 1
                 if until_us is not None and self.t_us >= until_us:
                     self.stop_reason = "duration reached"
@@ -236,8 +255,19 @@ class App:
             self.sim_s = (self.t_us - t0) / 1e6
         return self.stop_reason
 
+    def run_sync(self, until_us: int | None = None) -> str:
+        """Run on a fresh event loop until ``until_us`` [us sim], then `close` (on that loop:
+        the UDP transports need it). For in-process use (tests, benchmarks)."""
+        async def main() -> str:
+            try:
+                return await self.run(until_us=until_us)
+            finally:
+                self.close()
+        return asyncio.run(main())
+
     def close(self) -> None:
-        """Free ports, flush and close logs, close Zenoh. Idempotent."""
+        """Free ports, flush and close logs, close Zenoh. Idempotent. Call it on the event
+        loop that ran the app (before that loop is closed)."""
         if self._closed:
             return
         self._closed = True
@@ -249,5 +279,7 @@ class App:
                     print(f"sitl: closing MAVLink node: {e}", file=self.out)
             for c in s.closers:
                 c.close()
+            if s.persist is not None:
+                s.persist.flush()
         if self.bridge is not None:
             self.bridge.close()

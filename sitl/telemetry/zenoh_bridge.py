@@ -62,6 +62,13 @@ def dumps(obj) -> str:
         return json.dumps(_finite(obj), separators=(",", ":"), allow_nan=False)
 
 
+# Hot payloads as %-templates of repr()'d floats (half the cost of json.dumps; repr of a
+# finite float is valid JSON).
+_POSE = ('{"t":%r,"pos_ned":[%r,%r,%r],"v_ned":[%r,%r,%r],"lat":%r,"lon":%r,"alt":%r,'
+         '"q":[%r,%r,%r,%r],"euler":[%r,%r,%r],"omega_frd":[%r,%r,%r]}')
+_MOTORS = '{"t":%r,"f_cmd":[%r,%r,%r,%r],"f_actual":[%r,%r,%r,%r],"lam":[%r,%r,%r,%r]}'
+
+
 def battery_of(vehicle) -> dict | None:
     """Battery read-out of a vehicle, if it models one (fields it has, SI units)."""
     b = getattr(vehicle, "battery", None)
@@ -115,17 +122,27 @@ class VehiclePublisher:
         self._last_faults = None
         vehicle.subscribe(self.event)
 
-    def pose(self) -> None:
+    def pose_payload(self) -> str:
         s = self.v.state
-        self._pub["pose"].put(dumps({
-            "t": s.t_us / 1e6, "pos_ned": s.pos_ned, "v_ned": s.v_ned,
-            "lat": s.lat_deg, "lon": s.lon_deg, "alt": s.alt_amsl,
-            "q": s.q_frd_ned, "euler": s.euler, "omega_frd": s.omega_frd}))
+        text = _POSE % ((s.t_us / 1e6,) + s.pos_ned + s.v_ned
+                        + (s.lat_deg, s.lon_deg, s.alt_amsl) + s.q_frd_ned + s.euler
+                        + s.omega_frd)
+        if "nan" in text or "inf" in text:  # no key contains these: a non-finite value
+            return dumps(json.loads(text.replace("nan", "NaN").replace("inf", "Infinity")))
+        return text
+
+    def motors_payload(self) -> str:
+        s = self.v.state
+        text = _MOTORS % ((s.t_us / 1e6,) + s.f_cmd + s.f_actual + s.lam)
+        if "nan" in text or "inf" in text:
+            return dumps(json.loads(text.replace("nan", "NaN").replace("inf", "Infinity")))
+        return text
+
+    def pose(self) -> None:
+        self._pub["pose"].put(self.pose_payload())
 
     def motors(self) -> None:
-        s = self.v.state
-        self._pub["motors"].put(dumps({
-            "t": s.t_us / 1e6, "f_cmd": s.f_cmd, "f_actual": s.f_actual, "lam": s.lam}))
+        self._pub["motors"].put(self.motors_payload())
 
     def poll(self) -> None:
         v = self.v

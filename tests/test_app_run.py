@@ -1,0 +1,147 @@
+"""`sitl run` as a user starts it: first heartbeat within 2 s of launch, SIGTERM/SIGINT stop
+within 1 s with logs flushed and ports freed, COMMAND_ACK latency at speed 1, several
+vehicles in one process. Instances 11-14."""
+import signal
+import socket
+import statistics
+import subprocess
+import sys
+import time
+
+import pytest
+from pymavlink import mavutil
+
+from tests.emulator import REPO, api_port, emulator, output, vehicle_api_port
+
+
+def _listen(instance):
+    return mavutil.mavlink_connection(f"udpin:127.0.0.1:{api_port(instance)}",
+                                      source_system=245, source_component=190)
+
+
+def _wait_msg(m, type_, timeout, cond=lambda msg: True):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        msg = m.recv_match(type=type_, blocking=True, timeout=0.2)
+        if msg is not None and cond(msg):
+            return msg
+    return None
+
+
+def _port_free(port):
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        s.bind(("127.0.0.1", port))
+        return True
+    except OSError:
+        return False
+    finally:
+        s.close()
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_heartbeat_within_2s_and_clean_stop(tmp_path, sig):
+    inst = 11
+    m = _listen(inst)
+    try:
+        t0 = time.monotonic()
+        with emulator(inst, speed="1", log_dir=str(tmp_path)) as proc:
+            hb = _wait_msg(m, "HEARTBEAT", 10, lambda h: h.get_srcSystem() == 1 + inst)
+            t_hb = time.monotonic() - t0
+            assert hb is not None, output(proc)
+            assert t_hb < 2.0, f"first heartbeat {t_hb:.2f} s after launch"
+            assert not _port_free(vehicle_api_port(inst))
+            _wait_msg(m, "SYSTEM_TIME", 5, lambda s: s.time_boot_ms >= 1500)
+            t1 = time.monotonic()
+            proc.send_signal(sig)
+            rc = proc.wait(5)
+            t_stop = time.monotonic() - t1
+        assert rc == 0, output(proc)
+        assert t_stop < 1.0, f"stopped {t_stop:.2f} s after the signal"
+        assert _port_free(vehicle_api_port(inst)) and _port_free(18570 + inst)
+        runs = list(tmp_path.glob("*-i11"))
+        assert len(runs) == 1
+        rows = (runs[0] / "sysid12.csv").read_text().splitlines()
+        last_t = float(rows[-1].split(",")[0])
+        assert last_t >= 1.4, "CSV not flushed up to the stop"
+        assert (runs[0] / "sysid12.tlog").stat().st_size > 1000
+    finally:
+        m.close()
+
+
+def _ack_round_trips(m, sysid, n):
+    """Send ``n`` MAV_CMD_REQUEST_MESSAGE(AUTOPILOT_VERSION) and time each COMMAND_ACK.
+    Datagrams are matched on their MAVLink 2 header (msgid 77 in bytes 7-9) rather than
+    parsed, so the client's own parsing of the 50 Hz streams does not add to the figure."""
+    sock = m.port
+    lat = []
+    for _ in range(n):
+        sock.setblocking(False)
+        try:
+            while sock.recv(65536):
+                pass  # drop what is queued
+        except BlockingIOError:
+            pass
+        sock.settimeout(1.0)
+        t = time.perf_counter()
+        m.mav.command_long_send(sysid, 1, 512, 0, 148, 0, 0, 0, 0, 0, 0)
+        while True:
+            data = sock.recv(65536)
+            if data[:1] == b"\xfd" and data[7:10] == b"\x4d\x00\x00":
+                lat.append(time.perf_counter() - t)
+                break
+        time.sleep(0.01)
+    return sorted(lat)
+
+
+def test_command_ack_latency_at_speed_1():
+    inst = 12
+    m = _listen(inst)
+    try:
+        with emulator(inst, speed="1") as proc:
+            assert _wait_msg(m, "HEARTBEAT", 10) is not None, output(proc)
+            lat = _ack_round_trips(m, 1 + inst, 300)
+            p50, p99 = statistics.median(lat), lat[int(0.99 * len(lat)) - 1]
+            print(f"COMMAND_ACK round trip: p50 {p50 * 1e3:.2f} ms, p99 {p99 * 1e3:.2f} ms")
+            assert p99 < 0.005, f"p99 {p99 * 1e3:.2f} ms"
+    finally:
+        m.close()
+
+
+def test_several_vehicles_in_one_process():
+    first, count = 13, 3
+    conns = [_listen(first + k) for k in range(count)]
+    try:
+        with emulator(first, "--count", str(count), speed="2") as proc:
+            pos = []
+            for k, m in enumerate(conns):
+                hb = _wait_msg(m, "HEARTBEAT", 10)
+                assert hb is not None, output(proc)
+                assert hb.get_srcSystem() == 1 + first + k  # sysid = 1 + instance
+                lp = _wait_msg(m, "LOCAL_POSITION_NED", 5)
+                gp = _wait_msg(m, "GLOBAL_POSITION_INT", 5)
+                assert lp is not None and gp is not None
+                pos.append((gp.lat, gp.lon))
+            # a few metres apart, not on top of each other
+            for a in range(count):
+                for b in range(a + 1, count):
+                    dlat = (pos[a][0] - pos[b][0]) * 1e-7 * 111_320
+                    dlon = (pos[a][1] - pos[b][1]) * 1e-7 * 111_320 * 0.67
+                    assert 1.0 < (dlat ** 2 + dlon ** 2) ** 0.5 < 50.0, pos
+    finally:
+        for m in conns:
+            m.close()
+
+
+def test_port_in_use_is_one_line_exit_1(tmp_path):
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", vehicle_api_port(14)))
+    try:
+        p = subprocess.run([sys.executable, "-m", "sitl", "run", "--instance", "14",
+                            "--no-zenoh", "--log-dir", str(tmp_path)], cwd=REPO,
+                           capture_output=True, text=True, timeout=30)
+    finally:
+        s.close()
+    assert p.returncode == 1
+    err = [ln for ln in p.stderr.splitlines() if "error" in ln]
+    assert len(err) == 1 and ("in use" in err[0] or "Errno" in err[0]), p.stderr
