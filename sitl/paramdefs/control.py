@@ -31,15 +31,15 @@ def _rate(axis: str, short: str, p: float, i: float, d: float, ilim: float) -> l
 
 PARAMS: list[Param] = [
     # --- rate loop (mc_rate_control) ----------------------------------------------------
-    *_rate("ROLL", "RR", 0.10, 0.60, 0.0020, 0.5),
-    *_rate("PITCH", "PR", 0.10, 0.60, 0.0020, 0.5),
+    *_rate("ROLL", "RR", 0.20, 0.60, 0.0020, 0.5),
+    *_rate("PITCH", "PR", 0.20, 0.60, 0.0020, 0.5),
     *_rate("YAW", "YR", 1.0, 0.3, 0.0, 0.5),
     Param("MC_ROLLRATE_MAX", 220.0, "deg/s", 0.0, 1800.0, "Maximum roll rate setpoint."),
     Param("MC_PITCHRATE_MAX", 220.0, "deg/s", 0.0, 1800.0, "Maximum pitch rate setpoint."),
     Param("MC_YAWRATE_MAX", 200.0, "deg/s", 0.0, 1800.0, "Maximum yaw rate setpoint."),
     # --- attitude loop (mc_att_control) -------------------------------------------------
-    Param("MC_ROLL_P", 7.0, "1/s", 0.0, 20.0, "Roll angle P gain (rate setpoint per rad of error)."),
-    Param("MC_PITCH_P", 7.0, "1/s", 0.0, 20.0, "Pitch angle P gain (rate setpoint per rad of error)."),
+    Param("MC_ROLL_P", 6.5, "1/s", 0.0, 20.0, "Roll angle P gain (rate setpoint per rad of error)."),
+    Param("MC_PITCH_P", 6.5, "1/s", 0.0, 20.0, "Pitch angle P gain (rate setpoint per rad of error)."),
     Param("MC_YAW_P", 3.0, "1/s", 0.0, 10.0,
           "Yaw angle P gain; its ratio to MC_ROLL_P also weights yaw in the tilt-prioritised error."),
     Param("MPC_YAWRAUTO_MAX", 45.0, "deg/s", 0.0, 360.0,
