@@ -31,16 +31,23 @@ from sitl.model.physics import Quadrotor  # noqa: E402
 DT = 0.001  # [s]
 
 
-def _timed(fn, seconds: float) -> float:
-    """Call fn(n) with growing n until it runs >= seconds; return calls per second."""
-    n = 100
+def _timed(fn, seconds: float, repeats: int = 3) -> float:
+    """Calls per second of fn(n): n is grown until one run takes >= seconds / repeats, then
+    the best of `repeats` runs counts (the machine is shared: slow runs are interference)."""
+    n, share = 100, seconds / repeats
     while True:
         t0 = time.perf_counter()
         fn(n)
         el = time.perf_counter() - t0
-        if el >= seconds:
-            return n / el
-        n = int(n * max(2.0, 1.2 * seconds / max(el, 1e-6)))
+        if el >= share:
+            break
+        n = int(n * max(2.0, 1.2 * share / max(el, 1e-6)))
+    best = n / el
+    for _ in range(repeats - 1):
+        t0 = time.perf_counter()
+        fn(n)
+        best = max(best, n / (time.perf_counter() - t0))
+    return best
 
 
 def _airborne(model: str) -> Quadrotor:

@@ -50,8 +50,8 @@ class QuadrotorBatch:
     def step(self, f_cmd, dt: float) -> None:
         """Advance all vehicles by dt [s]; f_cmd (4, N) commanded thrusts [N]."""
         af = self.af
-        c = np.nan_to_num(np.asarray(f_cmd, dtype=float), nan=0.0)
-        c = np.clip(c, 0.0, af.f_max)
+        c = np.asarray(f_cmd, dtype=float)
+        c = np.minimum(np.where(c > 0.0, c, 0.0), af.f_max)  # NaN -> 0 (NaN > 0 is False)
         self.f_cmd = c
         k = self.lam * self._k_f
         if af.rotor_model:
@@ -75,8 +75,11 @@ class QuadrotorBatch:
         s = s0 + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
         s[3:7] /= np.sqrt(np.einsum("ij,ij->j", s[3:7], s[3:7]))
         f_act = k * a_new * a_new
-        held = self.on_ground & (f_act.sum(axis=0) <= self._weight)
-        s[:, held] = s0[:, held]
+        if self.on_ground.any():
+            held = self.on_ground & (f_act.sum(axis=0) <= self._weight)
+            s[:, held] = s0[:, held]
+        else:
+            held = self.on_ground
         # Ground contact: record the touchdown speed, then sit level at rest (keep yaw).
         hit = s[2] < 0.0
         if hit.any():
@@ -94,7 +97,9 @@ class QuadrotorBatch:
             g[3] = np.cos(0.5 * psi)
             g[6] = np.sin(0.5 * psi)
             s[:, hit] = g
-        self.on_ground = held | hit
+            self.on_ground = held | hit
+        else:
+            self.on_ground = held
         self.s = s
         self.rotor_speed = a_new
         self.f_actual = f_act
