@@ -264,20 +264,35 @@ class Commander:
         return ManualTask("pos")
 
     # --- arming -----------------------------------------------------------------------
+    home_ned = (0.0, 0.0, 0.0)   # home is the origin of the local frame
+
+    def prearm_check(self) -> str | None:
+        """None if arming now would pass the pre-arm checks, else the reason."""
+        why = self._guard(self.TABLE[self.mode][1], self.mode)
+        if why:
+            return why
+        st = self.state
+        if st is not None:
+            roll, pitch, _ = st.euler
+            if max(abs(roll), abs(pitch)) > MAX_ARM_TILT:
+                return "vehicle not level"
+            if math.sqrt(sum(w * w for w in st.omega_frd)) > MAX_ARM_RATE:
+                return "vehicle is moving"
+        return None
+
+    @property
+    def prearm_ok(self) -> bool:
+        """For SYS_STATUS' PREARM_CHECK health bit (MAVSDK's is_armable)."""
+        return self.armed or self.prearm_check() is None
+
     def arm(self, force: bool = False) -> Result:
         if self.armed:
             return Result.accept("already armed")
         st = self.state
         if not force:
-            why = self._guard(self.TABLE[self.mode][1], self.mode)
+            why = self.prearm_check()
             if why:
                 return self._refuse(f"Arming denied: {why}")
-            if st is not None:
-                roll, pitch, _ = st.euler
-                if max(abs(roll), abs(pitch)) > MAX_ARM_TILT:
-                    return self._refuse("Arming denied: vehicle not level")
-                if math.sqrt(sum(w * w for w in st.omega_frd)) > MAX_ARM_RATE:
-                    return self._refuse("Arming denied: vehicle is moving")
         self.armed = True
         self._t_armed = self.t_us
         self._took_off = False
