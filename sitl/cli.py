@@ -116,6 +116,16 @@ def add_run_parser(sub) -> None:
                    help="random seed (vehicle k of --count gets N+k) (default 0)")
     p.add_argument("--duration", type=_duration, default=None, metavar="SEC",
                    help="stop after SEC seconds of sim time (default: run until stopped)")
+    p.add_argument("--state-dir", metavar="DIR", default=None,
+                   help="parameters changed over MAVLink are saved in DIR/instance-<N>/ and "
+                        "loaded at the next start (default: $SITL_STATE_DIR, else "
+                        "~/.local/state/sitl)")
+    p.add_argument("--wipe-params", action="store_true",
+                   help="delete the saved parameters of these instances first: start on the "
+                        "config's values")
+    p.add_argument("--signing-key", metavar="FILE", default=None,
+                   help="MAVLink 2 signing: 32-byte secret (raw, or 64 hex digits); all frames "
+                        "sent are signed, unsigned commands and writes are refused")
     p.set_defaults(func=cmd_run)
 
 
@@ -158,11 +168,23 @@ def check_run_args(args: argparse.Namespace):
         if args.home is not None and e.key.startswith("home."):
             return None, f"--home: {e.key}: {e.reason}"
         return None, f"config {e}"
+    args.signing_key_bytes = None
+    if getattr(args, "signing_key", None) is not None:
+        from sitl.mavlink.signing import SigningKeyError, load_key
+        try:
+            args.signing_key_bytes = load_key(args.signing_key)
+        except SigningKeyError as e:
+            return None, f"--signing-key {e}"
     if args.zenoh_config is not None and not args.no_zenoh:
         from pathlib import Path
         if not Path(args.zenoh_config).is_file():
             return None, f"--zenoh-config {args.zenoh_config}: no such file"
     return cfg, None
+
+
+def _state_dir(args: argparse.Namespace):
+    from sitl.persist import default_state_dir
+    return args.state_dir if args.state_dir is not None else default_state_dir()
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -218,7 +240,9 @@ async def _run(args: argparse.Namespace, cfg) -> int:
     try:
         app = App(cfg, make_clock(args.speed), instance=args.instance, count=args.count,
                   seed=args.seed, log_dir=None if args.no_log else args.log_dir,
-                  zenoh=not args.no_zenoh, zenoh_config=args.zenoh_config)
+                  zenoh=not args.no_zenoh, zenoh_config=args.zenoh_config,
+                  state_dir=_state_dir(args), wipe_params=args.wipe_params,
+                  signing_key=args.signing_key_bytes)
     except (OSError, ValueError, RuntimeError) as e:
         print(f"sitl run: error: {e}", file=sys.stderr)
         return EXIT_RUNTIME

@@ -281,6 +281,10 @@ def apply(fs: Failsafe, commander: Any) -> Result:
         return commander.kill()
     target = _MODE_OF[act]
     mode = commander.mode
+    st = getattr(commander, "state", None)
+    if act == Action.HOLD and mode == Mode.HOLD and st is not None:
+        # Hold may be flying to a reposition target: stop here instead
+        return commander.goto(*st.pos_ned)
     if mode == target or (act == Action.RTL and mode == Mode.LAND):
         return Result.accept("already there")
     res = {Action.HOLD: commander.hold, Action.RTL: commander.rtl,

@@ -1,7 +1,8 @@
 """Parameters a user changed, saved per instance and loaded at the next start.
 
 File: ``<state_dir>/instance-<N>/params.json`` with ``{"format": 1, "params": {NAME: value}}``
-(state_dir: ``--state-dir``, else ``$XDG_STATE_HOME/sitl``, else ``~/.local/state/sitl``).
+(state_dir: ``--state-dir``, else ``$SITL_STATE_DIR``, else ``$XDG_STATE_HOME/sitl``, else
+``~/.local/state/sitl``).
 
 Crash safety: every save writes a temporary file in the same directory, fsyncs it, renames
 it over the old file (atomic on POSIX) and fsyncs the directory. A SIGKILL at any moment
@@ -30,7 +31,9 @@ MAX_FILE_BYTES = 1 << 20  # [B] a params file larger than this is treated as cor
 
 
 def default_state_dir() -> Path:
-    """``$XDG_STATE_HOME/sitl`` or ``~/.local/state/sitl``."""
+    """``$SITL_STATE_DIR``, else ``$XDG_STATE_HOME/sitl``, else ``~/.local/state/sitl``."""
+    if os.environ.get("SITL_STATE_DIR"):
+        return Path(os.environ["SITL_STATE_DIR"])
     base = os.environ.get("XDG_STATE_HOME") or os.path.join(os.path.expanduser("~"), ".local", "state")
     return Path(base) / "sitl"
 

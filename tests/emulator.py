@@ -40,6 +40,8 @@ def emulator(instance: int, *args: str, speed: str = "10", zenoh: bool = False,
     if not zenoh:
         cmd.append("--no-zenoh")
     cmd += list(args)
+    if "--state-dir" not in args:  # saved parameters must not leak between test runs
+        cmd += ["--state-dir", str(Path(tmp) / "state")]
     out = open(Path(tmp) / "stdout.txt", "wb")
     err = open(Path(tmp) / "stderr.txt", "wb")
     proc = subprocess.Popen(cmd, cwd=REPO, stdout=out, stderr=err,

@@ -1,0 +1,155 @@
+"""Failsafes in the real emulator, driven by pymavlink: trigger each one and see the
+action (mode in HEARTBEAT, armed state) and its STATUSTEXT. Instances 28-32."""
+import math
+
+import pytest
+
+from tests.emulator import emulator, output
+from tests.rel_client import Client
+
+pytestmark = pytest.mark.timeout(180)
+
+
+@pytest.fixture
+def fly(request):
+    """Start the emulator of the given instance; yield a connected client."""
+    def start(instance: int, *args: str, gcs_heartbeat: bool = True, speed: str = "10"):
+        cm = emulator(instance, "--state-dir", str(request.getfixturevalue("tmp_path")),
+                      *args, speed=speed)
+        proc = cm.__enter__()
+        request.addfinalizer(lambda: cm.__exit__(None, None, None))
+        c = Client(instance, gcs_heartbeat=gcs_heartbeat)
+        request.addfinalizer(c.close)
+        try:
+            c.connect()
+        except AssertionError:
+            raise AssertionError(output(proc)) from None
+        c.proc = proc
+        return c
+    return start
+
+
+def test_datalink_loss_rtl_then_regained_reported_not_undone(fly):
+    c = fly(28)
+    c.set_param("NAV_DLL_ACT", 2)
+    c.set_param("COM_DL_LOSS_T", 5)
+    c.takeoff(5.0)
+    t0 = c.t
+    c.gcs_heartbeat = False  # the GCS goes silent
+    t_fs = c.wait(lambda: c.text_seen("GCS connection lost", t0), 10.0, "data-link failsafe")
+    assert 5.0 <= t_fs - c.last_hb_sent <= 5.5
+    assert c.text_seen("failsafe Return", t0)
+    c.wait(lambda: c.mode == "RTL", 2.0, "RTL")
+    c.gcs_heartbeat = True
+    t1 = c.t
+    c.wait(lambda: c.text_seen("Data link regained", t1), 5.0, "regained")
+    c.sleep(2.0)
+    assert c.mode in ("RTL", "LAND")  # the action was not undone
+
+
+def test_offboard_loss_lands(fly):
+    c = fly(29, speed="3")  # slow enough that a busy test machine cannot starve the stream
+    c.set_param("COM_OBL_RC_ACT", 4)
+    c.set_param("COM_OF_LOSS_T", 1.5)
+    c.takeoff(4.0)
+    n, e, d = c.pos
+
+    def stream(sim_s):
+        end = c.t + sim_s
+        nxt = 0.0
+        while c.t < end:
+            if c.t >= nxt:
+                nxt = c.t + 0.05
+                c.conn.mav.set_position_target_local_ned_send(
+                    0, c.sysid, 1, 1, 2552, n, e, -4.0, 0, 0, 0, 0, 0, 0, 0, 0)
+            c.wait(lambda: True, 1.0)
+    stream(1.0)
+    c.set_mode("OFFBOARD")
+    stream(2.0)
+    assert c.mode == "OFFBOARD"
+    t0 = c.t
+    t_fs = c.wait(lambda: c.text_seen("Offboard signal lost", t0), 5.0, "offboard failsafe")
+    assert 1.4 <= t_fs - t0 <= 2.5, c.texts
+    c.wait(lambda: c.mode == "LAND", 2.0, "Land")
+    assert c.text_seen("failsafe Land", t0)
+
+
+def test_battery_low_returns_critical_lands(fly):
+    c = fly(30)
+    c.set_param("COM_LOW_BAT_ACT", 3)
+    c.set_param("BAT1_CAPACITY", 40.0)  # [mAh] a few seconds of hover
+    c.takeoff(3.0)
+    bs = c.last["BATTERY_STATUS"]
+    ss = c.last["SYS_STATUS"]
+    assert bs.battery_remaining < 100 and bs.current_battery > 0
+    assert ss.voltage_battery > 10000 and ss.battery_remaining == pytest.approx(
+        bs.battery_remaining, abs=2)
+    t0 = c.t
+    c.wait(lambda: c.text_seen("Low battery", t0), 60.0, "low battery")
+    c.wait(lambda: c.mode == "RTL", 2.0, "RTL on low battery")
+    assert c.text_seen("failsafe Return")
+    c.wait(lambda: c.text_seen("Critical battery"), 60.0, "critical battery")
+    c.wait(lambda: c.mode == "LAND", 2.0, "Land on critical battery")
+    assert c.last["BATTERY_STATUS"].battery_remaining < 7
+
+
+def test_geofence_horizontal_holds(fly):
+    c = fly(31)
+    c.set_param("GF_MAX_HOR_DIST", 15.0)
+    c.set_param("GF_ACTION", 2)
+    c.takeoff(5.0)
+    home = c.last["HOME_POSITION"]
+    lat = home.latitude / 1e7 + math.degrees(60.0 / 6371000.0)
+    t0 = c.t
+    c.command(192, -1, 1, 0, float("nan"), frame_int=True, x=int(lat * 1e7),
+              y=home.longitude, z=home.altitude / 1000.0 + 5.0)
+    c.wait(lambda: c.text_seen("Geofence horizontal", t0), 40.0, "geofence")
+    c.wait(lambda: c.mode == "HOLD", 2.0, "Hold")
+    c.sleep(5.0)
+    assert 15.0 < math.hypot(c.pos[0], c.pos[1]) < 25.0  # stopped near the fence
+
+
+def test_geofence_vertical_lands(fly):
+    c = fly(31)
+    c.set_param("GF_MAX_VER_DIST", 6.0)
+    c.set_param("GF_ACTION", 5)
+    c.set_param("MIS_TAKEOFF_ALT", 10.0)
+    c.command(400, 1)
+    c.command(22, float("nan"), 0, 0, float("nan"), float("nan"), float("nan"), float("nan"))
+    c.wait(lambda: c.text_seen("Geofence vertical"), 30.0, "vertical geofence")
+    c.wait(lambda: c.mode == "LAND", 2.0, "Land")
+    assert -c.pos[2] < 9.0
+
+
+def test_crash_hard_touchdown_disarms_and_stays_down(fly):
+    c = fly(32)
+    c.takeoff(10.0)
+    t0 = c.t
+    for i in (1, 2, 3, 4):  # too little thrust to hover, enough to stay level
+        c.set_param(f"SIM_MOT{i}_LAMBDA", 0.3)
+    c.wait(lambda: c.text_seen("crash detected", t0), 20.0, "crash")
+    assert c.text_seen("crash detected: touchdown", t0), c.texts[-5:]
+    c.wait(lambda: not c.armed, 2.0, "disarmed")
+    c.wait(lambda: c.landed == 1, 5.0, "on ground")
+    for i in (1, 2, 3, 4):
+        c.set_param(f"SIM_MOT{i}_LAMBDA", 1.0)
+    c.sleep(5.0)
+    assert not c.armed and -c.pos[2] < 0.2  # stays down
+    so = c.last["SERVO_OUTPUT_RAW"]
+    assert max(so.servo1_raw, so.servo2_raw, so.servo3_raw, so.servo4_raw) < 1000  # stopped
+    c.command(400, 1)  # may be re-armed
+    c.wait(lambda: c.armed, 2.0, "re-armed")
+
+
+def test_flip_disarms(fly):
+    c = fly(32)
+    c.takeoff(15.0)
+    t0 = c.t
+    c.set_param("SIM_MOT1_LAMBDA", 0.0)  # two adjacent motors: it rolls over
+    c.set_param("SIM_MOT2_LAMBDA", 0.0)
+    c.wait(lambda: c.text_seen("crash detected: flip", t0), 5.0, "flip")
+    c.wait(lambda: not c.armed, 1.0, "disarmed")
+    c.wait(lambda: c.landed == 1, 10.0, "on the ground")
+    c.sleep(3.0)
+    assert not c.armed and -c.pos[2] < 0.2
+    assert sum("crash detected" in s for t, _v, s in c.texts if t >= t0) == 1  # once
