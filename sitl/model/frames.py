@@ -109,15 +109,21 @@ def lla_to_ecef(lat_deg: float, lon_deg: float, h: float):
 
 def ecef_to_lla(x: float, y: float, z: float):
     """ECEF [m] -> WGS-84 geodetic (lat deg, lon deg, h m); valid near the surface, away
-    from the poles (fixed-point iteration on latitude, error shrinks ~e^2 per pass)."""
+    from the poles: Bowring's closed form (sub-millimetre for |h| < 10 km) refined by one
+    fixed-point pass on latitude."""
     p = math.hypot(x, y)
-    lat = math.atan2(z, p * (1.0 - WGS84_E2))
-    h = 0.0
-    for _ in range(5):
-        s = math.sin(lat)
-        n = WGS84_A / math.sqrt(1.0 - WGS84_E2 * s * s)
-        h = p / math.cos(lat) - n
-        lat = math.atan2(z, p * (1.0 - WGS84_E2 * n / (n + h)))
+    b = WGS84_A * (1.0 - WGS84_F)
+    ep2 = WGS84_E2 / (1.0 - WGS84_E2)
+    th = math.atan2(z * WGS84_A, p * b)
+    st, ct = math.sin(th), math.cos(th)
+    lat = math.atan2(z + ep2 * b * st * st * st, p - WGS84_E2 * WGS84_A * ct * ct * ct)
+    s = math.sin(lat)
+    n = WGS84_A / math.sqrt(1.0 - WGS84_E2 * s * s)
+    h = p / math.cos(lat) - n
+    lat = math.atan2(z, p * (1.0 - WGS84_E2 * n / (n + h)))
+    s = math.sin(lat)
+    n = WGS84_A / math.sqrt(1.0 - WGS84_E2 * s * s)
+    h = p / math.cos(lat) - n
     return (math.degrees(lat), math.degrees(math.atan2(y, x)), h)
 
 
