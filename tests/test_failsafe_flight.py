@@ -1,6 +1,9 @@
 """Failsafes in the real emulator, driven by pymavlink: trigger each one and see the
 action (mode in HEARTBEAT, armed state) and its STATUSTEXT. Instances 28-32."""
+import json
 import math
+import threading
+import time
 
 import pytest
 
@@ -13,9 +16,10 @@ pytestmark = pytest.mark.timeout(180)
 @pytest.fixture
 def fly(request):
     """Start the emulator of the given instance; yield a connected client."""
-    def start(instance: int, *args: str, gcs_heartbeat: bool = True, speed: str = "10"):
+    def start(instance: int, *args: str, gcs_heartbeat: bool = True, speed: str = "10",
+              zenoh: bool = False):
         cm = emulator(instance, "--state-dir", str(request.getfixturevalue("tmp_path")),
-                      *args, speed=speed)
+                      *args, speed=speed, zenoh=zenoh)
         proc = cm.__enter__()
         request.addfinalizer(lambda: cm.__exit__(None, None, None))
         c = Client(instance, gcs_heartbeat=gcs_heartbeat)
@@ -121,24 +125,56 @@ def test_geofence_vertical_lands(fly):
     assert -c.pos[2] < 9.0
 
 
+def zenoh_status(instance: int):
+    """Subscribe to sitl/<sysid>/status of a running emulator; returns (session, list)."""
+    import zenoh
+    got: list[dict] = []
+    lock = threading.Lock()
+    conf = zenoh.Config()
+    conf.insert_json5("mode", '"peer"')
+    conf.insert_json5("connect/endpoints", f'["tcp/127.0.0.1:{7447 + instance}"]')
+    conf.insert_json5("listen/endpoints", "[]")
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    for _ in range(50):
+        try:
+            session = zenoh.open(conf)
+            break
+        except Exception:
+            time.sleep(0.1)
+
+    def on_sample(smp):
+        with lock:
+            got.append(json.loads(smp.payload.to_string()))
+    session.declare_subscriber(f"sitl/{1 + instance}/status", on_sample)
+    return session, got
+
+
 def test_crash_hard_touchdown_disarms_and_stays_down(fly):
-    c = fly(32)
-    c.takeoff(10.0)
-    t0 = c.t
-    for i in (1, 2, 3, 4):  # too little thrust to hover, enough to stay level
-        c.set_param(f"SIM_MOT{i}_LAMBDA", 0.3)
-    c.wait(lambda: c.text_seen("crash detected", t0), 20.0, "crash")
-    assert c.text_seen("crash detected: touchdown", t0), c.texts[-5:]
-    c.wait(lambda: not c.armed, 2.0, "disarmed")
-    c.wait(lambda: c.landed == 1, 5.0, "on ground")
-    for i in (1, 2, 3, 4):
-        c.set_param(f"SIM_MOT{i}_LAMBDA", 1.0)
-    c.sleep(5.0)
-    assert not c.armed and -c.pos[2] < 0.2  # stays down
-    so = c.last["SERVO_OUTPUT_RAW"]
-    assert max(so.servo1_raw, so.servo2_raw, so.servo3_raw, so.servo4_raw) < 1000  # stopped
-    c.command(400, 1)  # may be re-armed
-    c.wait(lambda: c.armed, 2.0, "re-armed")
+    c = fly(32, zenoh=True)
+    session, status = zenoh_status(32)
+    try:
+        c.takeoff(10.0)
+        t0 = c.t
+        for i in (1, 2, 3, 4):  # too little thrust to hover, enough to stay level
+            c.set_param(f"SIM_MOT{i}_LAMBDA", 0.3)
+        c.wait(lambda: c.text_seen("crash detected", t0), 20.0, "crash")
+        assert c.text_seen("crash detected: touchdown", t0), c.texts[-5:]
+        c.wait(lambda: not c.armed, 2.0, "disarmed")
+        c.wait(lambda: c.landed == 1, 5.0, "on ground")
+        c.wait(lambda: c.last["HEARTBEAT"].system_status == 6, 2.0, "MAV_STATE_EMERGENCY")
+        c.wait(lambda: any(s.get("crashed") for s in list(status)), 5.0, "Zenoh status crashed")
+        assert any("touchdown" in s["crash_reason"] for s in list(status) if s.get("crashed"))
+        for i in (1, 2, 3, 4):
+            c.set_param(f"SIM_MOT{i}_LAMBDA", 1.0)
+        c.sleep(5.0)
+        assert not c.armed and -c.pos[2] < 0.2  # stays down
+        so = c.last["SERVO_OUTPUT_RAW"]
+        assert max(so.servo1_raw, so.servo2_raw, so.servo3_raw, so.servo4_raw) < 1000  # stopped
+        c.command(400, 1)  # may be re-armed
+        c.wait(lambda: c.armed and c.last["HEARTBEAT"].system_status == 4, 2.0, "re-armed")
+        c.wait(lambda: not status[-1]["crashed"], 5.0, "Zenoh status cleared")
+    finally:
+        session.close()
 
 
 def test_flip_disarms(fly):

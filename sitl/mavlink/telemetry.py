@@ -69,6 +69,8 @@ def heartbeat(n):
     armed = bool(cm.armed)
     base = S.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (S.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
     status = S.MAV_STATE_ACTIVE if armed else S.MAV_STATE_STANDBY
+    if getattr(getattr(n.vehicle, "failsafe", None), "crashed", False):
+        status = S.MAV_STATE_EMERGENCY  # crash detected: down until re-armed
     return S.MAVLink_heartbeat_message(int(n.vehicle.params["MAV_TYPE"]),
                                        S.MAV_AUTOPILOT_PX4, base, cm.mode.value, status, 3)
 

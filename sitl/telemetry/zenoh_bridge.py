@@ -4,7 +4,7 @@
 |---------------------|-------------------------------|---------------------------------------------|
 | sitl/<sysid>/pose   | 50 Hz sim time                | t, pos_ned, v_ned, lat, lon, alt, q, euler, omega_frd |
 | sitl/<sysid>/motors | 50 Hz sim time                | t, f_cmd, f_actual, lam (index k = motor k+1) |
-| sitl/<sysid>/status | 1 Hz sim time and on change   | t, armed, mode, landed_state, battery       |
+| sitl/<sysid>/status | 1 Hz sim time and on change   | t, armed, mode, landed_state, battery, crashed, crash_reason |
 | sitl/<sysid>/faults | at start and on every change  | t, lam, failed_motors, active               |
 | sitl/<sysid>/events | each event (= each STATUSTEXT) | t, severity, kind, text, data              |
 
@@ -148,13 +148,16 @@ class VehiclePublisher:
         v = self.v
         c = v.commander
         t = v.t_us
-        key = (c.armed, c.mode, c.landed_state)
+        fs = getattr(v, "failsafe", None)
+        crashed = bool(getattr(fs, "crashed", False))
+        key = (c.armed, c.mode, c.landed_state, crashed)
         if key != self._last_status_key or t >= self._next_status:
             self._last_status_key = key
             self._next_status = t - t % self.status_period_us + self.status_period_us
             self._pub["status"].put(dumps({
                 "t": t / 1e6, "armed": bool(c.armed), "mode": c.mode.name,
-                "landed_state": c.landed_state.name, "battery": battery_of(v)}))
+                "landed_state": c.landed_state.name, "battery": battery_of(v),
+                "crashed": crashed, "crash_reason": fs.crash_reason if crashed else ""}))
         faults = self._faults()
         if faults != self._last_faults:
             self._last_faults = faults

@@ -1,0 +1,389 @@
+#!/usr/bin/env python3
+"""Soak test: fly missions in a loop for a long stretch of SIM time with fuzzed traffic
+beside them, and report what leaked or broke.
+
+    python tools/soak.py --duration 3600            # 1 h of sim time at --speed max
+    python tools/soak.py --duration 300 --json out.json
+
+It starts ``python -m sitl run --instance N --speed max --no-zenoh --no-log`` (saved
+parameters in a temporary --state-dir), connects a pymavlink client on the API link
+(udpin 127.0.0.1:14540+N) and repeats: upload a 6-item mission (takeoff 10 m, a 30 m
+square, land) -> arm -> AUTO.MISSION -> wait for "complete, landed, disarmed". Beside it a
+fuzzer sends, from fresh source ports each time (a flood of new peers), to both of the
+vehicle's ports: random bytes, corrupted and truncated frames, unknown message ids, v1
+frames, oversized datagrams, commands for other systems, unsupported commands, parameter
+reads, endless and oversized mission uploads (only while the mission flies, so they
+cannot cancel the client's own upload).
+
+Reported: RSS at the start (after the first mission, when the heap has warmed up) and
+the end, exceptions in the emulator's stderr, HEARTBEAT gaps (sim time between two
+heartbeats > 1.5 s, timed by the sim clock carried in the telemetry), missions done.
+Targets (exit code 1 if missed): RSS growth < --max-rss-growth MB (5), no exceptions,
+no heartbeat gaps, the emulator still running, at least one mission per 200 s of sim time.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import random
+import re
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+from pymavlink import mavutil  # noqa: E402
+from pymavlink.dialects.v20 import common as mav  # noqa: E402
+
+HB_GAP_MS = 1500           # [ms sim] a heartbeat interval above this is a gap
+MISSION_TIMEOUT_S = 400.0  # [s sim] one mission, takeoff to disarmed
+WALL_GUARD = 120.0         # [s wall] any single wait gives up after this
+EARTH_R = 6371000.0        # [m]
+_EXC_RE = re.compile(r"Traceback \(most recent call last\)|^mavlink \S+: \w+(Error|Exception)\b")
+
+
+def rss_mb(pid: int) -> float:
+    with open(f"/proc/{pid}/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+class Client:
+    """pymavlink on the API link; tracks what the mission loop waits for."""
+
+    def __init__(self, instance: int):
+        self.sysid = 1 + instance
+        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{14540 + instance}",
+                                               source_system=245, source_component=190)
+        self.conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8 << 20)
+        self.sim_ms = 0
+        self.hb_sim_ms: list[int] = []
+        self.armed = False
+        self.custom_mode = 0
+        self.landed = 0
+        self.mission_state = 0
+        self.home: tuple[float, float] | None = None
+        self.acks: dict[int, int] = {}
+        self.requests: list[int] = []
+        self.mission_acks: list[int] = []
+        self.statustexts: list[str] = []
+        self.received = 0
+        self._next_hb_ms = 0
+
+    def pump(self) -> int:
+        n = 0
+        while True:
+            m = self.conn.recv_match(blocking=False)
+            if m is None:
+                break
+            n += 1
+            if m.get_srcSystem() != self.sysid:
+                continue
+            t = m.get_type()
+            tb = getattr(m, "time_boot_ms", None)
+            if tb is not None and tb > self.sim_ms:
+                self.sim_ms = tb
+            if t == "HEARTBEAT":
+                self.hb_sim_ms.append(self.sim_ms)
+                self.armed = bool(m.base_mode & 128)
+                self.custom_mode = m.custom_mode
+            elif t == "EXTENDED_SYS_STATE":
+                self.landed = m.landed_state
+            elif t == "MISSION_CURRENT":
+                self.mission_state = getattr(m, "mission_state", 0)
+            elif t == "GLOBAL_POSITION_INT" and self.home is None:
+                self.home = (m.lat / 1e7, m.lon / 1e7)
+            elif t == "COMMAND_ACK":
+                self.acks[m.command] = m.result
+            elif t == "MISSION_REQUEST_INT" and m.target_system == 245:
+                self.requests.append(m.seq)
+            elif t == "MISSION_ACK" and m.target_system == 245:
+                self.mission_acks.append(m.type)
+            elif t == "STATUSTEXT":
+                self.statustexts.append(m.text)
+        self.received += n
+        if self.sim_ms >= self._next_hb_ms:  # we are a GCS: 1 Hz in sim time
+            self._next_hb_ms = self.sim_ms + 1000
+            self.conn.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 4)
+        return n
+
+    def command(self, cmd: int, *p: float) -> None:
+        p = list(p) + [0.0] * (7 - len(p))
+        self.acks.pop(cmd, None)
+        self.conn.mav.command_long_send(self.sysid, 1, cmd, 0, *p)
+
+
+class Fuzzer:
+    """Hostile but protocol-legal-to-receive traffic to both of the vehicle's ports."""
+
+    def __init__(self, instance: int, seed: int, rate_hz: float):
+        self.rng = random.Random(seed)
+        self.ports = (14580 + instance, 18570 + instance)
+        self.sysid = 1 + instance
+        self.period = 1.0 / rate_hz if rate_hz > 0 else None
+        self.next_t = time.monotonic()
+        self.sent = 0
+        self.mav = mav.MAVLink(None, srcSystem=200, srcComponent=1)
+        self.mav1 = mav.MAVLink(None, srcSystem=201, srcComponent=1)
+        self.mav1.WIRE_PROTOCOL_VERSION = "1.0"
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+
+    def _frame(self, msg, v1: bool = False) -> bytes:
+        self.mav.srcSystem = self.rng.randint(1, 254)
+        return msg.pack(self.mav, force_mavlink1=v1)
+
+    def _payload(self, flying: bool) -> bytes:
+        r, s = self.rng, self.sysid
+        k = r.randrange(14 if flying else 11)
+        if k == 0:
+            return r.randbytes(r.randint(1, 300))
+        if k == 1:  # CRC broken
+            b = bytearray(self._frame(mav.MAVLink_param_request_read_message(s, 1, b"GF_ACTION", -1)))
+            b[r.randrange(len(b))] ^= 1 << r.randrange(8)
+            return bytes(b)
+        if k == 2:  # truncated
+            b = self._frame(mav.MAVLink_command_long_message(s, 1, 512, 0, 148, 0, 0, 0, 0, 0, 0))
+            return b[:r.randint(1, len(b) - 1)]
+        if k == 3:  # an id nobody knows, with a header that parses
+            body = r.randbytes(r.randint(0, 40))
+            mid = r.randint(20000, 0xFFFFFF)
+            hdr = bytes([0xFD, len(body), 0, 0, 0, 7, 1, mid & 0xFF, (mid >> 8) & 0xFF, mid >> 16])
+            return hdr + body + r.randbytes(2)
+        if k == 4:
+            name = "".join(r.choice("ABCDEFGHIJKLMNOPQRSTUVWXYZ_0123456789") for _ in range(r.randint(1, 16)))
+            return self._frame(mav.MAVLink_param_request_read_message(s, 1, name.encode(), -1), v1=True)
+        if k == 5:  # unsupported command for us
+            return self._frame(mav.MAVLink_command_long_message(s, 1, r.randint(30000, 40000), 0,
+                                                                 *[r.uniform(-1e6, 1e6) for _ in range(7)]))
+        if k == 6:  # any command, for someone else
+            return self._frame(mav.MAVLink_command_long_message(r.randint(100, 250), 1,
+                                                                 r.choice((400, 21, 20, 176, 22)), 0,
+                                                                 1, 0, 0, 0, 0, 0, 0))
+        if k == 7:
+            return r.randbytes(r.randint(2100, 4000))  # oversized
+        if k == 8:
+            return self._frame(mav.MAVLink_ping_message(r.getrandbits(63), r.getrandbits(32), 0, 0))
+        if k == 9:
+            return self._frame(mav.MAVLink_param_request_read_message(s, 1, b"", r.randint(-5, 5000)))
+        if k == 10:
+            return self._frame(mav.MAVLink_request_data_stream_message(s, 1, 0, 0, 0))
+        if k == 11:  # an upload too large to accept
+            return self._frame(mav.MAVLink_mission_count_message(s, 1, r.randint(1001, 65535), 0))
+        if k == 12:  # an endless upload: begins, never finishes
+            return self._frame(mav.MAVLink_mission_count_message(s, 1, 1000, 0))
+        return self._frame(mav.MAVLink_mission_item_int_message(
+            s, 1, r.randint(0, 999), 6, 16, 0, 1, 0, 0, 0, 0, 473977420, 85455940, 10.0, 0))
+
+    def tick(self, flying: bool) -> None:
+        if self.period is None:
+            return
+        now = time.monotonic()
+        while self.next_t <= now:
+            self.next_t += self.period
+            data = self._payload(flying)
+            port = self.rng.choice(self.ports)
+            if self.rng.random() < 0.5:  # a brand-new source address
+                with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+                    s.sendto(data, ("127.0.0.1", port))
+            else:
+                self.sock.sendto(data, ("127.0.0.1", port))
+            self.sent += 1
+        if now - self.next_t > 1.0:
+            self.next_t = now  # fell behind (slow machine): do not burst
+
+
+class Soak:
+    def __init__(self, args):
+        self.args = args
+        self.client = Client(args.instance)
+        self.fuzz = Fuzzer(args.instance, args.seed, args.fuzz_rate)
+        self.flying = False
+        self.missions = 0
+        self.failed = 0
+
+    def wait(self, pred, sim_s: float) -> bool:
+        """Pump until ``pred()`` or ``sim_s`` of sim time passed (wall guard too)."""
+        c = self.client
+        end_ms = c.sim_ms + sim_s * 1000.0
+        w_end = time.monotonic() + WALL_GUARD
+        while True:
+            if c.pump() == 0:
+                time.sleep(0.0005)
+            self.fuzz.tick(self.flying)
+            if pred():
+                return True
+            if c.sim_ms >= end_ms or time.monotonic() > w_end:
+                return False
+
+    def items(self):
+        lat0, lon0 = self.client.home
+        def ll(n, e):
+            return (int(round((lat0 + math.degrees(n / EARTH_R)) * 1e7)),
+                    int(round((lon0 + math.degrees(e / (EARTH_R * math.cos(math.radians(lat0))))) * 1e7)))
+        pts = [(0, 0), (30, 0), (30, 30), (0, 30), (0, 0), (0, 0)]
+        cmds = [22, 16, 16, 16, 16, 21]
+        out = []
+        for seq, ((n, e), cmd) in enumerate(zip(pts, cmds)):
+            x, y = ll(n, e)
+            out.append(mav.MAVLink_mission_item_int_message(
+                self.client.sysid, 1, seq, 6, cmd, 0, 1, 0, 2.0 if cmd == 16 else 0, 0,
+                float("nan"), x, y, 10.0, 0))
+        return out
+
+    def upload(self) -> bool:
+        c, items = self.client, self.items()
+        for _ in range(5):
+            c.requests.clear()
+            c.mission_acks.clear()
+            c.conn.mav.mission_count_send(c.sysid, 1, len(items), 0)
+            sent_ok = True
+            while sent_ok:
+                if not self.wait(lambda: c.requests or c.mission_acks, 5.0):
+                    sent_ok = False
+                    break
+                if c.mission_acks:
+                    if c.mission_acks[-1] == mav.MAV_MISSION_ACCEPTED:
+                        return True
+                    sent_ok = False
+                    break
+                seq = c.requests.pop(0)
+                if 0 <= seq < len(items):
+                    c.conn.mav.send(items[seq])
+        return False
+
+    def command_ok(self, cmd: int, *p: float) -> bool:
+        c = self.client
+        for _ in range(3):
+            c.command(cmd, *p)
+            if self.wait(lambda: cmd in c.acks, 3.0):
+                return c.acks[cmd] == mav.MAV_RESULT_ACCEPTED
+        return False
+
+    def one_mission(self) -> bool:
+        c = self.client
+        if not self.upload():
+            return False
+        if not self.wait(lambda: not c.armed and c.landed in (0, 1), 30.0):
+            return False
+        if not self.command_ok(400, 1):
+            return False
+        if not self.command_ok(176, 1, 4, 4):
+            return False
+        self.flying = True
+        try:
+            ok = self.wait(lambda: c.armed and c.landed == 2, 60.0)
+            ok = ok and self.wait(lambda: not c.armed and c.landed == 1 and c.mission_state == 5,
+                                  MISSION_TIMEOUT_S)
+        finally:
+            self.flying = False
+        return ok
+
+    def recover(self) -> None:
+        c = self.client
+        self.command_ok(21)
+        self.wait(lambda: c.landed == 1, 120.0)
+        self.command_ok(400, 0, 21196)
+
+    def run(self) -> None:
+        c = self.client
+        dur_ms = self.args.duration * 1000.0
+        while c.sim_ms < dur_ms:
+            if self.one_mission():
+                self.missions += 1
+            else:
+                self.failed += 1
+                self.recover()
+            if self.missions == 1 and self.rss0 is None:
+                self.rss0 = rss_mb(self.pid)
+                self.rss0_sim_s = c.sim_ms / 1000.0
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--duration", type=float, default=3600.0, help="sim seconds (default 3600)")
+    ap.add_argument("--instance", type=int, default=36, help="emulator instance (default 36)")
+    ap.add_argument("--speed", default="max", help="emulator --speed (default max)")
+    ap.add_argument("--fuzz-rate", type=float, default=200.0,
+                    help="fuzz datagrams per wall second (default 200; 0 = none)")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--max-rss-growth", type=float, default=5.0, help="MB (default 5)")
+    ap.add_argument("--json", metavar="FILE", help="also write the report here")
+    ap.add_argument("--keep-logs", action="store_true", help="keep the emulator's stderr file")
+    args = ap.parse_args(argv)
+
+    def on_term(_sig, _frame):  # stop the emulator too (the finally below)
+        raise SystemExit(143)
+    signal.signal(signal.SIGTERM, on_term)
+
+    tmp = Path(tempfile.mkdtemp(prefix="sitl-soak-"))
+    err_path = tmp / "stderr.txt"
+    cmd = [sys.executable, "-m", "sitl", "run", "--instance", str(args.instance),
+           "--speed", args.speed, "--no-zenoh", "--no-log",
+           "--duration", str(args.duration + 600.0)]
+    helptext = subprocess.run([sys.executable, "-m", "sitl", "run", "--help"], cwd=REPO,
+                              capture_output=True, text=True).stdout
+    if "--state-dir" in helptext:
+        cmd += ["--state-dir", str(tmp / "state")]
+    w0 = time.monotonic()
+    with open(err_path, "wb") as err:
+        proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=err)
+    soak = Soak(args)
+    soak.pid, soak.rss0, soak.rss0_sim_s = proc.pid, None, 0.0
+    c = soak.client
+    report: dict = {}
+    try:
+        if not soak.wait(lambda: c.home is not None and len(c.hb_sim_ms) > 0, 30.0):
+            raise SystemExit(f"soak: no telemetry from the emulator; see {err_path}")
+        # a battery that outlasts the soak (the default 5000 mAh would not)
+        c.conn.mav.param_set_send(c.sysid, 1, b"BAT1_CAPACITY", 100000.0,
+                                  mav.MAV_PARAM_TYPE_REAL32)
+        soak.run()
+        alive = proc.poll() is None
+        rss1 = rss_mb(proc.pid) if alive else float("nan")
+    finally:
+        if proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+    text = err_path.read_text(errors="replace")
+    exceptions = sum(1 for line in text.splitlines() if _EXC_RE.search(line))
+    hb = c.hb_sim_ms
+    intervals = [b - a for a, b in zip(hb, hb[1:])]
+    gaps = [i for i in intervals if i > HB_GAP_MS]
+    rss0 = soak.rss0 if soak.rss0 is not None else float("nan")
+    report = {
+        "sim_s": round(c.sim_ms / 1000.0, 1), "wall_s": round(time.monotonic() - w0, 1),
+        "missions_completed": soak.missions, "missions_failed": soak.failed,
+        "rss_start_mb": round(rss0, 2), "rss_start_at_sim_s": round(soak.rss0_sim_s, 1),
+        "rss_end_mb": round(rss1, 2), "rss_growth_mb": round(rss1 - rss0, 2),
+        "exceptions": exceptions, "heartbeats": len(hb), "heartbeat_gaps": len(gaps),
+        "max_heartbeat_interval_s": round(max(intervals, default=0) / 1000.0, 3),
+        "fuzz_datagrams": soak.fuzz.sent, "messages_received": c.received,
+        "emulator_alive_at_end": alive, "emulator_exit": proc.returncode,
+    }
+    ok = (alive and exceptions == 0 and not gaps and report["rss_growth_mb"] < args.max_rss_growth
+          and soak.missions >= max(1, int(args.duration // 200)))
+    report["ok"] = bool(ok)
+    print(json.dumps(report, indent=1))
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=1) + "\n")
+    if not ok or args.keep_logs:
+        print(f"soak: emulator stderr kept in {err_path}", file=sys.stderr)
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
