@@ -6,6 +6,7 @@
     batch1000: N vehicle-steps/s
     control: N ticks/s          (commander + controller + allocation, no physics)
 
+Rates are per CPU-second of this process, pinned to one core (the machine is shared).
 Targets (issue 2): full >= 60,000 steps/s; batch >= 1,000,000 vehicle-steps/s at N = 1000.
 Target (issue 3): control >= 150,000 ticks/s.
 Each benchmark is a function in BENCHMARKS returning (rate, unit); add a line there for a
@@ -20,6 +21,14 @@ import sys
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+# One core: no BLAS threads, and the process pinned to one CPU where the OS allows it.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+if hasattr(os, "sched_setaffinity"):
+    try:
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+    except OSError:
+        pass
 
 import numpy as np  # noqa: E402
 
@@ -32,21 +41,23 @@ DT = 0.001  # [s]
 
 
 def _timed(fn, seconds: float, repeats: int = 3) -> float:
-    """Calls per second of fn(n): n is grown until one run takes >= seconds / repeats, then
-    the best of `repeats` runs counts (the machine is shared: slow runs are interference)."""
+    """Calls per second of fn(n), on this process's CPU time (the machine is shared: time
+    other processes take is not ours). n grows until one run takes >= seconds / repeats;
+    the best of `repeats` runs counts."""
+    clock = time.process_time
     n, share = 100, seconds / repeats
     while True:
-        t0 = time.perf_counter()
+        t0 = clock()
         fn(n)
-        el = time.perf_counter() - t0
+        el = clock() - t0
         if el >= share:
             break
         n = int(n * max(2.0, 1.2 * share / max(el, 1e-6)))
     best = n / el
     for _ in range(repeats - 1):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn(n)
-        best = max(best, n / (time.perf_counter() - t0))
+        best = max(best, n / max(clock() - t0, 1e-9))
     return best
 
 
