@@ -85,13 +85,27 @@ class Allocator:
         y3 = self.r3 * tr
         y4 = self.r4 * tr
         k = 1.0
-        for b, y in ((b1, y1), (b2, y2), (b3, y3), (b4, y4)):
-            if y > 0.0:
-                if b + k * y > fm:
-                    k = (fm - b) / y
-            elif y < 0.0:
-                if b + k * y < 0.0:
-                    k = -b / y
+        # per motor: the fraction of its yaw share that fits (unrolled: hot path)
+        if y1 > 0.0:
+            if b1 + k * y1 > fm:
+                k = (fm - b1) / y1
+        elif y1 < 0.0 and b1 + k * y1 < 0.0:
+            k = -b1 / y1
+        if y2 > 0.0:
+            if b2 + k * y2 > fm:
+                k = (fm - b2) / y2
+        elif y2 < 0.0 and b2 + k * y2 < 0.0:
+            k = -b2 / y2
+        if y3 > 0.0:
+            if b3 + k * y3 > fm:
+                k = (fm - b3) / y3
+        elif y3 < 0.0 and b3 + k * y3 < 0.0:
+            k = -b3 / y3
+        if y4 > 0.0:
+            if b4 + k * y4 > fm:
+                k = (fm - b4) / y4
+        elif y4 < 0.0 and b4 + k * y4 < 0.0:
+            k = -b4 / y4
         if k < 1.0:
             if k < 0.0:
                 k = 0.0
