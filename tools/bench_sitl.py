@@ -83,25 +83,42 @@ def connect(instance: int):
                                       source_system=245, source_component=190)
 
 
+def raw_command(m, sysid: int, cmd: int, params, tries: int = 20) -> bool:
+    """COMMAND_LONG until its COMMAND_ACK (matched on the raw MAVLink 2 header, so that a
+    client flooded by streams at --speed max still sees it) says ACCEPTED."""
+    sock = m.port
+    for _ in range(tries):
+        m.mav.command_long_send(sysid, 1, cmd, 0, *params)
+        end = time.monotonic() + 0.2
+        sock.settimeout(0.05)
+        while time.monotonic() < end:
+            try:
+                data = sock.recv(65536)
+            except (socket.timeout, BlockingIOError):
+                continue
+            if data[:1] == b"\xfd" and data[7:10] == b"\x4d\x00\x00":
+                payload = data[10:10 + data[1]] + bytes(3)
+                if int.from_bytes(payload[0:2], "little") == cmd:
+                    if payload[2] == 0:
+                        return True
+                    break  # refused: ask again (e.g. not ready yet)
+    return False
+
+
 def takeoff(m, sysid: int, alt: float = 10.0, timeout: float = 10.0) -> bool:
     """Takeoff then arm (as QGC does); True once both are ACCEPTED."""
     if m.wait_heartbeat(timeout=timeout) is None:
         return False
-    ok = 0
-    for cmd, params in ((22, (0, 0, 0, float("nan"), float("nan"), float("nan"), alt)),
-                        (400, (1, 0, 0, 0, 0, 0, 0))):
-        m.mav.command_long_send(sysid, 1, cmd, 0, *params)
-        ack = m.recv_match(type="COMMAND_ACK", blocking=True, timeout=timeout,
-                           condition=f"COMMAND_ACK.command=={cmd}")
-        ok += ack is not None and ack.result == 0
-    return ok == 2
+    nan = float("nan")
+    return (raw_command(m, sysid, 22, (0, 0, 0, nan, nan, nan, alt))
+            and raw_command(m, sysid, 400, (1, 0, 0, 0, 0, 0, 0)))
 
 
 class Drain(threading.Thread):
     """Keep a link alive without parsing its traffic: read and drop datagrams, send a GCS
     heartbeat every ``hb_period`` wall seconds, and note (wall time, sim time) from each
-    SYSTEM_TIME frame (MAVLink 2 header: msgid in bytes 7-9; time_boot_ms at payload
-    offset 8), cheaply enough to keep up with any speed."""
+    SYSTEM_TIME frame (MAVLink 2 header: payload length in byte 1, msgid in bytes 7-9;
+    time_boot_ms at payload offset 8), cheaply enough to keep up with any speed."""
 
     def __init__(self, m, hb_period: float = 0.02):
         super().__init__(daemon=True)
@@ -115,9 +132,11 @@ class Drain(threading.Thread):
         while not self.stop.is_set():
             try:
                 data = sock.recv(65536)
-                if data[:1] == b"\xfd" and data[7:10] == b"\x02\x00\x00" and len(data) >= 22:
+                if data[:1] == b"\xfd" and data[7:10] == b"\x02\x00\x00":
+                    # MAVLink 2 drops trailing zero bytes of the payload: pad it back
+                    payload = data[10:10 + data[1]] + bytes(12)
                     self.points.append((time.monotonic(),
-                                        int.from_bytes(data[18:22], "little") / 1e3))
+                                        int.from_bytes(payload[8:12], "little") / 1e3))
             except (socket.timeout, BlockingIOError):
                 pass
             except OSError:

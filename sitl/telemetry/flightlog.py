@@ -3,8 +3,9 @@
 Columns (NED/FRD, SI units; see `COLUMNS`): sim time [s], mode, armed, landed state,
 position, velocity, quaternion (FRD->NED, w first), Euler angles, body rates, geodetic
 position, and per motor i = 1..4 the commanded thrust, the actual thrust and lambda_i.
-Floats are written with ``repr`` (shortest round-trip form), so two runs that produce the
-same trajectory produce byte-identical files.
+Floats are written with 15 significant digits (``%.15g``: clean decimals, 1e-15 relative;
+three times cheaper than ``repr``), so two runs with the same trajectory write
+byte-identical files.
 Also an ``events.csv`` beside it: one row per vehicle event (the STATUSTEXT stream).
 """
 from __future__ import annotations
@@ -21,6 +22,9 @@ COLUMNS = (
     "f_act1", "f_act2", "f_act3", "f_act4",
     "lam1", "lam2", "lam3", "lam4",
 )
+# one row: t_s (15 digits), mode, armed, landed_state, 19 floats, on_ground, 12 floats
+_ROW = ("%.15g,%s,%d,%d," + ",".join(["%.15g"] * 19) + ",%d," + ",".join(["%.15g"] * 12)
+        + "\n")
 UNITS = {
     "t_s": "s", "n": "m", "e": "m", "d": "m", "vn": "m/s", "ve": "m/s", "vd": "m/s",
     "roll": "rad", "pitch": "rad", "yaw": "rad", "p": "rad/s", "q": "rad/s", "r": "rad/s",
@@ -43,12 +47,10 @@ class TruthCsv:
         v = self.vehicle
         s = v.state
         c = v.commander
-        vals = (s.t_us / 1e6,) + s.pos_ned + s.v_ned + s.q_frd_ned + s.euler + s.omega_frd \
-            + (s.lat_deg, s.lon_deg, s.alt_amsl)
-        tail = s.f_cmd + s.f_actual + s.lam
-        self._f.write(f"{vals[0]!r},{c.mode.name},{int(c.armed)},{int(c.landed_state)},"
-                      + ",".join(map(repr, vals[1:])) + f",{int(s.on_ground)},"
-                      + ",".join(map(repr, tail)) + "\n")
+        self._f.write(_ROW % ((s.t_us / 1e6, c.mode.name, int(c.armed), int(c.landed_state))
+                              + s.pos_ned + s.v_ned + s.q_frd_ned + s.euler + s.omega_frd
+                              + (s.lat_deg, s.lon_deg, s.alt_amsl, int(s.on_ground))
+                              + s.f_cmd + s.f_actual + s.lam))
         self.rows += 1
 
     def flush(self) -> None:

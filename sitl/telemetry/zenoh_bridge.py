@@ -62,11 +62,13 @@ def dumps(obj) -> str:
         return json.dumps(_finite(obj), separators=(",", ":"), allow_nan=False)
 
 
-# Hot payloads as %-templates of repr()'d floats (half the cost of json.dumps; repr of a
-# finite float is valid JSON).
-_POSE = ('{"t":%r,"pos_ned":[%r,%r,%r],"v_ned":[%r,%r,%r],"lat":%r,"lon":%r,"alt":%r,'
-         '"q":[%r,%r,%r,%r],"euler":[%r,%r,%r],"omega_frd":[%r,%r,%r]}')
-_MOTORS = '{"t":%r,"f_cmd":[%r,%r,%r,%r],"f_actual":[%r,%r,%r,%r],"lam":[%r,%r,%r,%r]}'
+# Hot payloads as %-templates of floats with 15 significant digits (a third of the cost of
+# json.dumps; any finite value prints as a valid JSON number).
+_POSE = ('{"t":%.15g,"pos_ned":[%.15g,%.15g,%.15g],"v_ned":[%.15g,%.15g,%.15g],'
+         '"lat":%.15g,"lon":%.15g,"alt":%.15g,"q":[%.15g,%.15g,%.15g,%.15g],'
+         '"euler":[%.15g,%.15g,%.15g],"omega_frd":[%.15g,%.15g,%.15g]}')
+_MOTORS = ('{"t":%.15g,"f_cmd":[%.15g,%.15g,%.15g,%.15g],"f_actual":[%.15g,%.15g,%.15g,%.15g],'
+           '"lam":[%.15g,%.15g,%.15g,%.15g]}')
 
 
 def battery_of(vehicle) -> dict | None:
