@@ -203,7 +203,8 @@ class Commander:
         if self._shaper_stale:
             self._reset_shaper(st)
         self.task = task if task is not None else getattr(self, self.TABLE[mode][2])(st)
-        self.task.enter(self, st)
+        if self.armed:            # disarmed: entered (afresh) at arming
+            self.task.enter(self, st)
         if changed:
             self.emit(Severity.INFO, f"Flight mode: {MODE_NAMES[mode]}", "mode", mode=mode.name)
 

@@ -1,0 +1,91 @@
+"""Commander: mission pause/resume and NAV_LAND, offboard takeoff from the ground,
+ALTCTL, reposition refusals, DO_CHANGE_SPEED on a reposition."""
+import math
+
+from sitl import mission as ms
+from sitl.api import MissionItem, Mode, OffboardSetpoint
+from tests.flight_helpers import hover_at, kinds, make_vehicle, run_for, wait_until
+from tests.test_flight_mission import wp
+
+
+def test_mission_pause_resume_and_nav_land():
+    v = hover_at(8.0, settle=1.0)
+    c = v.commander
+    items = [wp(v, 0, 30.0, 0.0, 8.0), MissionItem(seq=1, frame=6, command=21, x=0, y=0, z=0.0)]
+    assert c.mission_set(items).ok and c.mission_start().ok
+    run_for(v, 3.0)
+    assert c.mission_state == ms.ACTIVE
+    assert c.hold().ok and c.mission_state == ms.PAUSED
+    run_for(v, 3.0)
+    n_paused = v.state.pos_ned[0]
+    run_for(v, 1.0)
+    assert abs(v.state.pos_ned[0] - n_paused) < 0.2 and abs(v.state.v_ned[0]) < 0.3
+    assert c.set_mode(Mode.MISSION).ok and c.mission_state == ms.ACTIVE and c.mission_current == 0
+    wait_until(v, lambda v: c.mission_current == 1, 20.0)
+    wait_until(v, lambda v: c.mission_state == ms.COMPLETE, 30.0)
+    # NAV_LAND without a position lands where it starts (PX4): within NAV_ACC_RAD of wp 0
+    assert v.model.on_ground and abs(v.state.pos_ned[0] - 30.0) < v.params["NAV_ACC_RAD"] + 0.3
+    wait_until(v, lambda v: not c.armed, 4.0)
+    assert [e.data["seq"] for e in kinds(v, "mission_item_reached")] == [0, 1]
+
+
+def test_mission_set_current_jumps():
+    v = hover_at(5.0, settle=0.5)
+    c = v.commander
+    items = [wp(v, 0, 10.0, 0.0, 5.0), wp(v, 1, 0.0, 10.0, 5.0)]
+    c.mission_set(items)
+    assert not c.mission_set_current(5).ok
+    assert c.mission_set_current(1).ok
+    c.mission_start()
+    wait_until(v, lambda v: c.mission_state == ms.COMPLETE, 20.0)
+    assert [e.data["seq"] for e in kinds(v, "mission_item_reached")] == [1]
+
+
+def test_offboard_takes_off_from_ground():
+    v = make_vehicle()
+    c = v.commander
+    run_for(v, 0.2)
+    sp = lambda t: OffboardSetpoint(t_us=t, position_ned=(0.0, 0.0, -3.0))  # noqa: E731
+    for _ in range(5):
+        c.offboard_setpoint(sp(v.t_us))
+        run_for(v, 0.05)
+    assert c.set_mode(Mode.OFFBOARD).ok and c.arm().ok
+    for _ in range(120):
+        c.offboard_setpoint(sp(v.t_us))
+        run_for(v, 0.05)
+    assert abs(v.state.pos_ned[2] + 3.0) < 0.1 and not c.landed
+
+
+def test_altctl_holds_altitude_and_tilts_with_stick():
+    v = hover_at(5.0, settle=1.0)
+    c = v.commander
+
+    def sticks(roll, pitch, thr, seconds):
+        end = v.t_us + int(seconds * 1e6)
+        while v.t_us < end:
+            c.manual_control(roll, pitch, 0.0, thr)
+            run_for(v, 0.05)
+    sticks(0, 0, 0, 0.1)
+    assert c.set_mode(Mode.ALTCTL).ok
+    sticks(0.0, 0.5, 0.0, 2.0)
+    assert v.state.v_ned[0] > 2.0                     # drifts forward with the stick tilt
+    assert abs(v.state.pos_ned[2] + 5.0) < 0.2        # altitude held
+    sticks(0.0, 0.0, -1.0, 1.5)
+    assert v.state.v_ned[2] > 1.0                      # throttle down: descend
+
+
+def test_reposition_refusals_and_speed():
+    v = make_vehicle()
+    c = v.commander
+    run_for(v, 0.2)
+    r = c.goto(10.0, 0.0, -5.0)
+    assert not r.ok and r.temporary and "not in the air" in r.reason
+    assert not c.set_speed(50.0).ok
+    v = hover_at(5.0, settle=0.5)
+    c = v.commander
+    assert not c.goto(math.nan, 0.0, -5.0).ok
+    assert c.set_speed(2.0).ok
+    assert c.goto(20.0, 0.0, -5.0).ok
+    top = []
+    run_for(v, 6.0, lambda v: top.append(v.state.v_ned[0]))
+    assert 1.8 < max(top) < 2.3
