@@ -145,3 +145,14 @@ def test_port_in_use_is_one_line_exit_1(tmp_path):
     assert p.returncode == 1
     err = [ln for ln in p.stderr.splitlines() if "error" in ln]
     assert len(err) == 1 and ("in use" in err[0] or "Errno" in err[0]), p.stderr
+
+
+def test_no_zenoh_means_zenoh_is_never_imported(tmp_path):
+    # campaigns start many processes: --no-zenoh must not pay for importing zenoh
+    code = ("import sys; from sitl.cli import main; "
+            "rc = main(['run', '--instance', '11', '--speed', 'max', '--duration', '0.5', "
+            f"'--no-zenoh', '--log-dir', {str(tmp_path)!r}, '--state-dir', {str(tmp_path)!r}]); "
+            "print('zenoh' in sys.modules, rc)")
+    p = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True,
+                       timeout=60)
+    assert p.stdout.split() == ["False", "0"], p.stdout + p.stderr
