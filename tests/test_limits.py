@@ -6,7 +6,7 @@ import random
 from pymavlink.dialects.v20 import common as mav
 
 from sitl.mavlink import mission_proto, node as node_mod
-from sitl.mavlink.signing import MAX_STREAMS, SigningPolicy
+from sitl.mavlink.signing import SigningPolicy
 from tests.mavlink_rig import Rig, of_type
 
 
