@@ -93,8 +93,10 @@ def test_inconsistent_rotor_coefficients_refused(tmp_path):
 @pytest.mark.parametrize("text,key", [
     ("vehicle:\n  ixy: 0.01\n", "vehicle.ixy"),                   # not positive definite
     ("vehicle:\n  izz: 0.02\n", "vehicle.izz"),                   # 5.9e-3 + 5.9e-3 < 0.02
+    ("physics:\n  rate_hz: 100\nmotor:\n  time_constant: 0.004\n", "motor.time_constant"),
+    ("vehicle:\n  k_r: 5.0\n", "vehicle.k_r"),                  # 5 / 1.16e-3 * 1 ms > 2
 ])
-def test_impossible_inertia_refused(tmp_path, text, key):
+def test_impossible_airframe_refused(tmp_path, text, key):
     with pytest.raises(ConfigError) as e:
         Quadrotor.from_config(load_config(write(tmp_path, text)))
     assert e.value.key == key

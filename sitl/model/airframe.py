@@ -23,6 +23,8 @@ MOTORS: tuple[tuple[float, float, float], ...] = (
 
 # Relative tolerance of the tie d = C_Q r / C_T between config entries.
 D_TIE_RTOL = 1e-6
+# Largest dt * (decay rate) accepted for a linear mode (RK4's real stability limit is 2.785).
+RK4_STABLE = 2.0
 
 _DECLARED = {p.key: p.default for p in MODEL_PARAMS if p.section is not None}
 
@@ -83,9 +85,23 @@ class Airframe:
                 (-self.ixy, self.iyy, -self.iyz),
                 (-self.ixz, -self.iyz, self.izz))
 
-    def problems(self) -> list[tuple[str, str]]:
-        """Cross-entry inconsistencies as (config key, reason); empty when sound."""
+    def problems(self, rate_hz: float | None = None) -> list[tuple[str, str]]:
+        """Cross-entry inconsistencies as (config key, reason); empty when sound. With the
+        integration rate [Hz], also the RK4 stability of the fastest linear modes."""
         out: list[tuple[str, str]] = []
+        if rate_hz:
+            dt = 1.0 / rate_hz
+            # Real RK4 is stable for dt * lambda < 2.78; keep a margin.
+            if self.rotor_model and dt / self.tau_motor > RK4_STABLE:
+                out.append(("motor.time_constant", f"{self.tau_motor:g} s is too short for "
+                            f"the {rate_hz:g} Hz RK4 step (needs >= {dt / RK4_STABLE:.3g} s)"))
+            if dt * self.k_t / self.m > RK4_STABLE:
+                out.append(("vehicle.k_t", f"drag {self.k_t:g} N s/m on {self.m:g} kg is too "
+                            f"stiff for the {rate_hz:g} Hz RK4 step"))
+            i_min = min(self.ixx, self.iyy, self.izz)
+            if dt * self.k_r / i_min > RK4_STABLE:
+                out.append(("vehicle.k_r", f"rotational drag {self.k_r:g} N m s/rad on "
+                            f"{i_min:g} kg m^2 is too stiff for the {rate_hz:g} Hz RK4 step"))
         tie = self.c_q * self.radius / self.c_t
         if abs(tie - self.d) > D_TIE_RTOL * self.d:
             want = self.d * self.c_t / self.radius
@@ -117,7 +133,7 @@ class Airframe:
             disc_area=cfg["motor.disc_area"], rho=cfg["motor.air_density"],
             simplified=cfg["physics.model"] == "simplified",
         )
-        for key, reason in af.problems():
+        for key, reason in af.problems(cfg["physics.rate_hz"]):
             raise ConfigError(cfg.path, key, reason)
         return af
 
