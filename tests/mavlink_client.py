@@ -33,7 +33,8 @@ class Client:
         self.conn.close()
 
     def pump(self, timeout: float = 0.05):
-        m = self.conn.recv_match(blocking=True, timeout=timeout)
+        # (pymavlink returns at once without reading when timeout is 0)
+        m = self.conn.recv_match(blocking=timeout > 0, timeout=timeout if timeout > 0 else None)
         while m is not None:
             if m.get_srcSystem() == self.sysid and m.get_type() != "BAD_DATA":
                 t = m.get_type()

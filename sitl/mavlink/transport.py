@@ -22,6 +22,7 @@ Addr = tuple  # (host, port) as asyncio reports it
 # Named limits.
 MAX_DATAGRAM = 2048        # [bytes] larger datagrams are not MAVLink from a sane client
 SEND_BUFFER_LIMIT = 1 << 20  # [bytes] drop telemetry when the socket backlog exceeds this
+RECV_BUFFER = 1 << 20        # [bytes] SO_RCVBUF asked for (the kernel may cap it)
 
 
 def is_loopback(host: str) -> bool:
@@ -118,6 +119,10 @@ class Link:
         loop = asyncio.get_running_loop()
         family = socket.AF_INET6 if ":" in self.spec.bind_host else socket.AF_INET
         sock = socket.socket(family, socket.SOCK_DGRAM)
+        try:  # room for bursts (MAVProxy's parallel mission requests, param floods)
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECV_BUFFER)
+        except OSError:
+            pass
         try:
             sock.bind((self.spec.bind_host, self.spec.local_port))
         except OSError:
