@@ -105,6 +105,9 @@ class MissionTask:
             if it.command == DO_CHANGE_SPEED:
                 if it.param2 > 0.0:
                     c.lim.speed_override = it.param2
+                # PX4 reports DO items reached too (MAVSDK's is_mission_finished needs it)
+                c.emit(Severity.DEBUG, f"Mission item {c.mission_current} done",
+                       "mission_item_reached", seq=c.mission_current)
                 c.mission_current += 1
                 continue
             break
@@ -143,6 +146,7 @@ class MissionTask:
 
     def _complete(self, c, st) -> None:
         c.mission_state = COMPLETE
+        c.mission_current = max(len(c.mission_items) - 1, 0)   # MISSION_CURRENT stays valid
         self.kind = "done"
         c.emit(Severity.INFO, "Mission finished, loitering", "mission_complete")
         last = self.leg

@@ -43,7 +43,7 @@ def test_three_waypoint_square():
     assert sorted(reached) == [0, 1, 2]
     for seq, (dh, dv) in reached.items():
         assert dh <= rad + 0.05 and dv <= v.params["NAV_MC_ALT_RAD"]
-    assert c.mission_current == 3 and kinds(v, "mission_complete")
+    assert c.mission_current == 2 and kinds(v, "mission_complete")
     # PX4 stays in Mission and loiters at the end
     run_for(v, 5.0)
     n, e, d = v.state.pos_ned
@@ -63,6 +63,7 @@ def test_mission_speed_change_and_rtl_lands_at_home():
     vmax = []
     wait_until(v, lambda v: c.mission_current >= 2, 30.0)
     wait_until(v, lambda v: (vmax.append(math.hypot(*v.state.v_ned[:2])) or c.mission_current >= 3), 40.0)
+    assert [e.data["seq"] for e in kinds(v, "mission_item_reached")] == [0, 1, 2]
     assert max(vmax) < 2.3           # DO_CHANGE_SPEED 2 m/s honoured
     wait_until(v, lambda v: c.mission_state == ms.COMPLETE, 80.0)
     wait_until(v, lambda v: not c.armed, 5.0)
