@@ -5,7 +5,9 @@ wall time goes (interpreter start, imports, emulator start to first heartbeat, f
     python tools/bench_campaign.py [--runs 20] [--jobs 2] [--spec configs/campaigns/lambda_sweep.yaml]
 
 Prints one line per measurement; the runs/min figure is (finished runs) / (wall time of the
-whole campaign, process pool start included) * 60.
+whole campaign, process pool start included) * 60. Because the machine may be shared, it
+also prints the CPU time per run (getrusage of the campaign process tree) and the rate
+that CPU cost allows on idle cores.
 """
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ import argparse
 import csv
 import os
 import re
+import resource
 import statistics
 import subprocess
 import sys
@@ -52,6 +55,7 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
     ap.add_argument("--spec", default=str(REPO / "configs/campaigns/lambda_sweep.yaml"))
     ap.add_argument("--skip-startup", action="store_true")
+    ap.add_argument("--launcher", choices=("fork", "spawn"), default="fork")
     a = ap.parse_args()
     py = sys.executable
     if not a.skip_startup:
@@ -67,11 +71,15 @@ def main() -> int:
     n = min(a.runs, len(spec.runs()))
     with tempfile.TemporaryDirectory(prefix="bench-camp-") as tmp:
         # a spec with only the first n runs: cut the lambda axis / motors as needed
+        ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         r = subprocess.run([py, "-m", "sitl", "campaign", a.spec, "--out", tmp, "--jobs",
-                            str(a.jobs), "--no-progress", "--limit", str(n)],
+                            str(a.jobs), "--no-progress", "--limit", str(n),
+                            "--launcher", a.launcher],
                            cwd=REPO, capture_output=True, text=True)
         dt = time.perf_counter() - t0
+        ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime)
         if r.returncode != 0:
             print(r.stdout, r.stderr)
             return 1
@@ -81,11 +89,23 @@ def main() -> int:
     walls = [float(x["wall_time"]) for x in rows if x["wall_time"]]
     starts = [float(x["startup_time"]) for x in rows if x["startup_time"]]
     outcomes = {o: sum(x["outcome"] == o for x in rows) for o in ("pass", "fail", "crash", "error")}
-    print(f"campaign: {len(rows)} runs, jobs {a.jobs}, {dt:.1f} s wall (CLI start included)")
-    print(f"  throughput:          {60 * len(rows) / dt:.1f} runs/min")
+    print(f"campaign: {len(rows)} runs, jobs {a.jobs}, launcher {a.launcher}, "
+          f"{dt:.1f} s wall (CLI start included)")
+    print(f"  throughput:          {60 * len(rows) / dt:.1f} runs/min (measured, wall clock; "
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
+    cores = os.cpu_count() or 1
+    print(f"  CPU per run:         {cpu / len(rows):.2f} s (CLI + workers + emulators, user+sys)")
+    print(f"  CPU-bound capacity:  {60 * cores / (cpu / len(rows)):.1f} runs/min on {cores} idle "
+          f"cores (= 60 * cores / CPU per run)")
     print(f"  sim time per run:    {statistics.mean(sims):.1f} s (mean)")
     print(f"  wall per run:        {statistics.mean(walls):.2f} s (mean, in its worker)")
     print(f"  spawn->heartbeat:    {statistics.mean(starts):.2f} s (mean)")
+    ecpu = [float(x["emulator_cpu"]) for x in rows if x.get("emulator_cpu")]
+    ccpu = [float(x["client_cpu"]) for x in rows if x.get("client_cpu")]
+    if ecpu:
+        print(f"  emulator CPU/run:    {statistics.mean(ecpu):.2f} s (mean; fork launcher only)")
+    if ccpu:
+        print(f"  client CPU/run:      {statistics.mean(ccpu):.2f} s (mean: MAVLink client + judging)")
     print(f"  outcomes:            {outcomes}")
     return 0
 

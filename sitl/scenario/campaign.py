@@ -34,7 +34,7 @@ from sitl.scenario.schema import Scenario, ScenarioError, _V, validate_scenario
 
 FIELDS = ("run_id", "motors", "lambda", "onset", "params", "outcome", "passed",
           "max_alt_err", "max_pos_err", "t_recover", "max_tilt", "crashed", "crash_t",
-          "touchdown_speed", "final_dist_home", "sim_time", "wall_time", "startup_time",
+          "touchdown_speed", "final_dist_home", "sim_time", "wall_time", "startup_time", "emulator_cpu", "client_cpu",
           "instance", "worker", "failures")
 OUTCOME_CODE = {"pass": 0, "fail": 1, "error": 2, "crash": 3}
 UNITS = {"max_alt_err": "m", "max_pos_err": "m", "t_recover": "s", "max_tilt": "deg",
@@ -160,11 +160,12 @@ def build_scenario(run: dict) -> Scenario:
     return validate_scenario(raw, run["base_path"])
 
 
-# Lighter emulator settings for campaigns: no GCS link or tlog nobody reads (only keys
-# the config declares are used, so this never breaks a run).
+# Lighter emulator settings for campaigns: no GCS link or tlog nobody reads, a lighter
+# truth log (only keys the config declares are used, so this never breaks a run).
 def campaign_config_extra() -> dict:
     from sitl import paramdefs
-    want = {"mavlink.gcs": False, "log.tlog": False}
+    # 50 Hz truth rows still resolve the altitude transients of a lambda step (>= 0.1 s).
+    want = {"mavlink.gcs": False, "log.tlog": False, "log.csv_rate_hz": 50.0}
     extra: dict = {}
     for key, val in want.items():
         if key in paramdefs.BY_KEY:
@@ -191,7 +192,8 @@ def _execute_run(run: dict) -> dict:
     out = run.get("out_dir")
     res = run_scenario(sc, speed=run.get("speed", "max"), out_dir=out,
                        pool=tuple(run.get("pool", INSTANCE_POOL)), plot=False,
-                       config_extra=campaign_config_extra())
+                       config_extra=campaign_config_extra(),
+                       launcher=run.get("launcher", "spawn"))
     met = res.metrics
     if res.trace is not None and res.record is not None:
         met = compute_metrics(res.record, res.trace, run["recover_threshold"])
@@ -207,6 +209,8 @@ def _execute_run(run: dict) -> dict:
            "touchdown_speed": met.touchdown_speed, "final_dist_home": met.final_dist_home,
            "sim_time": res.sim_time, "wall_time": res.wall_time,
            "startup_time": res.startup_time, "instance": res.instance,
+           "emulator_cpu": res.emulator_cpu if res.emulator_cpu is not None else math.nan,
+           "client_cpu": res.client_cpu,
            "worker": f"{socket.gethostname()}:{os.getpid()}",
            "failures": " | ".join(res.failures)[:500]}
     for k, x in run["params"].items():
@@ -271,6 +275,19 @@ def make_heatmaps(spec: CampaignSpec, rows: list[dict], out: Path) -> list[Path]
     return made
 
 
+def _preload(emulator: bool) -> None:
+    import sitl.scenario.runner  # noqa: F401
+    import sitl.scenario.timeline  # noqa: F401
+    if emulator:  # what `sitl run` imports, so a forked emulator starts without importing
+        import importlib
+        for mod in ("sitl.cli", "sitl.app", "sitl.vehicle", "sitl.mavlink.node",
+                    "sitl.telemetry.flightlog", "sitl.telemetry.tlog", "asyncio"):
+            try:
+                importlib.import_module(mod)
+            except ImportError:
+                pass
+
+
 def main_campaign(args) -> int:
     from sitl.scenario.executors import make_executor
     try:
@@ -297,9 +314,11 @@ def main_campaign(args) -> int:
     extra_fields = [f"param:{k}" for k in sorted(spec.params)]
     fields = list(FIELDS) + extra_fields
     new_file = not csv_path.exists() or csv_path.stat().st_size == 0
-    if not args.cluster:  # forked workers inherit these imports instead of each redoing them
-        import sitl.scenario.runner  # noqa: F401
-        import sitl.scenario.timeline  # noqa: F401
+    launcher = getattr(args, "launcher", None) or ("spawn" if args.cluster else "fork")
+    for r in todo:
+        r["launcher"] = launcher
+    if not args.cluster:  # forked workers (and emulators) inherit these imports
+        _preload(launcher == "fork")
     ex = make_executor(args.cluster, args.jobs)
     print(f"campaign {spec.name}: {len(runs)} runs, {len(done)} already done, "
           f"{len(todo)} to run on {ex.describe()}", flush=True)

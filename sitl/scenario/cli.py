@@ -65,6 +65,10 @@ def register(subparsers) -> None:
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
     c.add_argument("--instances", type=_pool, default=None, metavar="A-B",
                    help="emulator instance numbers the runs may take (default 18-27)")
+    c.add_argument("--launcher", choices=("fork", "spawn"), default=None,
+                   help="how each run's emulator starts: spawn = `python -m sitl run` child; "
+                        "fork = the same CLI in a child forked from the preloaded worker "
+                        "(default fork locally, spawn on a cluster)")
     c.add_argument("--limit", type=int, default=None, metavar="N",
                    help="only the first N runs of the cross product (trials, benchmarks)")
     c.add_argument("--keep-runs", action="store_true",

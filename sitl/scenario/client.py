@@ -241,7 +241,7 @@ class VehicleClient:
     # Streams this client never reads: stopped so neither side spends time on them.
     UNUSED_MSGS = ("ATTITUDE_QUATERNION", "SERVO_OUTPUT_RAW", "ACTUATOR_OUTPUT_STATUS",
                    "HIGHRES_IMU", "VFR_HUD", "GPS_RAW_INT", "SCALED_PRESSURE",
-                   "BATTERY_STATUS")
+                   "BATTERY_STATUS", "SYS_STATUS", "SYSTEM_TIME")
 
     def set_rates(self, hz: float) -> None:
         """Ask for the state messages at ``hz`` and stop the unused ones

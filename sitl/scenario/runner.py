@@ -50,6 +50,8 @@ class ScenarioResult:
     sim_time: float = 0.0             # [s sim]
     wall_time: float = 0.0            # [s]
     startup_time: float = 0.0         # [s wall] spawn -> first heartbeat
+    emulator_cpu: float | None = None # [s] user+sys CPU of the emulator process
+    client_cpu: float = 0.0           # [s] CPU of this process for the run (client, judging)
     instance: int = -1
     out_dir: str | None = None
 
@@ -102,7 +104,68 @@ def write_vehicle_config(sc: Scenario, path: Path, extra: dict | None = None) ->
     return path
 
 
-def _stop(proc: subprocess.Popen) -> None:
+class ForkedEmulator:
+    """``sitl run`` in a child forked from this (already-imported) process: the same
+    ``sitl.cli.main(argv)`` as ``python -m sitl run``, without interpreter start-up and
+    imports (~0.2 s a run, see tools/bench_campaign.py). Popen-like: poll, wait,
+    send_signal, kill, returncode. Only for single-threaded callers (campaign workers)."""
+
+    def __init__(self, argv: list[str], stdout: Path, stderr: Path, close_fds=()):
+        out_fd = os.open(stdout, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        err_fd = os.open(stderr, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        sys.stdout.flush(); sys.stderr.flush()
+        pid = os.fork()
+        if pid == 0:  # child: never returns
+            code = 1
+            try:
+                os.dup2(out_fd, 1); os.dup2(err_fd, 2)
+                for fd in (out_fd, err_fd, *close_fds):
+                    os.close(fd)
+                os.chdir(REPO)
+                signal.signal(signal.SIGINT, signal.default_int_handler)
+                signal.signal(signal.SIGTERM, signal.SIG_DFL)
+                from sitl.cli import main
+                code = main(argv)
+            except SystemExit as e:
+                code = e.code if isinstance(e.code, int) else 1
+            except BaseException:  # noqa: BLE001 - report, then leave without cleanup
+                import traceback
+                traceback.print_exc()
+            finally:
+                try:
+                    sys.stdout.flush(); sys.stderr.flush()
+                finally:
+                    os._exit(code or 0)
+        os.close(out_fd); os.close(err_fd)
+        self.pid = pid
+        self.returncode: int | None = None
+        self.cpu_time: float | None = None  # [s] user+sys of the emulator, once it exited
+
+    def poll(self) -> int | None:
+        if self.returncode is None:
+            pid, status, ru = os.wait4(self.pid, os.WNOHANG)
+            if pid:
+                self.returncode = os.waitstatus_to_exitcode(status)
+                self.cpu_time = ru.ru_utime + ru.ru_stime
+        return self.returncode
+
+    def wait(self, timeout: float | None = None) -> int:
+        t_end = None if timeout is None else time.monotonic() + timeout
+        while self.poll() is None:
+            if t_end is not None and time.monotonic() > t_end:
+                raise subprocess.TimeoutExpired(["sitl", "run"], timeout)
+            time.sleep(0.005)
+        return self.returncode
+
+    def send_signal(self, sig: int) -> None:
+        if self.poll() is None:
+            os.kill(self.pid, sig)
+
+    def kill(self) -> None:
+        self.send_signal(signal.SIGKILL)
+
+
+def _stop(proc) -> None:
     if proc.poll() is None:
         proc.send_signal(signal.SIGTERM)  # the app flushes its logs on SIGTERM
         try:
@@ -114,13 +177,16 @@ def _stop(proc: subprocess.Popen) -> None:
 
 def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = None,
                  pool=INSTANCE_POOL, plot: bool = True, keep_logs: bool = True,
-                 config_extra: dict | None = None) -> ScenarioResult:
+                 config_extra: dict | None = None, launcher: str = "spawn") -> ScenarioResult:
     """Run ``sc`` against a fresh emulator; never raises for a failing vehicle (the result
-    says what went wrong). ``out_dir`` receives the logs, telemetry, plot and result.json."""
+    says what went wrong). ``out_dir`` receives the logs, telemetry, plot and result.json.
+    ``launcher``: "spawn" runs ``python -m sitl run`` (default); "fork" runs the same CLI
+    in a forked child (`ForkedEmulator`; campaign workers)."""
     from sitl.scenario.client import LinkError, VehicleClient
     from sitl.scenario.timeline import Timeline, TimelineError
 
     t_wall0 = time.monotonic()
+    cpu0 = time.process_time()
     res = ScenarioResult(name=sc.name, path=sc.path, passed=False)
     work = Path(tempfile.mkdtemp(prefix="sitl-scn-"))
     out = Path(out_dir) if out_dir is not None else None
@@ -130,14 +196,18 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
         with claim_instance(pool) as inst:
             res.instance = inst
             cfg = write_vehicle_config(sc, work / "vehicle.yaml", config_extra)
-            cmd = [sys.executable, "-m", "sitl", "run", "--instance", str(inst), "--speed",
-                   str(speed), "--log-dir", str(work / "logs"), "--no-zenoh", "--config", str(cfg)]
+            argv = ["run", "--instance", str(inst), "--speed", str(speed), "--log-dir",
+                    str(work / "logs"), "--no-zenoh", "--config", str(cfg)]
             # Bind our port before the vehicle starts so its first packets are not lost.
             client = VehicleClient(API_REMOTE_BASE + inst, sysid=1 + inst)
-            with open(work / "emulator-stdout.txt", "wb") as so, \
-                    open(work / "emulator-stderr.txt", "wb") as se:
-                proc = subprocess.Popen(cmd, cwd=REPO, stdout=so, stderr=se,
-                                        env={**os.environ, "PYTHONUNBUFFERED": "1"})
+            so_path, se_path = work / "emulator-stdout.txt", work / "emulator-stderr.txt"
+            with open(so_path, "wb") as so, open(se_path, "wb") as se:
+                if launcher == "fork":
+                    proc = ForkedEmulator(argv, so_path, se_path, (client.sock.fileno(),))
+                else:
+                    proc = subprocess.Popen([sys.executable, "-m", "sitl", *argv], cwd=REPO,
+                                            stdout=so, stderr=se,
+                                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
                 try:
                     try:
                         client.connect(timeout_real=START_TIMEOUT)
@@ -158,6 +228,7 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
                         rec.crash_reported_t = client.crashed_t
                 finally:
                     _stop(proc)
+                    res.emulator_cpu = _child_cpu(proc)
     except Exception as e:  # noqa: BLE001 - a broken run is a failed scenario, not a crash
         rec.timeline_error = f"{type(e).__name__}: {e}"
     finally:
@@ -187,6 +258,7 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
     if res.trace is None and res.error is None:
         res.error = "no trajectory recorded"
     res.wall_time = time.monotonic() - t_wall0
+    res.client_cpu = time.process_time() - cpu0
     if out is not None:
         _save(res, sc, work, out, client, plot)
     if out is None or not keep_logs:
@@ -207,6 +279,15 @@ def _clip(tr: Trace, t_end: float) -> Trace:
         if col:
             setattr(tr, name, col[:k])
     return tr
+
+
+def _child_cpu(proc) -> float | None:
+    """CPU seconds the stopped emulator used (fork: its wait4 rusage; spawn: /proc is gone
+    once reaped, so read it from the Popen's rusage when available)."""
+    if isinstance(proc, ForkedEmulator):
+        return proc.cpu_time
+    ru = getattr(proc, "rusage", None)
+    return (ru.ru_utime + ru.ru_stime) if ru is not None else None
 
 
 def _emulator_error(p: Path) -> str:
@@ -264,7 +345,8 @@ def _save(res: ScenarioResult, sc: Scenario, work: Path, out: Path, client, plot
     summary = {
         "name": res.name, "file": res.path, "passed": res.passed, "error": res.error,
         "instance": res.instance, "sim_time_s": res.sim_time, "wall_time_s": res.wall_time,
-        "startup_time_s": res.startup_time,
+        "startup_time_s": res.startup_time, "emulator_cpu_s": res.emulator_cpu,
+        "client_cpu_s": res.client_cpu,
         "checks": [asdict(c) for c in res.checks],
         "metrics": {k: (None if isinstance(v, float) and math.isnan(v) else v)
                     for k, v in asdict(res.metrics).items()},
