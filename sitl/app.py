@@ -280,6 +280,6 @@ class App:
             for c in s.closers:
                 c.close()
             if s.persist is not None:
-                s.persist.flush()
+                s.persist.close()
         if self.bridge is not None:
             self.bridge.close()

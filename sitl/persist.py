@@ -28,6 +28,7 @@ from typing import Any, Callable
 FORMAT = 1
 FILE_NAME = "params.json"
 MAX_FILE_BYTES = 1 << 20  # [B] a params file larger than this is treated as corrupt
+FLUSH_PERIOD = 0.1        # [s wall] at most one write per period while params keep changing
 
 
 def default_state_dir() -> Path:
@@ -182,6 +183,8 @@ class ParamPersist:
         self.dirty = False
         self.writes = 0
         self.errors = 0
+        self.min_interval_s = FLUSH_PERIOD  # a restore of hundreds of params: few fsyncs
+        self._last_write = -1e9
 
     def load(self) -> dict[str, Any]:
         """Apply saved values to the store (see `load_valid`), then follow the store's
@@ -210,12 +213,21 @@ class ParamPersist:
         """Record a user change explicitly (same as the store listener)."""
         self._on_change(name, value)
 
-    def flush(self) -> bool:
-        """Write the file if anything changed since the last write. Returns True if it
-        wrote. A failing write is reported (once per failure streak) and retried on the
-        next flush; the running vehicle is never affected."""
+    def close(self) -> bool:
+        """Write what is pending now (at exit)."""
+        return self.flush(force=True)
+
+    def flush(self, force: bool = False) -> bool:
+        """Write the file if anything changed since the last write and the last write is
+        ``min_interval_s`` old (or ``force``). Returns True if it wrote. A failing write is
+        reported (once per failure streak) and retried later; the vehicle is never
+        affected."""
         if not self.dirty:
             return False
+        now = time.monotonic()
+        if not force and now - self._last_write < self.min_interval_s:
+            return False
+        self._last_write = now
         doc = {"format": FORMAT, "params": {k: self.saved[k] for k in sorted(self.saved)}}
         data = (json.dumps(doc, indent=1, allow_nan=False) + "\n").encode()
         try:

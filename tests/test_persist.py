@@ -64,6 +64,20 @@ def test_burst_costs_one_write(tmp_path):
     assert pp.writes == 1
 
 
+def test_writes_rate_limited_but_close_writes_at_once(tmp_path):
+    s = store()
+    pp = ParamPersist(s, tmp_path / "p.json")
+    pp.min_interval_s = 60.0  # (a slow machine must not make the second flush due)
+    pp.load()
+    s.set("GF_ACTION", 3)
+    assert pp.flush()
+    s.set("GF_ACTION", 4)
+    assert not pp.flush()  # within min_interval_s of the last write: later
+    assert pp.dirty
+    assert pp.close()
+    assert json.loads((tmp_path / "p.json").read_text())["params"] == {"GF_ACTION": 4}
+
+
 def test_corrupt_file_set_aside_one_line_defaults(tmp_path):
     path = tmp_path / "instance-0" / "params.json"
     path.parent.mkdir()
@@ -133,7 +147,7 @@ def test_unwritable_dir_reported_once_vehicle_unaffected(tmp_path):
     s.set("GF_ACTION", 3)
     assert not pp.flush()
     s.set("GF_ACTION", 4)
-    assert not pp.flush()
+    assert not pp.flush(force=True)
     assert len([x for x in lines if "cannot save" in x]) == 1
     assert s["GF_ACTION"] == 4
 
@@ -146,6 +160,7 @@ _WRITER = textwrap.dedent("""
     names = sys.argv[2].split(",")
     s = ParamStore(paramdefs.ALL)
     pp = ParamPersist(s, sys.argv[1])
+    pp.min_interval_s = 0.0  # every generation written (and acknowledged) at once
     pp.load()
     gen = int(s[names[0]])
     while True:
