@@ -15,6 +15,7 @@ from typing import Callable
 from sitl import mission as ms
 from sitl.api import LandedState, MissionItem, Mode, OffboardSetpoint, Result, Severity
 from sitl.control import setpoint as spk
+from sitl.control.attitude import yaw_of
 from sitl.control.land_detector import LandDetector
 from sitl.control.setpoint import Setpoint
 from sitl.control.tasks import (GotoTask, LandTask, Limits, ManualTask, OffboardTask, RtlTask,
@@ -167,7 +168,6 @@ class Commander:
 
     def _reset_shaper(self, st) -> None:
         x, y, z = st.pos_ned
-        from sitl.control.attitude import yaw_of
         self.shaper.reset(x, y, z, yaw=yaw_of(*st.q_frd_ned))
         self._shaper_stale = False
 
