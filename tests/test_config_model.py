@@ -111,3 +111,12 @@ def test_simplified_and_direct_selectable(tmp_path):
 def test_airframe_defaults_are_the_config_defaults():
     from sitl.model.airframe import Airframe
     assert Airframe() == Airframe.from_config(load_config())
+
+
+def test_exponent_floats_without_dot_are_numbers(tmp_path):
+    """PyYAML's YAML 1.1 resolver reads 1e-3 as a string; our loader must not."""
+    from sitl.config import load_config
+    f = tmp_path / "c.yaml"
+    f.write_text("vehicle:\n  ixx: 6e-3\n  iyy: 6.0e-3\n")
+    cfg = load_config(f)
+    assert cfg["vehicle.ixx"] == 6e-3 and cfg["vehicle.iyy"] == 6e-3
