@@ -81,7 +81,7 @@ class GotoTask:
 
     def __init__(self, x, y, z, yaw=NAN, v_z=None) -> None:
         self.tx, self.ty, self.tz, self.tyaw = x, y, z, yaw
-        self.v_z = v_z                 # climb rate override [m/s] (takeoff)
+        self.v_z = v_z                 # takeoff climb rate [m/s] (below MPC_LAND_ALT1)
 
     def enter(self, c, st) -> None:
         if math.isnan(self.tyaw):
@@ -94,7 +94,9 @@ class GotoTask:
     def update(self, c, st, dt) -> None:
         L, s = c.lim, c.shaper
         s.step_xy(self.tx, self.ty, L.speed, L.acc_hor, dt)
-        v_up = self.v_z if self.v_z is not None else L.v_up
+        v_up = L.v_up
+        if self.v_z is not None and -st.pos_ned[2] < L.land_alt1:
+            v_up = self.v_z    # PX4: takeoffs climb at MPC_TKO_SPEED below MPC_LAND_ALT1
         s.step_z(self.tz, v_up, L.v_dn, L.acc_up, L.acc_dn, dt)
         s.step_yaw(self.tyaw, L.yawrate_auto, dt)
         c.sp.trajectory(s.x, s.y, s.z, s.vx, s.vy, s.vz, s.ax, s.ay, s.az, s.yaw, s.yawspeed)
