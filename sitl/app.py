@@ -130,6 +130,7 @@ class App:
         self.chunks = 0
         self._closed = False
         self._started = False
+        self._lag_warned = -1e9
         try:
             for k in range(count):
                 vcfg, saved, ppath = cfg, {}, None
@@ -246,6 +247,8 @@ class App:
                     if s.persist is not None:
                         s.persist.flush()
                 self.chunks += 1
+                if not self.chunks & 255:
+                    self._check_lag()
                 if until_us is not None and self.t_us >= until_us:
                     self.stop_reason = "duration reached"
                     break
@@ -254,6 +257,16 @@ class App:
             self.wall_s = time.perf_counter() - w0
             self.sim_s = (self.t_us - t0) / 1e6
         return self.stop_reason
+
+    def _check_lag(self) -> None:
+        """Say so (at most every 10 s) when real-time pacing is over 1 s behind: the CPU
+        cannot keep this many vehicles at this speed; sim time then runs slower."""
+        lag = self.clock.lag_s(self.t_us)
+        now = time.monotonic()
+        if lag > 1.0 and now - self._lag_warned >= 10.0:
+            self._lag_warned = now
+            self._warn(f"sitl: warning: {lag:.1f} s behind {self.clock.describe()} "
+                       f"({len(self.slots)} vehicle(s)): the CPU cannot keep up")
 
     def run_sync(self, until_us: int | None = None) -> str:
         """Run on a fresh event loop until ``until_us`` [us sim], then `close` (on that loop:

@@ -87,6 +87,13 @@ def raw_command(m, sysid: int, cmd: int, params, tries: int = 20) -> bool:
     """COMMAND_LONG until its COMMAND_ACK (matched on the raw MAVLink 2 header, so that a
     client flooded by streams at --speed max still sees it) says ACCEPTED."""
     sock = m.port
+    try:
+        return _raw_command(m, sock, sysid, cmd, params, tries)
+    finally:
+        sock.setblocking(False)  # as pymavlink expects it
+
+
+def _raw_command(m, sock, sysid, cmd, params, tries) -> bool:
     for _ in range(tries):
         m.mav.command_long_send(sysid, 1, cmd, 0, *params)
         end = time.monotonic() + 0.2
@@ -238,8 +245,7 @@ def bench_pacing(inst: int, seconds: float) -> dict:
         rates = {}
         for name, hz in sorted(nominal.items()):
             got = counts.get(name, 0) / w_span
-            rates[name] = {"nominal_hz": hz, "measured_hz": round(got, 3),
-                           "error_pct": round((got / hz - 1) * 100, 2)}
+            rates[name] = f"{got:.3f} Hz of {hz:g} ({(got / hz - 1) * 100:+.2f} %)"
         return {"window_s": round(w_span, 2), "sim_per_wall": ratio,
                 "drift_pct": (ratio - 1) * 100, "max_dev_ms": dev * 1e3, "streams": rates}
     finally:
