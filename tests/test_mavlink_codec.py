@@ -80,7 +80,7 @@ def test_link_answers_source_and_refuses_non_loopback():
     got = []
     sent = []
     link = Link(LinkSpec("x", "127.0.0.1", 0), 4, 10.0,
-                lambda l, d, a, new: got.append((d, a, new)))
+                lambda l, d, a: got.append((d, a, l.heard(a))))
     link.sink = lambda d, a: sent.append((d, a))
     link._received(b"abc", ("10.1.2.3", 5000))
     assert got == [] and link.dropped == 1

@@ -228,3 +228,11 @@ def test_offboard_needs_a_setpoint_stream(rig):
     r = rig.cmd(mav.MAV_CMD_DO_SET_MODE, 1, 6, 0)
     assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED, texts(r)
     assert rig.vehicle.commander.mode == Mode.OFFBOARD
+
+
+def test_garbage_does_not_make_a_peer_and_sysid_param(rig):
+    scanner = ("127.0.0.1", 41000)
+    rig.feed(b"\x00garbage\xfd\x01", addr=scanner)
+    assert scanner not in rig.link.peers.addresses()
+    assert rig.replies(scanner) == []
+    assert rig.vehicle.params["MAV_SYS_ID"] == rig.sysid == 2

@@ -69,6 +69,9 @@ class MavlinkNode:
         self._last_expire = time.monotonic()
         self.started = False
         vehicle.subscribe(self._on_event)
+        p = vehicle.params.decl("MAV_SYS_ID")
+        if p is not None and p.check(self.sysid) is None:
+            vehicle.params.set("MAV_SYS_ID", self.sysid)  # report the identity in use
 
     # --- lifecycle --------------------------------------------------------------------
     async def start(self) -> None:
@@ -102,6 +105,9 @@ class MavlinkNode:
             for link in self.links:
                 link.peers.expire(now)
         self.mission.poll()
+        fs = getattr(self.vehicle, "failsafe", None)
+        if fs is not None:
+            fs.wall_now(now)  # link-loss timeouts also need wall time (clients send in it)
         if self.signing is not None:
             self.signing.refresh(self.enc.mav)
             line = self.signing.report(now)
@@ -147,13 +153,15 @@ class MavlinkNode:
                                                           self._statustext_id, k))
 
     # --- receiving ----------------------------------------------------------------------
-    def _on_datagram(self, link, data: bytes, addr, new: bool) -> None:
-        if new and self.started:
-            # First contact: a heartbeat at once speeds up discovery on listen links.
-            link.send_to(self.encode(self.streams.build("HEARTBEAT")), addr)
+    def _on_datagram(self, link, data: bytes, addr) -> None:
         bad0 = self.dec.bad
         msgs = self.dec.parse(data)
         self.bad_inputs += self.dec.bad - bad0
+        if not msgs:
+            return
+        if link.heard(addr) and self.started:
+            # First contact: a heartbeat at once speeds up discovery on listen links.
+            link.send_to(self.encode(self.streams.build("HEARTBEAT")), addr)
         t = self.vehicle.t_us
         for msg in msgs:
             if self._taps:
@@ -219,15 +227,15 @@ class MavlinkNode:
         if self.signing is not None and msg is not None and not self.signing.authentic(msg):
             return
         v = self.vehicle
-        fn = getattr(v, "gcs_heartbeat", None)
-        if fn is None:
-            fs = getattr(v, "failsafe", None)
-            fn = getattr(fs, "gcs_heartbeat", None)
-        if fn is not None:
-            fn(v.t_us)
+        fs = getattr(v, "failsafe", None)
+        if fs is not None:
+            fs.gcs_heartbeat(v.t_us, time.monotonic())
 
     def offboard_setpoint(self, sp) -> None:
         self.vehicle.commander.offboard_setpoint(sp)
+        fs = getattr(self.vehicle, "failsafe", None)
+        if fs is not None:
+            fs.offboard_setpoint(sp.t_us, time.monotonic())
 
     def prearm_ok(self) -> bool:
         cm = self.vehicle.commander

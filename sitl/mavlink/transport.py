@@ -96,11 +96,12 @@ class _Protocol(asyncio.DatagramProtocol):
 
 class Link:
     """One UDP link. ``on_datagram(link, data, addr)`` is called for every accepted
-    datagram, synchronously in the event loop's callback (lowest latency); ``new`` is True
-    on the first datagram from a peer."""
+    datagram, synchronously in the event loop's callback (lowest latency). The receiver
+    calls `heard` once the datagram proved to be MAVLink, which makes the source a peer
+    (garbage from a port scan does not earn a telemetry stream)."""
 
     def __init__(self, spec: LinkSpec, max_peers: int, peer_timeout_s: float,
-                 on_datagram: Callable[["Link", bytes, Addr, bool], None],
+                 on_datagram: Callable[["Link", bytes, Addr], None],
                  allow_remote: bool = False):
         self.spec = spec
         self.name = spec.name
@@ -147,11 +148,14 @@ class Link:
             return
         self.rx += 1
         addr = (addr[0], addr[1])
-        new = self.peers.heard(addr)
         try:
-            self.on_datagram(self, data, addr, new)
+            self.on_datagram(self, data, addr)
         except Exception:  # the receive path must never die; handlers log their own errors
             self.errors += 1
+
+    def heard(self, addr: Addr) -> bool:
+        """Note a valid datagram from ``addr``; True if it is a new peer."""
+        return self.peers.heard(addr)
 
     def send_to(self, data: bytes, addr: Addr) -> None:
         if self.sink is not None:

@@ -18,7 +18,7 @@ PARAMS: list[Param] = [
     Param("SYS_HITL", 0, "", 0, 2, "HITL mode (always 0: this is SITL).", kind="int"),
     Param("MAV_SYS_ID", 1, "", 1, 250,
           "MAVLink system id; the vehicle of instance i uses 1 + i (read-only at runtime).",
-          kind="int"),
+          kind="int", persist=False),
     Param("MAV_COMP_ID", 1, "", 1, 250, "MAVLink component id of the autopilot.", kind="int"),
     Param("MAV_TYPE", 2, "", 0, 50, "MAV_TYPE reported in HEARTBEAT (2 = quadrotor).",
           kind="int"),
