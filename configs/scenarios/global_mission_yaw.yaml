@@ -20,7 +20,7 @@ timeline:
   - rtl: true
   - wait: {event: landed, timeout: 120}
 expect:
-  waypoints_reached: 2.0
+  waypoints_reached: 1.0
   heading: {target: 180, tol: 10, at: yawed}
-  lands_within: 2.0
+  lands_within: 1.0
   no_crash: true

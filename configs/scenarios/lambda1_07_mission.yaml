@@ -16,8 +16,8 @@ timeline:
   - land: true
   - wait: {event: landed, timeout: 60}
 expect:
-  mission_complete_within: 120
-  waypoints_reached: 3.0
-  alt_error_after_fault: {max: 2.0, settle: 0}   # [m] vs the height just before the fault
-  lands_within: 3.0
+  mission_complete_within: 40
+  waypoints_reached: 1.0
+  alt_error_after_fault: {max: 0.5, settle: 0}   # [m] vs the height just before the fault
+  lands_within: 1.5
   no_crash: true

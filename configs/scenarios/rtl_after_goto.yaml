@@ -14,6 +14,6 @@ timeline:
   - wait: {event: landed, timeout: 120}
 expect:
   heading: {target: 90, tol: 10, at: at_goto}
-  lands_within: 2.0
+  lands_within: 1.0
   max_tilt: 45                   # [deg] (PX4 MPC_TILTMAX_AIR default)
   no_crash: true

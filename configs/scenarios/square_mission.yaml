@@ -19,8 +19,8 @@ timeline:
   - land: true
   - wait: {event: landed, timeout: 60}
 expect:
-  mission_complete_within: 90   # [s] from mission start
-  waypoints_reached: 2.0        # [m] closest approach to every waypoint
-  lands_within: 2.0             # [m] from home
+  mission_complete_within: 40   # [s] from mission start (4 legs of 20 m)
+  waypoints_reached: 1.0        # [m] closest approach to every waypoint (= acceptance radius)
+  lands_within: 1.5             # [m] from home (the last waypoint is home, radius 1 m)
   max_tilt: 45                  # [deg] (PX4 MPC_TILTMAX_AIR default)
   no_crash: true

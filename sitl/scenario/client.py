@@ -151,8 +151,8 @@ class VehicleClient:
             armed = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
             if armed != self.armed:
                 ev.append((self.t, "armed" if armed else "disarmed", ""))
-                if not armed and self.was_in_air:
-                    self.landed_after_air = True
+                if not armed and self.was_in_air and -self.d < 0.5:
+                    self.landed_after_air = True  # disarmed on the ground (not a kill aloft)
             self.armed = armed
             mode = mode_name(m.custom_mode)
             if mode != self.mode:
