@@ -15,6 +15,12 @@ Checks and their PX4 parameters (sitl/paramdefs/failsafe.py):
 - flip: |roll| > FD_FAIL_R for FD_FAIL_R_TTRI (pitch likewise) -> disarm ("crash");
 - crash: touchdown faster than SIM_CRASH_SPD -> disarm; latched until re-armed.
 
+Real clients send at wall-clock rates (a GCS HEARTBEAT at 1 Hz, MAVSDK setpoints at
+20 Hz), so at speed factors above 1 a sim-time gap alone would flag a live link: a loss
+also needs GCS_WALL_GRACE_S (SETPOINT_WALL_GRACE_S) of wall time without a message. The
+I/O layer passes the wall times in (`gcs_heartbeat`, `offboard_setpoint`, `wall_now`);
+this module reads no clock. Without wall information the sim-time rule applies alone.
+
 `apply` turns a Failsafe into commander calls (falling back to Land, then to a kill, if
 the commander refuses the mode).
 """
@@ -52,6 +58,8 @@ _PARAMS = ("COM_DL_LOSS_T", "NAV_DLL_ACT", "COM_OF_LOSS_T", "COM_OBL_RC_ACT", "B
            "GF_MAX_HOR_DIST", "GF_MAX_VER_DIST", "FD_FAIL_R", "FD_FAIL_P", "FD_FAIL_R_TTRI",
            "FD_FAIL_P_TTRI", "SIM_CRASH_SPD")
 _BAT_HYST = 0.02  # [1] a battery level re-arms only when charge rises this far above it
+GCS_WALL_GRACE_S = 1.5       # [s wall] > a 1 Hz GCS heartbeat period
+SETPOINT_WALL_GRACE_S = 0.5  # [s wall] PX4 wants offboard setpoints at > 2 Hz
 
 
 @dataclass(frozen=True)
@@ -83,6 +91,10 @@ class FailsafeMonitor:
             params.subscribe(self._on_param)
         self.last_gcs_hb_us: int | None = None   # None: no GCS seen yet
         self.last_setpoint_us: int | None = None
+        self._gcs_wall: float | None = None      # [s] wall time of the last GCS heartbeat
+        self._sp_wall: float | None = None
+        self.gcs_wall_alive = False       # a GCS heartbeat within GCS_WALL_GRACE_S (wall)
+        self.setpoint_wall_alive = False  # a setpoint within SETPOINT_WALL_GRACE_S (wall)
         self.link_lost = False
         self._dll_acted = False
         self._obl_fired = False
@@ -100,11 +112,24 @@ class FailsafeMonitor:
             self.p[name] = value
 
     # --- inputs from the links ----------------------------------------------------------
-    def gcs_heartbeat(self, t_us: int) -> None:
+    def gcs_heartbeat(self, t_us: int, wall_s: float | None = None) -> None:
+        """A HEARTBEAT from a GCS at sim time t_us [us] (wall time wall_s [s], if known)."""
         self.last_gcs_hb_us = t_us
+        if wall_s is not None:
+            self._gcs_wall = wall_s
+            self.gcs_wall_alive = True
 
-    def offboard_setpoint(self, t_us: int) -> None:
+    def offboard_setpoint(self, t_us: int, wall_s: float | None = None) -> None:
         self.last_setpoint_us = t_us
+        if wall_s is not None:
+            self._sp_wall = wall_s
+            self.setpoint_wall_alive = True
+
+    def wall_now(self, wall_s: float) -> None:
+        """Wall time [s] now (the I/O layer calls this after each chunk of ticks)."""
+        g, sp = self._gcs_wall, self._sp_wall
+        self.gcs_wall_alive = g is not None and wall_s - g < GCS_WALL_GRACE_S
+        self.setpoint_wall_alive = sp is not None and wall_s - sp < SETPOINT_WALL_GRACE_S
 
     # --- the checks ---------------------------------------------------------------------
     def step(self, t_us: int, state: VehicleState, armed: bool, mode: Mode,
@@ -177,7 +202,7 @@ class FailsafeMonitor:
         last = self.last_gcs_hb_us
         if last is None:
             return  # PX4 only declares a loss after it has had a link
-        lost = t_us - last > self.p["COM_DL_LOSS_T"] * 1_000_000
+        lost = t_us - last > self.p["COM_DL_LOSS_T"] * 1_000_000 and not self.gcs_wall_alive
         if not lost:
             if self.link_lost:
                 self.link_lost = False
@@ -205,7 +230,8 @@ class FailsafeMonitor:
             self._obl_fired = False
             return
         last = last_setpoint_us if last_setpoint_us is not None else self.last_setpoint_us
-        lost = last is None or t_us - last > self.p["COM_OF_LOSS_T"] * 1_000_000
+        lost = ((last is None or t_us - last > self.p["COM_OF_LOSS_T"] * 1_000_000)
+                and not self.setpoint_wall_alive)
         if not lost:
             self._obl_fired = False
             return

@@ -215,3 +215,23 @@ def test_crash_suppresses_other_actions_in_the_same_step():
     got = mon.step(1, VehicleState(pos_ned=(5.0, 0.0, 0.0), on_ground=True), True, Mode.HOLD,
                    AIR, touchdown_speed=10.0)
     assert [fs.kind for fs in got] == ["crash"]
+
+
+def test_link_loss_also_needs_wall_time_when_known():
+    """At a speed factor of 20 a GCS heartbeat every wall second is 20 s of sim time apart:
+    that live link must not be flagged; one silent for GCS_WALL_GRACE_S of wall time is."""
+    from sitl.failsafe import GCS_WALL_GRACE_S, SETPOINT_WALL_GRACE_S
+    _, mon = make(NAV_DLL_ACT=1, COM_DL_LOSS_T=5)
+    mon.gcs_heartbeat(0, wall_s=100.0)
+    mon.wall_now(101.0)  # 1 s wall later, 20 s sim later: still alive
+    assert mon.step(20 * S, flying(), True, Mode.HOLD, AIR) == []
+    mon.wall_now(100.0 + GCS_WALL_GRACE_S + 0.01)
+    got = mon.step(21 * S, flying(), True, Mode.HOLD, AIR)
+    assert [(fs.kind, fs.action) for fs in got] == [("datalink_lost", Action.HOLD)]
+    _, mon = make(COM_OBL_RC_ACT=5, COM_OF_LOSS_T=1.0)
+    mon.offboard_setpoint(0, wall_s=50.0)
+    mon.wall_now(50.2)
+    assert mon.step(3 * S, flying(), True, Mode.OFFBOARD, AIR, last_setpoint_us=0) == []
+    mon.wall_now(50.0 + SETPOINT_WALL_GRACE_S + 0.01)
+    got = mon.step(4 * S, flying(), True, Mode.OFFBOARD, AIR, last_setpoint_us=0)
+    assert [fs.kind for fs in got] == ["offboard_lost"]

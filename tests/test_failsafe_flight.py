@@ -34,7 +34,7 @@ def fly(request):
 
 
 def test_datalink_loss_rtl_then_regained_reported_not_undone(fly):
-    c = fly(28)
+    c = fly(28, speed="2")  # 5 s sim > the 1.5 s wall grace for real (wall-clock) GCSs
     c.set_param("NAV_DLL_ACT", 2)
     c.set_param("COM_DL_LOSS_T", 5)
     c.takeoff(5.0)
@@ -52,7 +52,7 @@ def test_datalink_loss_rtl_then_regained_reported_not_undone(fly):
 
 
 def test_offboard_loss_lands(fly):
-    c = fly(29, speed="3")  # slow enough that a busy test machine cannot starve the stream
+    c = fly(29, speed="2")  # 1.5 s sim > the 0.5 s wall grace; a busy machine cannot starve it
     c.set_param("COM_OBL_RC_ACT", 4)
     c.set_param("COM_OF_LOSS_T", 1.5)
     c.takeoff(4.0)
@@ -189,3 +189,25 @@ def test_flip_disarms(fly):
     c.sleep(3.0)
     assert not c.armed and -c.pos[2] < 0.2
     assert sum("crash detected" in s for t, _v, s in c.texts if t >= t0) == 1  # once
+
+
+def test_wall_clock_gcs_is_not_lost_at_high_speed(fly):
+    """QGC and MAVSDK send HEARTBEAT at 1 Hz of wall time: at --speed max that is many
+    seconds of sim time between heartbeats, more than COM_DL_LOSS_T, yet the link is alive."""
+    c = fly(28, speed="max", gcs_heartbeat=False)
+    c.set_param("COM_DL_LOSS_T", 5)
+    w_end = time.monotonic() + 5.0
+    next_hb, sent_at = 0.0, []
+    while time.monotonic() < w_end:
+        if time.monotonic() >= next_hb:
+            next_hb = time.monotonic() + 1.0
+            c.conn.mav.heartbeat_send(6, 8, 0, 0, 4)
+            sent_at.append(c.t)
+        c.pump()
+        time.sleep(0.002)
+    gaps = [b - a for a, b in zip(sent_at, sent_at[1:])]
+    assert max(gaps) > 5.0, gaps  # the sim-time gap alone would have flagged a loss
+    assert not c.text_seen("Connection to ground station lost")
+    w0 = time.monotonic()
+    c.wait(lambda: c.text_seen("Connection to ground station lost"), 600.0, "loss once silent")
+    assert time.monotonic() - w0 < 4.0  # about 1.5 s wall after the last heartbeat
