@@ -89,3 +89,28 @@ def test_reposition_refusals_and_speed():
     top = []
     run_for(v, 6.0, lambda v: top.append(v.state.v_ned[0]))
     assert 1.8 < max(top) < 2.3
+
+
+def _stream(v, fn, seconds):
+    end = v.t_us + int(seconds * 1e6)
+    while v.t_us < end:
+        v.commander.offboard_setpoint(fn(v.t_us))
+        run_for(v, 0.02)
+
+
+def test_offboard_acceleration_and_body_rates():
+    v = hover_at(10.0, settle=1.0)
+    c = v.commander
+    acc = lambda t: OffboardSetpoint(t_us=t, accel_ned=(1.0, 0.0, 0.0), yaw=0.0)  # noqa: E731
+    _stream(v, acc, 0.2)
+    assert c.set_mode(Mode.OFFBOARD).ok
+    v0 = v.state.v_ned[0]
+    _stream(v, acc, 2.0)
+    a = (v.state.v_ned[0] - v0) / 2.0
+    assert 0.7 < a < 1.1                               # ~1 m/s^2 north (minus drag)
+    assert abs(v.state.v_ned[2]) < 0.3
+    hover = v.model.m * v.model.g / (4 * v.model.f_max)
+    rates = lambda t: OffboardSetpoint(t_us=t, body_rates_frd=(0.0, 0.0, 0.5), thrust=hover)  # noqa: E731
+    _stream(v, rates, 1.5)
+    assert abs(v.state.omega_frd[2] - 0.5) < 0.05
+    assert abs(v.state.omega_frd[0]) < 0.05 and abs(v.state.omega_frd[1]) < 0.05
