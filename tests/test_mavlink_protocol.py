@@ -236,3 +236,37 @@ def test_garbage_does_not_make_a_peer_and_sysid_param(rig):
     assert scanner not in rig.link.peers.addresses()
     assert rig.replies(scanner) == []
     assert rig.vehicle.params["MAV_SYS_ID"] == rig.sysid == 2
+
+
+def test_qgc_connect_and_fly_sequence():
+    """QGC (255/190): AUTOPILOT_VERSION, AVAILABLE_MODES / COMPONENT_METADATA requests,
+    param list, mission list (count 0), then SET_MODE, 22 while disarmed, 400, 192 frame 0."""
+    rig = Rig(instance=1)
+    r = rig.cmd(mav.MAV_CMD_REQUEST_MESSAGE, mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+    assert of_type(r, "AUTOPILOT_VERSION")
+    for mid in (435, 397):
+        assert acks(rig.cmd(mav.MAV_CMD_REQUEST_MESSAGE, mid))[0].result == mav.MAV_RESULT_UNSUPPORTED
+    r = rig.cmd(mav.MAV_CMD_REQUEST_PROTOCOL_VERSION, 1)   # not in pymavlink's common
+    assert acks(r)[0].result == mav.MAV_RESULT_UNSUPPORTED
+    pv = of_type(rig.send(mav.MAVLink_param_request_list_message(rig.sysid, 1)), "PARAM_VALUE")
+    assert len(pv) == len(rig.vehicle.params)
+    r = rig.send(mav.MAVLink_mission_request_list_message(rig.sysid, 1, 0))
+    assert of_type(r, "MISSION_COUNT")[0].count == 0
+    rig.run(0.5)
+    assert acks(rig.cmd(mav.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, NAN, NAN, NAN,
+                        rig.cfg["home.home_alt"] + 5))[0].result == mav.MAV_RESULT_ACCEPTED
+    assert acks(rig.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1))[0].result == mav.MAV_RESULT_ACCEPTED
+    rig.run(10.0)
+    assert -rig.vehicle.state.pos_ned[2] == pytest.approx(5.0, abs=0.3)
+    home = rig.vehicle.home
+    lat, lon, _ = home.ned_to_lla(10.0, -5.0, 0.0)
+    r = rig.cmd_int(mav.MAV_CMD_DO_REPOSITION, 0, -1, 1, 0, NAN, round(lat * 1e7),
+                    round(lon * 1e7), home.alt_amsl + 7.0)           # frame 0: AMSL
+    assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED
+    rig.run(15.0)
+    assert rig.vehicle.state.pos_ned == pytest.approx((10.0, -5.0, -7.0), abs=0.3)
+    r = rig.cmd_int(mav.MAV_CMD_DO_REPOSITION, 1, -1, 1, 0, NAN, round(lat * 1e7),
+                    round(lon * 1e7), 7.0)                          # LOCAL_NED: not global
+    assert acks(r)[0].result == mav.MAV_RESULT_DENIED and texts(r)
+    rig.send(mav.MAVLink_set_mode_message(rig.sysid, 1, Mode.RTL.value))
+    assert rig.vehicle.commander.mode == Mode.RTL

@@ -267,11 +267,6 @@ def cmd_autopilot_capabilities(node, c: Cmd) -> int:
     return ACCEPTED
 
 
-def cmd_protocol_version(node, c: Cmd) -> int:
-    c.after.append(mav.MAVLink_protocol_version_message(200, 100, 200, [0] * 8, [0] * 8))
-    return ACCEPTED
-
-
 def cmd_get_home(node, c: Cmd) -> int:
     c.after.append(node.streams.build("HOME_POSITION"))
     return ACCEPTED
@@ -324,7 +319,6 @@ TABLE: dict[int, Handler] = {
     mav.MAV_CMD_SET_MESSAGE_INTERVAL: cmd_set_message_interval,
     mav.MAV_CMD_GET_MESSAGE_INTERVAL: cmd_get_message_interval,
     mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: cmd_autopilot_capabilities,
-    mav.MAV_CMD_REQUEST_PROTOCOL_VERSION: cmd_protocol_version,
     mav.MAV_CMD_GET_HOME_POSITION: cmd_get_home,
     mav.MAV_CMD_INJECT_FAILURE: cmd_inject_failure,
 }
