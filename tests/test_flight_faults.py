@@ -53,3 +53,9 @@ def test_lambda_below_bound_loses_yaw_and_reports_it():
     x, y, z = v.state.pos_ned
     assert abs(z + 10.0) < 1.0 and math.hypot(x, y) < 2.0
     assert max(abs(v.state.euler[0]), abs(v.state.euler[1])) < math.radians(20)
+    # healed: yaw control comes back and is reported
+    v.params.set("SIM_MOT1_LAMBDA", 1.0)
+    run_for(v, 4.0)
+    assert kinds(v, "fault")[-1].text == "yaw authority regained"
+    assert abs(v.state.omega_frd[2]) < 0.3
+    assert abs(math.remainder(v.state.euler[2] - yaw0, 2 * math.pi)) < math.radians(10)
