@@ -210,6 +210,7 @@ class Soak:
         self.flying = False
         self.missions = 0
         self.failed = 0
+        self._next_report_ms = 600_000
 
     def wait(self, pred, sim_s: float) -> bool:
         """Pump until ``pred()`` or ``sim_s`` of sim time passed (wall guard too)."""
@@ -306,6 +307,11 @@ class Soak:
             if self.missions == 1 and self.rss0 is None:
                 self.rss0 = rss_mb(self.pid)
                 self.rss0_sim_s = c.sim_ms / 1000.0
+            if c.sim_ms >= self._next_report_ms:
+                self._next_report_ms = c.sim_ms + 600_000
+                print(f"soak: sim {c.sim_ms / 1000:.0f} s, missions {self.missions} "
+                      f"(failed {self.failed}), RSS {rss_mb(self.pid):.1f} MB, "
+                      f"fuzz {self.fuzz.sent}", file=sys.stderr, flush=True)
 
 
 def main(argv=None) -> int:
