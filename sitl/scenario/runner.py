@@ -197,7 +197,8 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
             res.instance = inst
             cfg = write_vehicle_config(sc, work / "vehicle.yaml", config_extra)
             argv = ["run", "--instance", str(inst), "--speed", str(speed), "--log-dir",
-                    str(work / "logs"), "--no-zenoh", "--config", str(cfg)]
+                    str(work / "logs"), "--no-zenoh", "--config", str(cfg),
+                    "--state-dir", str(work / "state")]  # no saved params: reproducible
             # Bind our port before the vehicle starts so its first packets are not lost.
             client = VehicleClient(API_REMOTE_BASE + inst, sysid=1 + inst)
             so_path, se_path = work / "emulator-stdout.txt", work / "emulator-stderr.txt"
