@@ -162,4 +162,3 @@ def table(mission) -> dict:
     for name, fn in mission.handlers().items():
         t[name] = (lambda f: lambda node, msg, ctx: f(msg, ctx))(fn)
     return t
-

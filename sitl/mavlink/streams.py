@@ -8,7 +8,6 @@ do too when ``sensors.noise_on_state`` is set.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Callable
 
@@ -138,7 +137,3 @@ class Streams:
         t = self.node.vehicle.t_us
         for n in names:
             self._sched[link][n][1] = t
-
-
-def finite_or(v: float, default: float) -> float:
-    return v if math.isfinite(v) else default

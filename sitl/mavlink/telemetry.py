@@ -11,7 +11,7 @@ import math
 
 from pymavlink.dialects.v20 import common as mav
 
-from sitl.api import LandedState, Mode
+from sitl.api import Mode
 from sitl.mavlink.noise import MAG_NED, pressure_hpa, quat_from_euler, rotate_ned_to_frd
 
 S = mav  # shorter
@@ -224,6 +224,3 @@ def autopilot_version(n):
     return S.MAVLink_autopilot_version_message(
         CAPABILITIES, SW_VERSION, 0, 0, 1, [0] * 8, [0] * 8, [0] * 8, 0x26AC, 0x0011, uid,
         [0] * 18)
-
-
-__all__ = ["LandedState"]
