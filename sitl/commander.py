@@ -44,7 +44,7 @@ class Commander:
         Mode.HOLD: (None, None, "_t_hold"),
         Mode.TAKEOFF: (None, None, "_t_takeoff"),
         Mode.MISSION: ("_g_mission", "_g_mission", "_t_mission"),
-        Mode.RTL: ("_g_flying", "_g_not_armable", "_t_rtl"),
+        Mode.RTL: (None, "_g_not_armable", "_t_rtl"),
         Mode.LAND: (None, "_g_not_armable", "_t_land"),
         Mode.OFFBOARD: ("_g_offboard", "_g_offboard", "_t_offboard"),
     }
@@ -73,6 +73,7 @@ class Commander:
         self.t_us = 0
         self.state = None
         self.task = None
+        self._mode_after_disarm = Mode.HOLD   # PX4: the last chosen mode that allows arming
         self._takeoff_alt: float | None = None
         self._t_armed = 0
         self._landed_t = 0.0
@@ -159,8 +160,6 @@ class Commander:
             lim = p["COM_DISARM_LAND"]
             if lim >= 0.0 and self._landed_t >= lim:
                 self._disarm("Disarmed after landing")
-                if self.mode in (Mode.LAND, Mode.RTL):
-                    self._enter(Mode.HOLD)   # so the next arm (MAVSDK arms in Hold) works
         else:
             lim = p["COM_DISARM_PRFLT"]
             if lim > 0.0 and t_us - self._t_armed >= lim * 1e6:
@@ -189,7 +188,14 @@ class Commander:
             return self._refuse(f"Switching to {MODE_NAMES[mode]} denied: {why}",
                                 temporary=True)
         self._enter(mode)
+        self._intend(mode)
         return Result.accept()
+
+    def _intend(self, mode: Mode) -> None:
+        """Remember a chosen mode to return to at disarm unless it prevents arming (PX4's
+        UserModeIntention: after landing in Land or Return the mode goes back, e.g. Hold)."""
+        if self.TABLE[mode][1] != "_g_not_armable" and mode != Mode.TAKEOFF:
+            self._mode_after_disarm = mode
 
     def _enter(self, mode: Mode, task=None) -> None:
         st = self.state
@@ -221,9 +227,6 @@ class Commander:
         if not any(it.command in ms.NAV_CMDS for it in self.mission_items):
             return "no valid mission"
         return None
-
-    def _g_flying(self, mode) -> str | None:
-        return None if self.armed and not self.landed else "vehicle not in the air"
 
     def _g_not_armable(self, mode) -> str | None:
         return f"{MODE_NAMES[mode]} mode is not armable"
@@ -323,6 +326,8 @@ class Commander:
         self.armed = False
         self.sp.kind = spk.OFF
         self.emit(sev, text, "disarm")
+        if self.mode != self._mode_after_disarm:
+            self._enter(self._mode_after_disarm)
 
     # --- commands ---------------------------------------------------------------------
     def takeoff(self, alt_rel: float | None = None) -> Result:
@@ -356,6 +361,7 @@ class Commander:
             return self._refuse("Reposition denied: vehicle not in the air", temporary=True)
         y = self.shaper.yaw if yaw is None or not math.isfinite(yaw) else yaw
         self._enter(Mode.HOLD, GotoTask(n, e, d, y))
+        self._intend(Mode.HOLD)
         return Result.accept()
 
     def set_speed(self, speed: float) -> Result:

@@ -32,8 +32,9 @@ def test_arming_refusals_carry_reasons():
     assert not r.ok and "manual control" in r.reason and r.temporary
     r = c.set_mode(Mode.OFFBOARD)
     assert not r.ok and "offboard" in r.reason
-    r = c.set_mode(Mode.RTL)
-    assert not r.ok and "not in the air" in r.reason
+    assert c.set_mode(Mode.RTL).ok                    # PX4: selectable, but not armable
+    r = c.arm()
+    assert not r.ok and "Return mode is not armable" in r.reason
     assert c.set_mode(Mode.HOLD).ok and c.arm().ok
     assert c.arm().ok          # already armed: accepted, no change
 
@@ -72,7 +73,7 @@ def test_rtl_climbs_returns_and_lands():
     n, e, _ = v.state.pos_ned
     assert 11.0 < max(hmax) < 13.0
     assert math.hypot(n, e) < 1.0 and v.model.on_ground
-    assert c.mode == Mode.HOLD        # after auto-disarm, ready to arm again (MAVSDK)
+    assert c.mode == Mode.HOLD        # PX4: back to the last armable mode chosen, Hold
 
 
 def _stream(v, sp_fn, seconds):
