@@ -238,7 +238,7 @@ async def _run(args: argparse.Namespace, cfg) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         loop.add_signal_handler(sig, stop.set)
     try:
-        app = App(cfg, make_clock(args.speed), instance=args.instance, count=args.count,
+        app = App(cfg, make_clock(args.speed, args.count), instance=args.instance, count=args.count,
                   seed=args.seed, log_dir=None if args.no_log else args.log_dir,
                   zenoh=not args.no_zenoh, zenoh_config=args.zenoh_config,
                   state_dir=_state_dir(args), wipe_params=args.wipe_params,

@@ -23,27 +23,39 @@ import asyncio
 import time
 
 #: Wall-time length of one chunk at real-time pacing [s]. Short enough that datagrams are
-#: answered within a few ms; long enough that per-chunk I/O costs little.
+#: answered within a few ms (they wait while a chunk computes); long enough that the fixed
+#: per-chunk costs (stream checks, one loop iteration) stay small.
 REALTIME_CHUNK_WALL_S = 0.004
-#: Longest chunk of sim time [us]: 50 Hz telemetry still gets one poll per period.
-MAX_CHUNK_US = 20_000
+#: The same for a process running several vehicles: per-chunk costs scale with the count,
+#: so longer chunks buy vehicles per core (a chunk of N vehicles computes longer anyway).
+FLEET_CHUNK_WALL_S = 0.010
+#: Longest chunk of sim time [us]: streams get one poll per chunk, so up to 100 Hz (also
+#: at high speed factors and at --speed max) keep their rate.
+MAX_CHUNK_US = 10_000
 #: Chunk of sim time at --speed max [us].
 MAXSPEED_CHUNK_US = 10_000
 
 
+#: Chunks divide this [us] where they can (the 20 ms period of the 50 Hz streams), for
+#: even spacing of the most common stream rates.
+ALIGN_US = 20_000
+
+
 def _round_chunk(chunk_us: float, dt_us: int) -> int:
-    """A chunk is a whole number of physics steps, at least one, and where possible a
-    divisor of `MAX_CHUNK_US`, so that 50 Hz schedules fall on chunk ends (a poll every
-    12 ms would turn a 20 ms stream period into 24 ms)."""
+    """A chunk is a whole number of physics steps, at least one, at most `MAX_CHUNK_US`,
+    and where possible a divisor of `ALIGN_US`, so that 50 Hz schedules fall on chunk ends
+    (streams are polled once per chunk: a 12 ms chunk would space 50 Hz messages 12/24 ms
+    apart, although their mean rate holds)."""
+    limit = min(chunk_us, MAX_CHUNK_US)
     best = 0
     n = 1
-    while n * dt_us <= min(chunk_us, MAX_CHUNK_US):
-        if MAX_CHUNK_US % (n * dt_us) == 0:
+    while n * dt_us <= limit:
+        if ALIGN_US % (n * dt_us) == 0:
             best = n * dt_us
         n += 1
     if best:
         return best
-    return max(1, int(round(min(chunk_us, MAX_CHUNK_US) / dt_us))) * dt_us
+    return max(1, int(limit // dt_us)) * dt_us
 
 
 class Clock:
@@ -75,10 +87,12 @@ class Clock:
 class RealTimeClock(Clock):
     """Sim time = ``speed`` x wall time, paced in chunks against absolute deadlines."""
 
-    def __init__(self, speed: float = 1.0, wall=time.perf_counter):
+    def __init__(self, speed: float = 1.0, wall=time.perf_counter,
+                 chunk_wall_s: float = REALTIME_CHUNK_WALL_S):
         if not speed > 0:
             raise ValueError(f"speed must be > 0, got {speed!r}")
         self.speed = float(speed)
+        self.chunk_wall_s = chunk_wall_s
         self._wall = wall
         self._t0_us = 0
         self._w0 = 0.0
@@ -87,7 +101,7 @@ class RealTimeClock(Clock):
         self.max_lag_s = 0.0       # worst lag seen [s of wall]
 
     def start(self, t_us: int, dt_us: int) -> None:
-        self.chunk_us = _round_chunk(min(MAX_CHUNK_US, REALTIME_CHUNK_WALL_S * 1e6 * self.speed),
+        self.chunk_us = _round_chunk(min(MAX_CHUNK_US, self.chunk_wall_s * 1e6 * self.speed),
                                      dt_us)
         self._t0_us = t_us
         self._w0 = self._wall()
@@ -128,6 +142,10 @@ class MaxSpeedClock(Clock):
         await asyncio.sleep(0)
 
 
-def make_clock(speed: float | None) -> Clock:
-    """``speed`` None -> `MaxSpeedClock`, else `RealTimeClock(speed)`."""
-    return MaxSpeedClock() if speed is None else RealTimeClock(speed)
+def make_clock(speed: float | None, vehicles: int = 1) -> Clock:
+    """``speed`` None -> `MaxSpeedClock`, else `RealTimeClock(speed)` with chunks sized for
+    the number of vehicles the process runs."""
+    if speed is None:
+        return MaxSpeedClock()
+    return RealTimeClock(speed, chunk_wall_s=REALTIME_CHUNK_WALL_S if vehicles <= 1
+                         else FLEET_CHUNK_WALL_S)

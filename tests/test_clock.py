@@ -72,10 +72,10 @@ def test_maxspeed_does_not_sleep_but_yields():
 
 def test_chunks_are_whole_steps_and_divide_50hz():
     assert _round_chunk(4000, 1000) == 4000
-    assert _round_chunk(12000, 1000) == 10000      # not 12 ms: 20 ms periods stay exact
+    assert _round_chunk(8000, 1000) == 5000        # not 8 ms: 20 ms periods stay exact
     assert _round_chunk(500, 1000) == 1000         # at least one step
     assert _round_chunk(1e9, 1000) == MAX_CHUNK_US
-    assert _round_chunk(12000, 3333) % 3333 == 0   # a step that does not divide 20 ms
+    assert _round_chunk(9000, 3333) % 3333 == 0    # a step that does not divide 10 ms
     c = RealTimeClock(1.0)
     c.start(0, 1000)
     assert c.chunk_us == 4000 and c.next_target(0) == 4000 and c.next_target(4000) == 8000
@@ -85,6 +85,10 @@ def test_chunks_are_whole_steps_and_divide_50hz():
 def test_make_clock_and_bad_speed():
     assert isinstance(make_clock(None), MaxSpeedClock)
     assert make_clock(2.5).speed == 2.5
+    one, fleet = make_clock(1.0), make_clock(1.0, vehicles=20)
+    one.start(0, 1000)
+    fleet.start(0, 1000)
+    assert one.chunk_us == 4000 and fleet.chunk_us == 10000
     for bad in (0, -1.0):
         with pytest.raises(ValueError):
             RealTimeClock(bad)
