@@ -179,6 +179,11 @@ def check_run_args(args: argparse.Namespace):
         from pathlib import Path
         if not Path(args.zenoh_config).is_file():
             return None, f"--zenoh-config {args.zenoh_config}: no such file"
+        from sitl.telemetry.zenoh_bridge import load_config as load_zenoh_config
+        try:
+            load_zenoh_config(args.zenoh_config)
+        except ValueError as e:
+            return None, f"--zenoh-config {' '.join(str(e).split())}"
     return cfg, None
 
 
@@ -232,17 +237,21 @@ async def _run(args: argparse.Namespace, cfg) -> int:
 
     from sitl.app import App
     from sitl.clock import make_clock
+    from sitl.config import ConfigError
 
     stop = asyncio.Event()
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGINT, signal.SIGTERM):
         loop.add_signal_handler(sig, stop.set)
     try:
-        app = App(cfg, make_clock(args.speed, args.count), instance=args.instance, count=args.count,
-                  seed=args.seed, log_dir=None if args.no_log else args.log_dir,
+        app = App(cfg, make_clock(args.speed, args.count), instance=args.instance,
+                  count=args.count, seed=args.seed, log_dir=None if args.no_log else args.log_dir,
                   zenoh=not args.no_zenoh, zenoh_config=args.zenoh_config,
                   state_dir=_state_dir(args), wipe_params=args.wipe_params,
                   signing_key=args.signing_key_bytes)
+    except ConfigError as e:  # found while building (e.g. a bad mavlink.links entry)
+        print(f"sitl run: error: config {e}", file=sys.stderr)
+        return EXIT_USAGE
     except (OSError, ValueError, RuntimeError) as e:
         print(f"sitl run: error: {e}", file=sys.stderr)
         return EXIT_RUNTIME

@@ -80,3 +80,22 @@ def test_subcommands_registered(capsys):
     out = capsys.readouterr().out
     for cmd in ("run", "test", "campaign"):
         assert cmd in out
+
+
+def test_bad_link_table_is_a_config_error(tmp_path, capsys):
+    # found only while the MAVLink node is built: still one line and exit 2, no port opened
+    f = tmp_path / "links.yaml"
+    f.write_text("mavlink:\n  links:\n    - {mode: out, port: 99999}\n")
+    rc = main(["run", "--config", str(f), "--instance", "11", "--no-zenoh", "--no-log",
+               "--state-dir", str(tmp_path)])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1, err
+    assert str(f) in err and "mavlink.links[0].port" in err
+
+
+def test_bad_zenoh_config_file(tmp_path, capsys):
+    f = tmp_path / "z.json5"
+    f.write_text('{ mode: "peer", listen: [ }')
+    assert main(["run", "--zenoh-config", str(f), "--no-log"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(f) in err, err
