@@ -262,14 +262,18 @@ class OffboardTask:
     def update(self, c, st, dt) -> None:
         o, sp, s = c.offboard, c.sp, c.shaper
         if o.q_frd_ned is not None or o.body_rates_frd is not None:
-            thrust = (o.thrust if o.thrust is not None else 0.5) * 4.0 * c.lim.f_max
+            t = o.thrust if o.thrust is not None and math.isfinite(o.thrust) else 0.5
+            thrust = min(max(t, 0.0), 1.0) * 4.0 * c.lim.f_max      # [0, 1] of 4 f_max
             if o.q_frd_ned is not None:
+                q = o.q_frd_ned
+                n = math.sqrt(sum(x * x for x in q)) if all(map(math.isfinite, q)) else 0.0
+                if n > 1e-6:           # a degenerate quaternion keeps the last attitude
+                    sp.qw, sp.qx, sp.qy, sp.qz = (x / n for x in q)
+                    s.yaw = yaw_of(sp.qw, sp.qx, sp.qy, sp.qz)
                 sp.kind = spk.ATTITUDE
-                sp.qw, sp.qx, sp.qy, sp.qz = o.q_frd_ned
-                s.yaw = yaw_of(*o.q_frd_ned)
             else:
                 sp.kind = spk.RATES
-                sp.p, sp.q, sp.r = o.body_rates_frd
+                sp.p, sp.q, sp.r = (x if math.isfinite(x) else 0.0 for x in o.body_rates_frd)
             sp.thrust = thrust
             sp.yawspeed = 0.0
             return
