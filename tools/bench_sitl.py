@@ -74,6 +74,11 @@ class Emu:
                 return int(line.split()[1]) / 1024.0
         return float("nan")
 
+    def cpu_s(self) -> float:
+        """CPU time (user + system, all threads) the process has used so far [s]."""
+        f = Path(f"/proc/{self.proc.pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(f[11]) + int(f[12])) / os.sysconf("SC_CLK_TCK")
+
     def cleanup(self) -> None:
         shutil.rmtree(self.tmp, ignore_errors=True)
 
@@ -190,15 +195,22 @@ def bench_rtf(inst: int, seconds: float) -> dict:
         flying = takeoff(m, 1 + inst)
         d = Drain(m)
         d.start()
+        time.sleep(0.5)
+        cpu0, n0 = emu.cpu_s(), len(d.points)
         d.wait_sim(seconds, timeout=seconds + 120)
+        cpu1, n1 = emu.cpu_s(), len(d.points)
         d.stop.set()
         d.join()
         rtf, span = d.ratio()
+        # sim seconds per CPU second of the emulator: what it would reach on an idle core
+        pts = d.points[n0:n1]
+        per_cpu = (pts[-1][1] - pts[0][1]) / (cpu1 - cpu0) if len(pts) > 1 else float("nan")
         err = emu.stop()
         sim, wall = summary_of(err)
         run = next((emu.tmp / "logs").glob("*"))
         last = (run / f"sysid{1 + inst}.csv").read_text().splitlines()[-1].split(",")
-        return {"rtf": rtf, "window_sim_s": span, "whole_run_rtf": sim / wall,
+        return {"rtf": rtf, "rtf_per_cpu_s": per_cpu, "window_sim_s": span,
+                "whole_run_rtf": sim / wall,
                 "armed_and_flying": flying, "alt_at_end_m": -float(last[6]),
                 "mode_at_end": last[1]}
     finally:
