@@ -112,7 +112,8 @@ class VehicleClient:
         self._params: dict[str, tuple[float, int]] = {}
         self._mission_requests: list[int] = []
         self._mission_ack: int | None = None
-        self._hooks: list[Callable] = []
+        self.alive: Callable[[], bool] = lambda: True  # the runner plugs in the process check
+        self.abort: Callable[[], str | None] = lambda: None  # a reason to stop waiting
 
     # ---- receive ----------------------------------------------------------------------
     def close(self) -> None:
@@ -222,6 +223,11 @@ class VehicleClient:
             if t_end is not None and self.t >= t_end:
                 return False
             self.pump(0.05)
+            why = self.abort()
+            if why:
+                raise LinkError(why)
+            if time.monotonic() - self.t_real_last_rx > 0.5 and not self.alive():
+                raise LinkError("the emulator process exited")
             if time.monotonic() - self.t_real_last_rx > timeout_real:
                 raise LinkError(f"no telemetry for {timeout_real:.0f} s (wall time)")
 
@@ -230,6 +236,8 @@ class VehicleClient:
         t0 = time.monotonic()
         while self.heartbeats == 0 or self.lat is None:
             self.pump(0.1)
+            if not self.alive():
+                raise LinkError("the emulator process exited before its first HEARTBEAT")
             if time.monotonic() - t0 > timeout_real:
                 raise LinkError(f"no HEARTBEAT/GLOBAL_POSITION_INT from sysid {self.sysid} "
                                 f"within {timeout_real:.0f} s")

@@ -15,8 +15,36 @@ picklable top-level function. `cancel()` drops what has not started (Ctrl-C).
 from __future__ import annotations
 
 import os
+import signal
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, Callable, Iterable, Iterator
+
+
+STOP_EVENT = None  # set in each pool worker: the parent asks running runs to stop
+
+
+def set_pdeathsig(sig: int = signal.SIGTERM) -> None:
+    """Linux: get ``sig`` when the parent process dies (so nothing outlives a killed
+    campaign). Best effort elsewhere."""
+    try:
+        import ctypes
+        ctypes.CDLL(None).prctl(1, int(sig))  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+def stop_requested() -> bool:
+    return STOP_EVENT is not None and STOP_EVENT.is_set()
+
+
+def _worker_init(stop_event) -> None:
+    """Ctrl-C is the parent's to handle (a pool worker dying of KeyboardInterrupt hangs
+    the pool): the parent sets ``stop_event`` and the running runs end at their next wait,
+    stopping their emulators on the way out."""
+    global STOP_EVENT
+    STOP_EVENT = stop_event
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    set_pdeathsig()
 
 
 class LocalExecutor:
@@ -24,8 +52,10 @@ class LocalExecutor:
         self.jobs = max(1, jobs or os.cpu_count() or 1)
         import multiprocessing as mp
         # fork: workers start in milliseconds and inherit the imported modules.
-        ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else None
-        self._pool = ProcessPoolExecutor(self.jobs, mp_context=ctx)
+        ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else mp.get_context()
+        self._stop = ctx.Event()
+        self._pool = ProcessPoolExecutor(self.jobs, mp_context=ctx, initializer=_worker_init,
+                                         initargs=(self._stop,))
         self._pending: dict = {}
 
     def imap_unordered(self, fn: Callable, items: Iterable) -> Iterator[tuple[Any, Any]]:
@@ -45,6 +75,8 @@ class LocalExecutor:
                 yield it, fut.result()
 
     def cancel(self) -> None:
+        """Drop queued runs and make the running ones stop at their next wait."""
+        self._stop.set()
         for fut in self._pending:
             fut.cancel()
         self._pending.clear()

@@ -120,8 +120,9 @@ def heatmap(rows: list[dict], x: str, y: str, value: str, path: str | Path, titl
         for j in range(len(xs)):
             g = grid[i][j]
             txt = "X" if (mark_crash and crash[i][j]) else ("" if math.isnan(g) else f"{g:.2g}")
+            dark = not math.isnan(g) and im.norm(g) > 0.5  # viridis_r: high = dark
             ax.text(j, i, txt, ha="center", va="center", fontsize=8,
-                    color="red" if txt == "X" else "white")
+                    color="red" if txt == "X" else ("white" if dark else "black"))
     fig.colorbar(im, ax=ax, label=f"{value} [{unit}]" if unit else value)
     ax.set_title(title + ("  (X = crash)" if mark_crash else ""), fontsize=9)
     fig.tight_layout()

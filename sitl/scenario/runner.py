@@ -104,6 +104,11 @@ def write_vehicle_config(sc: Scenario, path: Path, extra: dict | None = None) ->
     return path
 
 
+def _abort_reason() -> str | None:
+    from sitl.scenario.executors import stop_requested
+    return "stopped: the campaign was interrupted" if stop_requested() else None
+
+
 class ForkedEmulator:
     """``sitl run`` in a child forked from this (already-imported) process: the same
     ``sitl.cli.main(argv)`` as ``python -m sitl run``, without interpreter start-up and
@@ -124,6 +129,8 @@ class ForkedEmulator:
                 os.chdir(REPO)
                 signal.signal(signal.SIGINT, signal.default_int_handler)
                 signal.signal(signal.SIGTERM, signal.SIG_DFL)
+                from sitl.scenario.executors import set_pdeathsig
+                set_pdeathsig()  # never outlive the run that owns us
                 from sitl.cli import main
                 code = main(argv)
             except SystemExit as e:
@@ -209,6 +216,8 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
                     proc = subprocess.Popen([sys.executable, "-m", "sitl", *argv], cwd=REPO,
                                             stdout=so, stderr=se,
                                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                client.alive = lambda: proc.poll() is None
+                client.abort = _abort_reason
                 try:
                     try:
                         client.connect(timeout_real=START_TIMEOUT)
