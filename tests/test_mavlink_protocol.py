@@ -270,3 +270,44 @@ def test_qgc_connect_and_fly_sequence():
     assert acks(r)[0].result == mav.MAV_RESULT_DENIED and texts(r)
     rig.send(mav.MAVLink_set_mode_message(rig.sysid, 1, Mode.RTL.value))
     assert rig.vehicle.commander.mode == Mode.RTL
+
+
+def test_gcs_heartbeat_and_setpoints_reach_the_failsafe(rig):
+    rig.run(0.3)
+    fs = rig.vehicle.failsafe
+    rig.send(mav.MAVLink_heartbeat_message(mav.MAV_TYPE_GCS, 8, 0, 0, 0, 3))
+    assert fs.last_gcs_hb_us == rig.vehicle.t_us and fs.gcs_wall_alive
+    rig.send(mav.MAVLink_heartbeat_message(mav.MAV_TYPE_QUADROTOR, 12, 0, 0, 0, 3),
+             addr=("127.0.0.1", 40999))                     # another vehicle: not a GCS
+    assert fs.last_gcs_hb_us == rig.vehicle.t_us
+    rig.send(mav.MAVLink_set_position_target_local_ned_message(
+        0, rig.sysid, 1, 1, 2552, 1, 2, -3, 0, 0, 0, 0, 0, 0, 0, 0))
+    assert fs.setpoint_wall_alive
+    sp = rig.vehicle.commander.offboard
+    assert sp.position_ned == (1.0, 2.0, -3.0) and sp.velocity_ned is None and sp.yaw == 0.0
+    # NaN in a used field: dropped, the last good setpoint stays
+    rig.send(mav.MAVLink_set_position_target_local_ned_message(
+        0, rig.sysid, 1, 1, 2552, NAN, 2, -3, 0, 0, 0, 0, 0, 0, 0, 0))
+    assert rig.vehicle.commander.offboard is sp
+    # body-frame velocity (MAVSDK set_velocity_body: frame 8, mask 1479) rotated by heading
+    rig.send(mav.MAVLink_set_position_target_local_ned_message(
+        0, rig.sysid, 1, 8, 1479, 0, 0, 0, 1.0, 0, 0, 0, 0, 0, 0, 0.5))
+    sp = rig.vehicle.commander.offboard
+    yaw = rig.vehicle.state.euler[2]
+    assert sp.velocity_ned == pytest.approx((math.cos(yaw), math.sin(yaw), 0.0))
+    assert sp.position_ned is None and sp.yaw is None and sp.yaw_rate == 0.5
+    # attitude + thrust (mask 7) and rates (mask 128)
+    rig.send(mav.MAVLink_set_attitude_target_message(0, rig.sysid, 1, 7, [1, 0, 0, 0],
+                                                     0, 0, 0, 0.6))
+    sp = rig.vehicle.commander.offboard
+    assert sp.q_frd_ned == (1.0, 0.0, 0.0, 0.0) and sp.thrust == pytest.approx(0.6)
+    rig.send(mav.MAVLink_set_attitude_target_message(0, rig.sysid, 1, 128, [NAN] * 4,
+                                                     0.1, 0.2, 0.3, 0.5))
+    sp = rig.vehicle.commander.offboard
+    assert sp.q_frd_ned is None and sp.body_rates_frd == pytest.approx((0.1, 0.2, 0.3))
+    # global setpoint (relative alt) -> local NED
+    lat, lon, _ = rig.vehicle.home.ned_to_lla(4.0, -2.0, 0.0)
+    rig.send(mav.MAVLink_set_position_target_global_int_message(
+        0, rig.sysid, 1, 6, 0b110111111000, round(lat * 1e7), round(lon * 1e7), 5.0,
+        0, 0, 0, 0, 0, 0, 0, 0))
+    assert rig.vehicle.commander.offboard.position_ned == pytest.approx((4.0, -2.0, -5.0), abs=0.02)

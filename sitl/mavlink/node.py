@@ -68,6 +68,7 @@ class MavlinkNode:
         self._statustext_id = 0
         self._last_expire = time.monotonic()
         self.started = False
+        self._failsafe = getattr(vehicle, "failsafe", None)
         vehicle.subscribe(self._on_event)
         p = vehicle.params.decl("MAV_SYS_ID")
         if p is not None and p.check(self.sysid) is None:
@@ -223,19 +224,19 @@ class MavlinkNode:
         self.statustext(Severity.WARNING, reason or "Request refused")
 
     def gcs_heartbeat(self, ctx, msg=None) -> None:
-        """A GCS HEARTBEAT keeps the data link alive (with signing: only signed ones)."""
+        """A GCS HEARTBEAT keeps the data link alive (with signing: only signed ones).
+        The failsafe gets sim and wall time: clients send at wall-clock rates."""
         if self.signing is not None and msg is not None and not self.signing.authentic(msg):
             return
-        v = self.vehicle
-        fs = getattr(v, "failsafe", None)
+        fs = getattr(self.vehicle, "failsafe", None)
         if fs is not None:
-            fs.gcs_heartbeat(v.t_us, time.monotonic())
+            fs.gcs_heartbeat(self.vehicle.t_us, time.monotonic())
 
     def offboard_setpoint(self, sp) -> None:
         self.vehicle.commander.offboard_setpoint(sp)
         fs = getattr(self.vehicle, "failsafe", None)
         if fs is not None:
-            fs.offboard_setpoint(sp.t_us, time.monotonic())
+            fs.offboard_setpoint(self.vehicle.t_us, time.monotonic())
 
     def prearm_ok(self) -> bool:
         cm = self.vehicle.commander
