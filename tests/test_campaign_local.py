@@ -99,8 +99,13 @@ def test_results_and_heatmaps(camp):
         assert r["outcome"] != "error", r["failures"]
         float(r["max_alt_err"])  # a number for every run: the fault window was judged
         assert r["crashed"] in ("0", "1")
-    healthy = [float(r["max_alt_err"]) for r in rs if r["lambda"] == "1"]
-    faulty = [float(r["max_alt_err"]) for r in rs if r["lambda"] == "0.8"]
-    assert max(healthy) < min(faulty) + 0.5  # a healthy motor is no worse than a weak one
+    by = {(r["motors"], r["lambda"]): r for r in rs}
+    for m in ("1", "2"):
+        healthy, weak = by[(m, "1")], by[(m, "0.8")]
+        # lambda = 1 is the reference: level hover, no tilt; a 20 % weaker motor shows up
+        # as an altitude dip and a tilt, measured over the same window
+        assert float(healthy["max_alt_err"]) < 0.05, healthy
+        assert float(weak["max_alt_err"]) > 2 * float(healthy["max_alt_err"]), (weak, healthy)
+        assert float(weak["max_tilt"]) > float(healthy["max_tilt"]) + 1.0, (weak, healthy)
     pngs = list(out.glob("heatmap_*.png"))
     assert len(pngs) == 2 and all(p.stat().st_size > 5000 for p in pngs)
