@@ -9,10 +9,14 @@ from tests.flight_helpers import hover_at, run_for
 BAD = (math.nan, math.inf, -math.inf, 0.0, -1.0, 1e9, -1e9, 3.0)
 
 
-def test_garbage_requests_while_flying():
+import pytest
+
+
+@pytest.mark.parametrize("seed", [4, 7, 11])
+def test_garbage_requests_while_flying(seed):
     v = hover_at(5.0, settle=0.5)
     c = v.commander
-    rnd = random.Random(7)
+    rnd = random.Random(seed)
     pick = lambda: rnd.choice(BAD) if rnd.random() < 0.6 else rnd.uniform(-50, 50)  # noqa
     fmax = v.model.f_max
     for i in range(300):
@@ -51,4 +55,6 @@ def test_garbage_requests_while_flying():
                 v.params.set(name, val)     # out-of-range values are refused by the store
         run_for(v, 0.02)
         assert all(math.isfinite(f) and 0.0 <= f <= fmax for f in v.state.f_cmd), v.state.f_cmd
+        assert all(math.isfinite(f) for f in v.controller.f)       # no NaN from the controller
+        assert all(map(math.isfinite, v.controller.q_sp + (v.controller.thrust,)))
         assert all(math.isfinite(x) for x in v.state.pos_ned) or v.model.on_ground

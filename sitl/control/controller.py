@@ -100,7 +100,10 @@ class Controller:
                 r33 = 1.0 - 2.0 * (qx * qx + qy * qy)
                 tn, te, td = self.pos.update(x, y, z, vx, vy, vz, sp, r33, self.dt_outer,
                                              sp.in_air)
-                if not math.isnan(sp.yaw):
+                if not (math.isfinite(tn) and math.isfinite(te) and math.isfinite(td)):
+                    tn, te, td = 0.0, 0.0, -self.m * self.g   # never pass NaN downstream
+                    self.pos.reset()
+                if math.isfinite(sp.yaw):
                     self.yaw_sp = sp.yaw
                 w, a, b, c, n = thrust_to_attitude(tn, te, td, self.yaw_sp)
                 self.q_sp = (w, a, b, c)

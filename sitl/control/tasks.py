@@ -252,6 +252,13 @@ class ManualTask:
         sp.trajectory(s.x, s.y, s.z, s.vx, s.vy, s.vz, s.ax, s.ay, s.az, s.yaw, yawrate)
 
 
+def _finite3(t):
+    """A 3-vector with non-finite entries as NaN (uncontrolled); None -> all NaN."""
+    if t is None:
+        return (NAN, NAN, NAN)
+    return tuple(x if math.isfinite(x) else NAN for x in t)
+
+
 class OffboardTask:
     """Pass the latest OffboardSetpoint through (PX4 feeds offboard setpoints to the
     controllers unshaped)."""
@@ -277,13 +284,15 @@ class OffboardTask:
             sp.thrust = thrust
             sp.yawspeed = 0.0
             return
-        p = o.position_ned or (NAN, NAN, NAN)
-        v = o.velocity_ned or (NAN, NAN, NAN)
-        a = o.accel_ned or (NAN, NAN, NAN)
-        if o.yaw is not None and not math.isnan(o.yaw):
-            s.yaw = o.yaw
-        elif o.yaw_rate is not None and not math.isnan(o.yaw_rate):
-            s.yaw = wrap_pi(s.yaw + o.yaw_rate * dt)
-        yr = o.yaw_rate if o.yaw_rate is not None and not math.isnan(o.yaw_rate) else 0.0
+        p = _finite3(o.position_ned)
+        v = _finite3(o.velocity_ned)
+        a = _finite3(o.accel_ned)
+        if all(math.isnan(x) for x in p + v + a):   # nothing usable: hold where it is
+            p = st.pos_ned
+        yr = o.yaw_rate if o.yaw_rate is not None and math.isfinite(o.yaw_rate) else 0.0
+        if o.yaw is not None and math.isfinite(o.yaw):
+            s.yaw = wrap_pi(o.yaw)
+        else:
+            s.yaw = wrap_pi(s.yaw + yr * dt)
         sp.trajectory(*p, *v, *a, s.yaw, yr)
         s.x, s.y, s.z = st.pos_ned
