@@ -157,3 +157,22 @@ def test_legacy_float_mission_item_converted_and_echoed():
     assert abs(it.x - lat * 1e7) < 50 and abs(it.y - lon * 1e7) < 50   # float32 on the wire
     got = of_type(rig.send(mav.MAVLink_mission_request_message(rig.sysid, 1, 0, 0)), "MISSION_ITEM")
     assert got[0].x == pytest.approx(lat, abs=1e-6) and got[0].z == 7.0
+
+
+def test_on_request_streams_altitude_and_odometry():
+    rig = Rig(instance=1)
+    rig.run(0.5)
+    assert rig.vehicle.commander.takeoff(3.0).ok and rig.vehicle.commander.arm().ok
+    rig.run(8.0)
+    for mid in (mav.MAVLINK_MSG_ID_ALTITUDE, mav.MAVLINK_MSG_ID_ODOMETRY):
+        r = rig.cmd(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mid, 50000)   # 20 Hz
+        assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED
+    rig.drain()
+    rig.run(1.0)
+    alt = of_type(rig.replies(), "ALTITUDE")
+    odo = of_type(rig.replies(), "ODOMETRY")
+    assert abs(len(alt) - 20) <= 1 and abs(len(odo) - 20) <= 1
+    st = rig.vehicle.state
+    assert alt[-1].altitude_relative == pytest.approx(-st.pos_ned[2], abs=0.05)
+    assert (odo[-1].x, odo[-1].y, odo[-1].z) == pytest.approx(st.pos_ned, abs=0.05)
+    assert odo[-1].child_frame_id == mav.MAV_FRAME_BODY_FRD

@@ -48,6 +48,8 @@ TABLE: tuple[StreamDef, ...] = (
     _def("MISSION_CURRENT", 1.0, tm.mission_current),
     _def("SYSTEM_TIME", 1.0, tm.system_time),
     _def("AUTOPILOT_VERSION", 0.0, tm.autopilot_version),
+    _def("ALTITUDE", 0.0, tm.altitude),
+    _def("ODOMETRY", 0.0, tm.odometry),
 )
 BY_NAME = {d.name: d for d in TABLE}
 BY_ID = {d.msg_id: d for d in TABLE}

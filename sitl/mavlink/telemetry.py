@@ -207,6 +207,24 @@ def scaled_pressure(n):
     return S.MAVLink_scaled_pressure_message(_ms(n), pressure_hpa(alt), 0.0, 2500, 0)
 
 
+def altitude(n):
+    _la, _lo, alt, pos, _v = _pos_vel(n)
+    rel = alt - n.vehicle.home.alt_amsl
+    return S.MAVLink_altitude_message(n.vehicle.t_us, alt, alt, -pos[2], rel, math.nan, math.nan)
+
+
+def odometry(n):
+    """Local NED pose, body FRD velocity and rates (PX4's ODOMETRY convention)."""
+    _la, _lo, _al, p, v = _pos_vel(n)
+    _e, q, w = _att(n)
+    vb = rotate_ned_to_frd(q, v)
+    nan21 = [math.nan] * 21
+    return S.MAVLink_odometry_message(
+        n.vehicle.t_us, S.MAV_FRAME_LOCAL_NED, S.MAV_FRAME_BODY_FRD, p[0], p[1], p[2],
+        list(q), vb[0], vb[1], vb[2], w[0], w[1], w[2], nan21, nan21, 0,
+        S.MAV_ESTIMATOR_TYPE_NAIVE, 100)
+
+
 def mission_current(n):
     cm = n.vehicle.commander
     total = len(cm.mission_items)
