@@ -3,13 +3,12 @@ through every request, while flying; motor commands stay finite and in [0, f_max
 import math
 import random
 
+import pytest
+
 from sitl.api import MissionItem, Mode, OffboardSetpoint
 from tests.flight_helpers import hover_at, run_for
 
 BAD = (math.nan, math.inf, -math.inf, 0.0, -1.0, 1e9, -1e9, 3.0)
-
-
-import pytest
 
 
 @pytest.mark.parametrize("seed", [4, 7, 11])
