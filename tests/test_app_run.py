@@ -28,6 +28,16 @@ def _wait_msg(m, type_, timeout, cond=lambda msg: True):
     return None
 
 
+def _drain(m):
+    """Drop every datagram queued on the connection's socket."""
+    m.port.setblocking(False)
+    try:
+        while m.port.recv(65536):
+            pass
+    except BlockingIOError:
+        pass
+
+
 def _port_free(port):
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
@@ -156,3 +166,35 @@ def test_no_zenoh_means_zenoh_is_never_imported(tmp_path):
     p = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True,
                        timeout=60)
     assert p.stdout.split() == ["False", "0"], p.stdout + p.stderr
+
+
+def test_traffic_does_not_starve_the_tick():
+    # a client hammering the endpoint (heartbeats, pings, message requests: ~1500 frames/s)
+    # must not slow sim time down at speed 1, and commands are still answered
+    inst = 14
+    m = _listen(inst)
+    try:
+        with emulator(inst, speed="1") as proc:
+            assert _wait_msg(m, "HEARTBEAT", 10) is not None, output(proc)
+            _drain(m)
+            first = _wait_msg(m, "SYSTEM_TIME", 5)
+            w0, s0 = time.monotonic(), first.time_boot_ms / 1e3
+            end = w0 + 3.0
+            sent = 0
+            while time.monotonic() < end:
+                for _ in range(5):
+                    m.mav.heartbeat_send(6, 8, 0, 0, 4)
+                    m.mav.ping_send(int(time.time() * 1e6), sent, 0, 0)
+                    m.mav.command_long_send(1 + inst, 1, 512, 0, 30, 0, 0, 0, 0, 0, 0)
+                    sent += 3
+                time.sleep(0.01)
+            _drain(m)  # what queued up meanwhile is stale: take the next fresh SYSTEM_TIME
+            last = _wait_msg(m, "SYSTEM_TIME", 5)
+            assert last is not None, output(proc)
+            w1, s1 = time.monotonic(), last.time_boot_ms / 1e3
+            ratio = (s1 - s0) / (w1 - w0)
+            assert sent > 3000
+            assert ratio > 0.97, f"sim/wall {ratio:.3f} under {sent} frames"
+            assert proc.poll() is None
+    finally:
+        m.close()

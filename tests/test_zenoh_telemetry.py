@@ -2,9 +2,12 @@
 real zenoh library: key space, rates in sim and wall time, payload contents, and that a
 state change (arming, a lambda fault) shows up on status/faults/events. Instance 15."""
 import json
+import os
+import socket
 import threading
 import time
 from collections import defaultdict
+from pathlib import Path
 
 import pytest
 import zenoh
@@ -23,6 +26,34 @@ def _subscriber():
     conf.insert_json5("listen/endpoints", "[]")
     conf.insert_json5("scouting/multicast/enabled", "false")
     return zenoh.open(conf)
+
+
+def _sockets_of(pid):
+    """(protocol, local ip, port, tcp state) of every inet socket the process holds, from
+    /proc (fd -> socket inode -> /proc/net/{tcp,udp}{,6})."""
+    inodes = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    out = []
+    for proto in ("tcp", "udp", "tcp6", "udp6"):
+        for line in Path(f"/proc/{pid}/net/{proto}").read_text().splitlines()[1:]:
+            f = line.split()
+            if f[9] not in inodes:
+                continue
+            addr, port = f[1].split(":")
+            if len(addr) == 8:
+                ip = socket.inet_ntop(socket.AF_INET, bytes.fromhex(addr)[::-1])
+            else:
+                raw = bytes.fromhex(addr)
+                ip = socket.inet_ntop(socket.AF_INET6, b"".join(raw[i:i + 4][::-1]
+                                                               for i in range(0, 16, 4)))
+            out.append((proto, ip, int(port, 16), f[3]))
+    return out
 
 
 def _wait(pred, timeout):
@@ -57,6 +88,10 @@ def test_zenoh_keys_rates_and_payloads():
             assert session is not None, output(proc)
             session.declare_subscriber("sitl/**", on_sample)
             assert _wait(lambda: len(got[f"sitl/{SYSID}/pose"]) > 10, 10), output(proc)
+            # nothing outside loopback: every socket of the emulator is bound to 127.0.0.1
+            socks = _sockets_of(proc.pid)
+            assert ("tcp", "127.0.0.1", 7447 + INST, "0A") in socks, socks  # 0A = LISTEN
+            assert all(ip == "127.0.0.1" for _, ip, _, _ in socks), socks
             with lock:
                 got.clear()
             time.sleep(3.0)
