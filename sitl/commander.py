@@ -111,12 +111,11 @@ class Commander:
             self.emit(Severity.WARNING, "Manual control lost: switching to Hold", "failsafe")
             self._enter(Mode.HOLD)
         sp.landing = False
+        self._landed_t = self._landed_t + dt if self.landed else 0.0
         if self.landed and not self._runs_on_ground():
             sp.kind = spk.IDLE
             self._reset_shaper(st)
-            self._landed_t += dt
         else:
-            self._landed_t = 0.0
             self.task.update(self, st, dt)
             if sp.kind != spk.TRAJECTORY or isinstance(self.task, OffboardTask):
                 self._shaper_stale = True

@@ -114,3 +114,17 @@ def test_offboard_acceleration_and_body_rates():
     _stream(v, rates, 1.5)
     assert abs(v.state.omega_frd[2] - 0.5) < 0.05
     assert abs(v.state.omega_frd[0]) < 0.05 and abs(v.state.omega_frd[1]) < 0.05
+
+
+def test_stabilized_landing_auto_disarms():
+    v = hover_at(2.0, settle=1.0)
+    c = v.commander
+    c.manual_control(0.0, 0.0, 0.0, 0.0)
+    assert c.set_mode(Mode.STABILIZED).ok
+    # throttle a little below hover: a gentle descent, then idle on the ground
+    end = v.t_us + 20_000_000
+    while c.armed and v.t_us < end:
+        c.manual_control(0.0, 0.0, 0.0, -0.05 if not v.model.on_ground else -1.0)
+        run_for(v, 0.05)
+    assert not c.armed and v.model.on_ground and kinds(v, "landed")
+    assert v.model.touchdown_speed < 1.5
