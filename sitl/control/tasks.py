@@ -152,9 +152,26 @@ class RtlTask:
         self.leg = None
         self.t_wait = 0.0
 
+    def return_height(self, c, st) -> float:
+        """PX4's return altitude above home [m]: RTL_RETURN_ALT, lowered inside
+        RTL_MIN_DIST to the cone RTL_CONE_ANG, at least 2 NAV_ACC_RAD away from home (2 x the
+        distance inside NAV_ACC_RAD); never below the current height."""
+        p = c.params
+        dist = math.hypot(st.pos_ned[0], st.pos_ned[1])
+        acc = p["NAV_ACC_RAD"]
+        if dist <= acc:
+            h = 2.0 * dist
+        else:
+            h = p["RTL_RETURN_ALT"]
+            cone = p["RTL_CONE_ANG"]
+            if cone > 0 and dist <= p["RTL_MIN_DIST"]:
+                h = min(h, dist / math.tan(math.radians(min(max(cone, 1), 89))))
+            h = max(h, 2.0 * acc)
+        return max(h, -st.pos_ned[2])
+
     def enter(self, c, st) -> None:
         x, y, z = stopping_point(c, st)
-        h = max(-st.pos_ned[2], c.params["RTL_RETURN_ALT"])
+        h = self.return_height(c, st)
         self.h_return = h
         self.leg = GotoTask(x, y, -h)
         self.leg.enter(c, st)

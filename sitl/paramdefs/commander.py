@@ -12,6 +12,12 @@ PARAMS: list[Param] = [
           "Takeoff altitude above home of AUTO.TAKEOFF (MAV_CMD_NAV_TAKEOFF without altitude)."),
     Param("RTL_RETURN_ALT", 60.0, "m", 0.0, 150.0,
           "RTL: climb to at least this height above home before returning."),
+    Param("RTL_MIN_DIST", 10.0, "m", 0.5, 100.0,
+          "RTL: within this horizontal distance of home the return altitude follows the cone "
+          "RTL_CONE_ANG instead of RTL_RETURN_ALT."),
+    Param("RTL_CONE_ANG", 45, "deg", 0, 90,
+          "RTL: half-angle of the return-altitude cone over home (0: always RTL_RETURN_ALT).",
+          kind="int", choices=(0, 25, 45, 65, 80, 90)),
     Param("RTL_DESCEND_ALT", 30.0, "m", 2.0, 100.0,
           "RTL: height above home at which the vehicle stops descending over home before landing."),
     Param("RTL_LAND_DELAY", 0.0, "s", -1.0, 300.0,
