@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-distributed = pytest.importorskip("distributed")  # optional extra: sitl[campaign]
+import distributed  # the optional extra sitl[campaign]; part of the test extra, so CI has it
 
 REPO = Path(__file__).resolve().parent.parent
 

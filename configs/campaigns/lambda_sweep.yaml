@@ -9,4 +9,4 @@ heatmaps:
   - {x: lambda, y: motors, value: max_alt_err}
   - {x: lambda, y: motors, value: outcome_code}
   - {x: lambda, y: motors, value: t_recover}
-recover_threshold: 0.5      # [m]
+recover_threshold: 0.05     # [m]: errors here are decimetres; 0.5 m would read 0 s

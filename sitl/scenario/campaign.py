@@ -234,14 +234,26 @@ def read_rows(path: Path) -> list[dict]:
                 and row.get("failures") is not None]
 
 
+def _row_key(r: dict, onsets: int) -> str:
+    key = r["motors"]
+    if r.get("params"):
+        key += " " + r["params"]
+    if onsets > 1:
+        key += f" t={r['onset']}"
+    return key
+
+
 def summary_table(rows: list[dict]) -> str:
-    """motors x lambda: worst max altitude error [m], or CRASH / ERR."""
+    """(motors, params, onset) x lambda: worst max altitude error [m], or CRASH / ERR."""
+    n_on = len({r["onset"] for r in rows})
+    rows = [{**r, "motors": _row_key(r, n_on)} for r in rows]
     ms = sorted({r["motors"] for r in rows})
+    width = max([16] + [len(m) + 2 for m in ms])
     ls = sorted({float(r["lambda"]) for r in rows}, reverse=True)
     counts = {o: sum(r["outcome"] == o for r in rows) for o in OUTCOME_CODE}
     lines = [f"{len(rows)} runs: " + ", ".join(f"{v} {k}" for k, v in counts.items()),
              "worst altitude error after the fault [m] (CRASH / ERR / FAIL* = failed expectations)",
-             "motors \\ lambda " + "".join(f"{lam:>9g}" for lam in ls)]
+             "motors \\ lambda".ljust(width) + "".join(f"{lam:>9g}" for lam in ls)]
     for m in ms:
         cells = []
         for lam in ls:
@@ -256,7 +268,7 @@ def summary_table(rows: list[dict]) -> str:
                 errs = [float(r["max_alt_err"]) for r in rs if r["max_alt_err"] not in ("", "nan")]
                 star = "*" if any(r["outcome"] == "fail" for r in rs) else " "
                 cells.append(f"{max(errs):>8.2f}{star}" if errs else f"{'n/a':>9}")
-        lines.append(f"{m:<16}" + "".join(cells))
+        lines.append(f"{m:<{width}}" + "".join(cells))
     return "\n".join(lines)
 
 

@@ -114,6 +114,7 @@ class VehicleClient:
         self._mission_ack: int | None = None
         self.alive: Callable[[], bool] = lambda: True  # the runner plugs in the process check
         self.abort: Callable[[], str | None] = lambda: None  # a reason to stop waiting
+        self._hb_sent_t = -1.0
 
     # ---- receive ----------------------------------------------------------------------
     def close(self) -> None:
@@ -123,7 +124,13 @@ class VehicleClient:
             pass
 
     def pump(self, wait: float = 0.0) -> int:
-        """Handle every datagram waiting; block up to ``wait`` [s real] for the first."""
+        """Handle every datagram waiting; block up to ``wait`` [s real] for the first.
+        Also sends our GCS HEARTBEAT once per second of SIM time, as a ground station
+        running at the vehicle's pace would (link-loss failsafes count in sim time)."""
+        if self.heartbeats and self.t - self._hb_sent_t >= 1.0:
+            self._hb_sent_t = self.t
+            self.conn.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID,
+                                         0, 0, mavlink.MAV_STATE_ACTIVE)
         n = 0
         if wait > 0:
             r, _, _ = select.select([self.sock], [], [], wait)

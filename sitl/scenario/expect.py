@@ -319,6 +319,10 @@ def evaluate(expect: dict, rec: RunRecord, tr: Trace, met: Metrics) -> list[Chec
         elif name == "max_tilt":
             v = met.max_tilt
             out.append(Check(name, v <= lim, v, lim, f"{v:.1f} deg vs limit {lim:g} deg"))
+        elif name == "max_touchdown_speed":
+            v = met.touchdown_speed
+            out.append(Check(name, v <= lim, v, lim,
+                             f"worst touchdown {v:.2f} m/s vs limit {lim:g} m/s"))
         elif name == "ends_disarmed":
             out.append(Check(name, not rec.armed_at_end, None, None,
                              "still armed at the end" if rec.armed_at_end else "disarmed"))

@@ -48,7 +48,7 @@ ACTIONS = ("arm", "disarm", "takeoff", "land", "rtl", "hold", "mode", "mission",
 TIMING = ("at", "after", "on", "timeout", "label")
 EXPECTS = ("mission_complete_within", "waypoints_reached", "lands_within",
            "alt_error_after_fault", "recovers_within", "max_position_error", "no_crash",
-           "crash", "heading", "max_tilt", "ends_disarmed")
+           "crash", "heading", "max_tilt", "ends_disarmed", "max_touchdown_speed")
 DEFAULT_WAIT_TIMEOUT = 60.0  # [s sim]
 
 
@@ -336,7 +336,7 @@ def _expect(v: _V, raw: Any, labels: set[str]) -> dict[str, dict]:
     for name, val in raw.items():
         k = f"expect.{name}"
         if name in ("mission_complete_within", "waypoints_reached", "lands_within",
-                    "max_position_error"):
+                    "max_position_error", "max_touchdown_speed"):
             out[name] = {"max": v.num(k, val, 0.0, open_lo=True)}
         elif name == "max_tilt":
             out[name] = {"max": v.num(k, val, 0.0, 180.0, open_lo=True)}
