@@ -16,6 +16,8 @@ ack     COMMAND_ACK round-trip latency at --speed 1 (p50, p99), 500 commands.
 fleet   largest --count N (all flying) that one process pinned to one core keeps in real
         time (sim/wall >= 0.99 over the window).
 memory  resident memory of one process with 1 and with 20 vehicles: per-vehicle cost.
+breakdown  in-process CPU time per sim second as the parts are added (vehicle, MAVLink,
+        logs, Zenoh): where the time goes. Not in the default set.
 
 Instances --instance .. +39 are used (default 100: clear of the test ranges).
 """
@@ -357,10 +359,39 @@ def bench_memory(inst: int, big: int = 20) -> dict:
             "per_vehicle_mb": (out[big] - out[1]) / (big - 1)}
 
 
+def bench_breakdown(inst: int, seconds: float = 15.0, reps: int = 3) -> dict:
+    """In-process: CPU time per sim second of one vehicle (take-off to 10 m, then hover) as
+    the parts are added (best of ``reps``): where the time of the --speed max figure goes."""
+    from sitl.app import App
+    from sitl.clock import MaxSpeedClock
+    from sitl.config import load_config
+
+    cfg = load_config()
+    parts = (("vehicle", dict(mavlink=False)), ("+mavlink", {}),
+             ("+logs", dict(log_dir=tempfile.mkdtemp(prefix="sitl-bench-"))),
+             ("+zenoh", dict(log_dir=tempfile.mkdtemp(prefix="sitl-bench-"), zenoh=True)))
+    best: dict[str, float] = {}
+    for _ in range(reps):
+        for name, kw in parts:
+            app = App(cfg, MaxSpeedClock(), instance=inst, **kw)
+            v = app.slots[0].vehicle
+            app.at(100_000, v.commander.arm)
+            app.at(200_000, lambda c=v.commander: c.takeoff(10.0))
+            c0 = time.process_time()
+            app.run_sync(until_us=int(seconds * 1e6))
+            cpu = time.process_time() - c0
+            best[name] = min(best.get(name, 1e9), cpu)
+    for _, kw in parts:
+        if "log_dir" in kw:
+            shutil.rmtree(kw["log_dir"], ignore_errors=True)
+    return {name: f"{cpu / seconds * 1e3:.2f} ms CPU per sim s (RTF {seconds / cpu:.1f})"
+            for name, cpu in best.items()}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description="Benchmark the sitl emulator (see module doc).")
     ap.add_argument("--only", default="rtf,pacing,ack,fleet,memory",
-                    help="comma-separated subset of rtf,pacing,ack,fleet,memory")
+                    help="comma-separated subset of rtf,pacing,ack,fleet,memory,breakdown")
     ap.add_argument("--seconds", type=float, default=60.0,
                     help="measurement window for rtf (sim s) and pacing (wall s) (default 60)")
     ap.add_argument("--fleet-seconds", type=float, default=10.0,
@@ -381,6 +412,8 @@ def main(argv=None) -> int:
             results["fleet"] = bench_fleet(a.instance, a.fleet_seconds)
         elif part == "memory":
             results["memory"] = bench_memory(a.instance)
+        elif part == "breakdown":
+            results["breakdown"] = bench_breakdown(a.instance)
         else:
             ap.error(f"unknown part {part!r}")
         print(json.dumps({part: results[part]}, indent=1), flush=True)
