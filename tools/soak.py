@@ -44,6 +44,7 @@ from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import common as mav  # noqa: E402
 
 HB_GAP_MS = 1500           # [ms sim] a heartbeat interval above this is a gap
+FAST_STREAMS = (30, 31, 32, 33, 36, 105, 375)  # ATTITUDE* .. ACTUATOR_OUTPUT_STATUS (50 Hz)
 MISSION_TIMEOUT_S = 400.0  # [s sim] one mission, takeoff to disarmed
 WALL_GUARD = 120.0         # [s wall] any single wait gives up after this
 EARTH_R = 6371000.0        # [m]
@@ -353,6 +354,11 @@ def main(argv=None) -> int:
         # a battery that outlasts the soak (the default 5000 mAh would not)
         c.conn.mav.param_set_send(c.sysid, 1, b"BAT1_CAPACITY", 100000.0,
                                   mav.MAV_PARAM_TYPE_REAL32)
+        # like MAVSDK, ask for what we use: the 50 Hz streams at 10 Hz on our link, so a
+        # busy machine that stalls this client for a moment does not overflow its socket
+        for mid in FAST_STREAMS:
+            if not soak.command_ok(511, mid, 100_000):
+                raise SystemExit(f"soak: SET_MESSAGE_INTERVAL {mid} refused")
         soak.run()
         alive = proc.poll() is None
         rss1 = rss_mb(proc.pid) if alive else float("nan")
@@ -368,14 +374,16 @@ def main(argv=None) -> int:
     exceptions = sum(1 for line in text.splitlines() if _EXC_RE.search(line))
     hb = c.hb_sim_ms
     intervals = [b - a for a, b in zip(hb, hb[1:])]
-    gaps = [i for i in intervals if i > HB_GAP_MS]
+    gaps = [(hb[k] / 1000.0, iv / 1000.0) for k, iv in enumerate(intervals) if iv > HB_GAP_MS]
+    expected = int(round((hb[-1] - hb[0]) / 1000.0)) + 1 if hb else 0
     rss0 = soak.rss0 if soak.rss0 is not None else float("nan")
     report = {
         "sim_s": round(c.sim_ms / 1000.0, 1), "wall_s": round(time.monotonic() - w0, 1),
         "missions_completed": soak.missions, "missions_failed": soak.failed,
         "rss_start_mb": round(rss0, 2), "rss_start_at_sim_s": round(soak.rss0_sim_s, 1),
         "rss_end_mb": round(rss1, 2), "rss_growth_mb": round(rss1 - rss0, 2),
-        "exceptions": exceptions, "heartbeats": len(hb), "heartbeat_gaps": len(gaps),
+        "exceptions": exceptions, "heartbeats": len(hb), "heartbeats_expected": expected,
+        "heartbeat_gaps": len(gaps), "gaps_at_sim_s": gaps[:10],
         "max_heartbeat_interval_s": round(max(intervals, default=0) / 1000.0, 3),
         "fuzz_datagrams": soak.fuzz.sent, "messages_received": c.received,
         "emulator_alive_at_end": alive, "emulator_exit": proc.returncode,
