@@ -39,14 +39,15 @@ def wall(cmd: list[str], n: int = 3) -> float:
 
 def import_profile() -> list[tuple[float, str]]:
     """Top cumulative import times [s] of the emulator process (python -X importtime)."""
-    r = subprocess.run([sys.executable, "-X", "importtime", "-c", "import sitl.app, sitl.cli"],
+    r = subprocess.run([sys.executable, "-X", "importtime", "-m", "sitl", "run", "--instance",
+                        "27", "--speed", "max", "--no-zenoh", "--no-log", "--duration", "0.001"],
                        cwd=REPO, capture_output=True, text=True)
     out = []
     for line in r.stderr.splitlines():
         m = re.match(r"import time:\s+(\d+) \|\s+(\d+) \|(\s*)(\S+)", line)
-        if m and len(m.group(3)) <= 2:  # top-level packages only
+        if m and len(m.group(3)) <= 1:  # top-level imports only
             out.append((int(m.group(2)) / 1e6, m.group(4)))
-    return sorted(out, reverse=True)[:8]
+    return sorted(out, reverse=True)
 
 
 def main() -> int:
@@ -63,8 +64,10 @@ def main() -> int:
         print(f"python -m sitl --help:          {wall([py, '-m', 'sitl', '--help']):.3f} s")
         print(f"python -m sitl run --duration 0.001 (start + stop): "
               f"{wall([py, '-m', 'sitl', 'run', '--instance', '27', '--speed', 'max', '--no-zenoh', '--no-log', '--duration', '0.001']):.3f} s")
-        print("largest imports of the emulator (cumulative):")
-        for t, name in import_profile():
+        prof = import_profile()
+        print(f"imports of `sitl run` (top level, cumulative): {sum(t for t, _ in prof):.3f} s, "
+              "largest:")
+        for t, name in prof[:8]:
             print(f"  {t:6.3f} s  {name}")
     from sitl.scenario.campaign import load_campaign
     spec = load_campaign(a.spec)

@@ -3,7 +3,7 @@
 name: hover-30s
 description: Take off to 10 m and hover until t = 30 s (sim); the fault comes from the sweep.
 timeout: 60
-telemetry_hz: 10            # [Hz] judging uses the ground-truth CSV; telemetry drives waits
+telemetry_hz: 5             # [Hz] judging uses the ground-truth CSV; telemetry only drives the waits
 timeline:
   - arm: true
   - takeoff: 10
