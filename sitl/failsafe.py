@@ -58,7 +58,7 @@ _PARAMS = ("COM_DL_LOSS_T", "NAV_DLL_ACT", "COM_OF_LOSS_T", "COM_OBL_RC_ACT", "B
            "GF_MAX_HOR_DIST", "GF_MAX_VER_DIST", "FD_FAIL_R", "FD_FAIL_P", "FD_FAIL_R_TTRI",
            "FD_FAIL_P_TTRI", "SIM_CRASH_SPD")
 _BAT_HYST = 0.02  # [1] a battery level re-arms only when charge rises this far above it
-GCS_WALL_GRACE_S = 1.5       # [s wall] > a 1 Hz GCS heartbeat period
+GCS_WALL_GRACE_S = 3.0       # [s wall] MAVSDK's own link timeout; 3 GCS heartbeat periods
 SETPOINT_WALL_GRACE_S = 0.5  # [s wall] PX4 wants offboard setpoints at > 2 Hz
 
 

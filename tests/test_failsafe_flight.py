@@ -34,7 +34,7 @@ def fly(request):
 
 
 def test_datalink_loss_rtl_then_regained_reported_not_undone(fly):
-    c = fly(28, speed="2")  # 5 s sim > the 1.5 s wall grace for real (wall-clock) GCSs
+    c = fly(28, speed="1")  # 5 s sim > the 3 s wall grace for real (wall-clock) GCSs
     c.set_param("NAV_DLL_ACT", 2)
     c.set_param("COM_DL_LOSS_T", 5)
     c.takeoff(5.0)
@@ -210,4 +210,4 @@ def test_wall_clock_gcs_is_not_lost_at_high_speed(fly):
     assert not c.text_seen("Connection to ground station lost")
     w0 = time.monotonic()
     c.wait(lambda: c.text_seen("Connection to ground station lost"), 600.0, "loss once silent")
-    assert time.monotonic() - w0 < 4.0  # about 1.5 s wall after the last heartbeat
+    assert time.monotonic() - w0 < 6.0  # about 3 s wall after the last heartbeat
