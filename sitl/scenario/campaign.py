@@ -32,7 +32,7 @@ from pathlib import Path
 from sitl.config import read_yaml
 from sitl.scenario.schema import Scenario, ScenarioError, _V, validate_scenario
 
-FIELDS = ("run_id", "motors", "lambda", "onset", "params", "outcome", "passed",
+FIELDS = ("run_id", "motors", "lambda", "onset", "fault_t", "params", "outcome", "passed",
           "max_alt_err", "max_pos_err", "t_recover", "max_tilt", "crashed", "crash_t",
           "touchdown_speed", "final_dist_home", "sim_time", "wall_time", "startup_time", "emulator_cpu", "client_cpu",
           "instance", "worker", "failures")
@@ -201,6 +201,8 @@ def _execute_run(run: dict) -> dict:
                "pass" if res.passed else "fail")
     row = {"run_id": run["run_id"], "motors": "+".join(map(str, run["motors"])),
            "lambda": run["lambda"], "onset": run["onset"],
+           "fault_t": (res.record.fault_t if res.record and res.record.fault_t is not None
+                       else math.nan),
            "params": ";".join(f"{k}={v:g}" for k, v in run["params"].items()),
            "outcome": outcome, "passed": int(res.passed),
            "max_alt_err": met.max_alt_err, "max_pos_err": met.max_pos_err,

@@ -194,6 +194,10 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
 
     t_wall0 = time.monotonic()
     cpu0 = time.process_time()
+    if sc.max_speed is not None and (speed == "max" or float(speed) > sc.max_speed):
+        # A step that must follow another within a fraction of a second (sim) cannot rely
+        # on the client's wall-time latency times a large speed factor.
+        speed = f"{sc.max_speed:g}"
     res = ScenarioResult(name=sc.name, path=sc.path, passed=False)
     work = Path(tempfile.mkdtemp(prefix="sitl-scn-"))
     out = Path(out_dir) if out_dir is not None else None

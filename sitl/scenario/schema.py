@@ -8,6 +8,7 @@ A scenario is a YAML mapping::
     vehicle: {params: {...}, ...}   # vehicle config overrides (validated like a config file)
     timeout: 120                    # [s sim] hard limit of the whole run
     telemetry_hz: 10                # [Hz] rate asked for the state messages on the API link
+    max_speed: 5                    # optional: run at most 5x real time (timing-tight steps)
     timeline: [STEP, ...]           # executed in order
     schedule: [STEP, ...]           # fired concurrently when their `at`/`on` trigger comes
     expect: {NAME: LIMIT, ...}
@@ -102,6 +103,7 @@ class Scenario:
     timeline: list[Step]
     schedule: list[Step]
     expect: dict[str, dict]
+    max_speed: float | None
     raw: dict                    # the validated source mapping (campaigns derive from it)
 
 
@@ -373,8 +375,8 @@ def _expect(v: _V, raw: Any, labels: set[str]) -> dict[str, dict]:
     return out
 
 
-TOP = ("name", "description", "config", "vehicle", "timeout", "telemetry_hz", "timeline",
-       "schedule", "expect")
+TOP = ("name", "description", "config", "vehicle", "timeout", "telemetry_hz", "max_speed",
+       "timeline", "schedule", "expect")
 
 
 def validate_scenario(data: Any, path: str | Path, base_dir: Path | None = None) -> Scenario:
@@ -412,6 +414,9 @@ def validate_scenario(data: Any, path: str | Path, base_dir: Path | None = None)
         raise v.err(key, e.reason + where) from None
     timeout = v.num("timeout", data.get("timeout", 300.0), 0.0, 86400.0, open_lo=True)
     hz = v.num("telemetry_hz", data.get("telemetry_hz", 20.0), 1.0, 1000.0)
+    max_speed = None
+    if "max_speed" in data:
+        max_speed = v.num("max_speed", data["max_speed"], 0.0, 1e6, open_lo=True)
     labels: set[str] = set()
     tl = data["timeline"]
     if not isinstance(tl, list) or not tl:
@@ -430,7 +435,7 @@ def validate_scenario(data: Any, path: str | Path, base_dir: Path | None = None)
     return Scenario(name=name.strip(), path=path, description=desc, config_path=cfg_path,
                     overrides=copy.deepcopy(overrides), timeout=timeout, telemetry_hz=hz,
                     timeline=timeline, schedule=schedule, expect=expect,
-                    raw=copy.deepcopy(data))
+                    max_speed=max_speed, raw=copy.deepcopy(data))
 
 
 def load_scenario(path: str | Path) -> Scenario:
