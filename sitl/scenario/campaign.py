@@ -328,6 +328,9 @@ def main_campaign(args) -> int:
     extra_fields = [f"param:{k}" for k in sorted(spec.params)]
     fields = list(FIELDS) + extra_fields
     new_file = not csv_path.exists() or csv_path.stat().st_size == 0
+    if not new_file:  # resuming: append in the file's own column order
+        with open(csv_path, newline="") as f:
+            fields = next(csv.reader(f), fields) or fields
     launcher = getattr(args, "launcher", None) or ("spawn" if args.cluster else "fork")
     for r in todo:
         r["launcher"] = launcher
