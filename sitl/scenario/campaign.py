@@ -328,6 +328,10 @@ def main_campaign(args) -> int:
     extra_fields = [f"param:{k}" for k in sorted(spec.params)]
     fields = list(FIELDS) + extra_fields
     new_file = not csv_path.exists() or csv_path.stat().st_size == 0
+    if not new_file:
+        data = csv_path.read_bytes()
+        if not data.endswith(b"\n"):  # a row cut off by a kill: drop it before appending
+            csv_path.write_bytes(data[:data.rfind(b"\n") + 1])
     if not new_file:  # resuming: append in the file's own column order
         with open(csv_path, newline="") as f:
             fields = next(csv.reader(f), fields) or fields
