@@ -336,6 +336,10 @@ def main_campaign(args) -> int:
         with open(csv_path, newline="") as f:
             fields = next(csv.reader(f), fields) or fields
     launcher = getattr(args, "launcher", None) or ("spawn" if args.cluster else "fork")
+    if args.cluster and launcher == "fork":  # Dask workers run threads: fork is unsafe there
+        print("note: --launcher fork is not used on a cluster; spawning `python -m sitl run`",
+              file=sys.stderr)
+        launcher = "spawn"
     for r in todo:
         r["launcher"] = launcher
     if not args.cluster:  # forked workers (and emulators) inherit these imports

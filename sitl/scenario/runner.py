@@ -13,6 +13,7 @@ import fcntl
 import json
 import math
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -81,6 +82,10 @@ def claim_instance(pool=INSTANCE_POOL, wait: float = 600.0) -> Iterator[int]:
             except OSError:
                 f.close()
                 continue
+            if not _ports_free(n):  # taken by something that does not use these locks
+                fcntl.flock(f, fcntl.LOCK_UN)
+                f.close()
+                continue
             try:
                 yield n
             finally:
@@ -90,6 +95,20 @@ def claim_instance(pool=INSTANCE_POOL, wait: float = 600.0) -> Iterator[int]:
         if time.monotonic() - t0 > wait:
             raise RuntimeError(f"no free instance in {pool[0]}-{pool[-1]}")
         time.sleep(0.1)
+
+
+def _ports_free(n: int) -> bool:
+    """The UDP ports instance ``n`` needs (ours 14540+n; the vehicle's 14580+n, 18570+n)."""
+    import socket
+    for port in (API_REMOTE_BASE + n, 14580 + n, 18570 + n):
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+        finally:
+            s.close()
+    return True
 
 
 def write_vehicle_config(sc: Scenario, path: Path, extra: dict | None = None) -> Path:
@@ -397,7 +416,7 @@ def main_test(args) -> int:
 
     def one(k_sc):
         k, sc = k_sc
-        sub = sc.name if sc.name not in dup else f"{sc.name}-{k}"
+        sub = re.sub(r"[^A-Za-z0-9._-]+", "_", sc.name if sc.name not in dup else f"{sc.name}-{k}")
         return run_scenario(sc, speed=args.speed, out_dir=report_dir / sub, pool=pool,
                             plot=not args.no_plot)
 
