@@ -11,12 +11,12 @@ import collections
 from typing import Callable
 
 from sitl import paramdefs
-from sitl.api import Event, Severity, VehicleState
+from sitl.api import Event, Severity
 from sitl.battery import Battery
 from sitl.commander import Commander
 from sitl.control.controller import Controller
 from sitl.failsafe import FailsafeMonitor, apply as apply_failsafe
-from sitl.model.frames import Home, update_state
+from sitl.model.frames import Home, LiveState
 from sitl.model.mixer import Mixer
 from sitl.model.physics import Quadrotor
 from sitl.params import ParamStore
@@ -53,8 +53,8 @@ class Vehicle:
         self.controller = Controller(self.model, self.mixer, self.params, self.dt, dt_outer,
                                      _div(rate, cfg["control.att_rate_hz"]),
                                      _div(rate, cfg["control.rate_rate_hz"]))
-        self.state = VehicleState()
-        update_state(self.model, self.home, self.state, 0)
+        self.state = LiveState().bind(self.model, self.home)
+        self.state.refresh(0)
         self._listeners: list[Callable[[Event], None]] = []
         self.events: collections.deque[Event] = collections.deque(maxlen=500)
         self.commander = Commander(self.params, self.home, self.model.m, self.model.g,
@@ -97,7 +97,7 @@ class Vehicle:
         f = self.controller.update(self.state, self.commander.sp, outer)
         self.model.step(f, self.dt)
         self.t_us += self.dt_us
-        update_state(self.model, self.home, self.state, self.t_us)
+        self.state.refresh(self.t_us)
         if outer:
             self._outer_checks()
 

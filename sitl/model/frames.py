@@ -16,6 +16,9 @@ from __future__ import annotations
 
 import math
 
+from sitl.api import VehicleState
+from sitl.model.physics import Quadrotor, quat_to_rotation
+
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
 
@@ -187,6 +190,123 @@ def update_state(model, home: Home, out, t_us: int) -> None:
     out.f_actual = tuple(model.f_actual)
     out.lam = tuple(model.lam)
     out.on_ground = model.on_ground
+
+
+class LiveState(VehicleState):
+    """The `VehicleState` a `Vehicle` refreshes every physics tick (`refresh`), with the
+    same values as `update_state` gives. What the 1 kHz loop needs (t_us, pos_ned,
+    q_frd_ned, omega_frd, motors, on_ground) is set at once; v_ned, euler, accel_frd and
+    lat/lon/alt are computed from a snapshot of the model (immutable tuples) on their first
+    read after a refresh: their readers (outer loop, 50 Hz streams, logs) are far slower
+    than the tick. Assigning a field sets it until the next refresh. Full model only:
+    other models refresh through `update_state` (all fields at once)."""
+
+    # class defaults: nothing is pending until the first refresh
+    _v_stale = _e_stale = _a_stale = _g_stale = False
+    _s = None
+    _fa = (0.0, 0.0, 0.0, 0.0)
+    _og = True
+
+    def bind(self, model, home: Home) -> "LiveState":
+        self._model, self._home = model, home
+        self._fast = type(model) is Quadrotor   # _s in the FULL_STATE layout
+        return self
+
+    def refresh(self, t_us: int) -> None:
+        """Take the model's state at sim time t_us [us] (NED/FRD as `update_state`)."""
+        m = self._model
+        if not self._fast:
+            update_state(m, self._home, self, t_us)
+            return
+        x, y, z, qw, qx, qy, qz, _u, _v, _w, p, q, r = s = m._s
+        self._s = s
+        self.t_us = t_us
+        self.pos_ned = (x, -y, -z)
+        self.q_frd_ned = (qw, qx, -qy, -qz)
+        self.omega_frd = (p, -q, -r)
+        self.f_cmd = tuple(m.f_cmd)
+        self._fa = fa = tuple(m.f_actual)
+        self.f_actual = fa
+        self.lam = tuple(m.lam)
+        self._og = og = m.on_ground
+        self.on_ground = og
+        self._v_stale = self._e_stale = self._a_stale = self._g_stale = True
+
+    # --- derived on demand
+    @property
+    def v_ned(self):
+        if self._v_stale:
+            self._v_stale = False
+            _, _, _, qw, qx, qy, qz, u, v, w, _, _, _ = self._s
+            (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = quat_to_rotation(qw, qx, qy, qz)
+            self._v_ned = (r11 * u + r12 * v + r13 * w, -(r21 * u + r22 * v + r23 * w),
+                           -(r31 * u + r32 * v + r33 * w))
+        return self._v_ned
+
+    @v_ned.setter
+    def v_ned(self, value):
+        self._v_stale = False
+        self._v_ned = value
+
+    @property
+    def euler(self):
+        if self._e_stale:
+            self._e_stale = False
+            self._euler = quat_to_euler(*self.q_frd_ned)
+        return self._euler
+
+    @euler.setter
+    def euler(self, value):
+        self._e_stale = False
+        self._euler = value
+
+    @property
+    def accel_frd(self):
+        if self._a_stale:
+            self._a_stale = False
+            ax, ay, az = self._model.specific_force_of(self._s, self._fa, self._og)
+            self._accel = (ax, -ay, -az)
+        return self._accel
+
+    @accel_frd.setter
+    def accel_frd(self, value):
+        self._a_stale = False
+        self._accel = value
+
+    def _geo(self):
+        if self._g_stale:
+            self._g_stale = False
+            self._lat, self._lon, self._alt = self._home.ned_to_lla(*self.pos_ned)
+
+    @property
+    def lat_deg(self):
+        self._geo()
+        return self._lat
+
+    @lat_deg.setter
+    def lat_deg(self, value):
+        self._geo()
+        self._lat = value
+
+    @property
+    def lon_deg(self):
+        self._geo()
+        return self._lon
+
+    @lon_deg.setter
+    def lon_deg(self, value):
+        self._geo()
+        self._lon = value
+
+    @property
+    def alt_amsl(self):
+        self._geo()
+        return self._alt
+
+    @alt_amsl.setter
+    def alt_amsl(self, value):
+        self._geo()
+        self._alt = value
 
 
 def place_ned(model, n: float, e: float, yaw_ned: float = 0.0) -> None:

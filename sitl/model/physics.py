@@ -261,15 +261,27 @@ class Quadrotor:
         above, for the per-tick state update."""
         x, y, z, qw, qx, qy, qz, u, v, w, p, q, r = s = self._s
         (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = quat_to_rotation(qw, qx, qy, qz)
-        g = self.g
-        if self.on_ground:
-            sf = (g * r31, g * r32, g * r33)
-        else:
-            k = self._deriv(*s[3:13], *self._propulsion())
-            sf = (k[7] + q * w - r * v + g * r31, k[8] + r * u - p * w + g * r32,
-                  k[9] + p * v - q * u + g * r33)
         return ((x, y, z), (r11 * u + r12 * v + r13 * w, r21 * u + r22 * v + r23 * w,
-                            r31 * u + r32 * v + r33 * w), (qw, qx, qy, qz), (p, q, r), sf)
+                            r31 * u + r32 * v + r33 * w), (qw, qx, qy, qz), (p, q, r),
+                self.specific_force_of(s, self.f_actual, self.on_ground))
+
+    def specific_force_of(self, s, f_actual, on_ground: bool) -> tuple[float, float, float]:
+        """`specific_force_b` [m/s^2] F-L-U of rigid-body state ``s`` (`FULL_STATE`
+        tuple) with rotor thrusts ``f_actual`` [N]: lets a reader compute it later, from
+        a snapshot, only when it is needed (`sitl.model.frames.LiveState`)."""
+        _, _, _, qw, qx, qy, qz, u, v, w, p, q, r = s
+        r31 = 2.0 * (qx * qz - qw * qy)
+        r32 = 2.0 * (qy * qz + qw * qx)
+        r33 = 1.0 - 2.0 * (qx * qx + qy * qy)
+        g = self.g
+        if on_ground:
+            return (g * r31, g * r32, g * r33)
+        f1, f2, f3, f4 = f_actual
+        l, d = self.l, self.d
+        k = self._deriv(qw, qx, qy, qz, u, v, w, p, q, r, f1 + f2 + f3 + f4, l * (f4 - f2),
+                        l * (f3 - f1), d * (f1 - f2 + f3 - f4))
+        return (k[7] + q * w - r * v + g * r31, k[8] + r * u - p * w + g * r32,
+                k[9] + p * v - q * u + g * r33)
 
     def derivative(self) -> tuple[float, ...]:
         """State derivative at the current state and rotor thrusts (ignoring the ground),
