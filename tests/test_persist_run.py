@@ -79,6 +79,7 @@ def test_sigkill_during_param_burst(tmp_path):
     names = ["GF_MAX_HOR_DIST", "BAT1_CAPACITY", "GF_MAX_VER_DIST"]
     rng_delays = [0.3, 0.55, 0.8, 1.1]
     sent: set[float] = set()
+    checked = 0  # rounds in which some generation was echoed 0.5 s before the kill
     for k, delay in enumerate(rng_delays):
         cm = session(34, state)
         proc = cm.__enter__()
@@ -115,3 +116,5 @@ def test_sigkill_during_param_burst(tmp_path):
             assert v in sent, (n, v)
             if settled:
                 assert v >= settled[-1], (n, v, settled[-1])
+        checked += bool(settled)
+    assert checked >= 2  # the strong check ran (the kills came mid-burst, late enough)
