@@ -271,7 +271,11 @@ async def _run(args: argparse.Namespace, cfg) -> int:
     finally:
         app.close()
     rtf = app.sim_s / app.wall_s if app.wall_s > 0 else 0.0
+    pacing = ""
+    if app.clock.speed is not None:  # how well real time was held, from the clock itself
+        pacing = (f"; pacing: {app.clock.late_chunks} of {app.chunks} chunks late, "
+                  f"max lag {app.clock.max_lag_s * 1e3:.1f} ms")
     print(f"sitl: {reason}: {app.sim_s:.3f} s sim in {app.wall_s:.3f} s wall "
-          f"({rtf:.2f}x)" + (f"; logs in {app.run_dir}" if app.run_dir else ""),
+          f"({rtf:.2f}x){pacing}" + (f"; logs in {app.run_dir}" if app.run_dir else ""),
           file=sys.stderr, flush=True)
     return 0

@@ -10,8 +10,10 @@
 rtf     real-time factor at --speed max: default config (full model, 1 kHz RK4), controller,
         commander, both MAVLink links at their default rates, Zenoh and logs on; the vehicle
         is armed and hovering at 10 m for the whole measurement.
-pacing  at --speed 1: sim/wall ratio over the window (drift), worst deviation of sim time
-        from wall time, and each stream's measured rate against its default.
+pacing  at --speed 1: sim/wall ratio over the window (drift), the emulator's own count of
+        late chunks and its worst lag behind the deadline (the OS not scheduling it in
+        time), the worst deviation as seen by the client (adds the client's own delays),
+        and each stream's measured rate against its default.
 ack     COMMAND_ACK round-trip latency at --speed 1 (p50, p99), 500 commands.
 fleet   largest --count N (all flying) that one process pinned to one core keeps in real
         time (sim/wall >= 0.99 over the window).
@@ -44,6 +46,7 @@ sys.path.insert(0, str(REPO))
 from pymavlink import mavutil  # noqa: E402
 
 SUMMARY = re.compile(r"([\d.]+) s sim in ([\d.]+) s wall")
+PACING = re.compile(r"pacing: (\d+) of (\d+) chunks late, max lag ([\d.]+) ms")
 
 
 class Emu:
@@ -260,8 +263,14 @@ def bench_pacing(inst: int, seconds: float) -> dict:
         for name, hz in sorted(nominal.items()):
             got = counts.get(name, 0) / w_span
             rates[name] = f"{got:.3f} Hz of {hz:g} ({(got / hz - 1) * 100:+.2f} %)"
+        err = emu.stop()
+        own = PACING.findall(err)
+        late, chunks, lag = own[-1] if own else ("?", "?", "nan")
         return {"window_s": round(w_span, 2), "sim_per_wall": ratio,
-                "drift_pct": (ratio - 1) * 100, "max_dev_ms": dev * 1e3, "streams": rates}
+                "drift_pct": (ratio - 1) * 100,
+                "emulator_late_chunks": f"{late} of {chunks}",
+                "emulator_max_lag_ms": float(lag),
+                "client_max_deviation_ms": dev * 1e3, "streams": rates}
     finally:
         m.close()
         emu.stop()
