@@ -328,6 +328,9 @@ def fleet_ok(inst: int, count: int, seconds: float) -> tuple[bool, float]:
 
 
 def bench_fleet(inst: int, seconds: float, start: int = 10, limit: int = 40) -> dict:
+    # the emulator gets CPU 0; keep this client (N draining threads) off it
+    if hasattr(os, "sched_setaffinity") and (os.cpu_count() or 1) > 1:
+        os.sched_setaffinity(0, set(range(1, os.cpu_count())))
     tried = {}
     n, best = start, 0
     while n <= limit:
