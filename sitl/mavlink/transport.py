@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import asyncio
 import ipaddress
+import logging
 import socket
 import time
 from dataclasses import dataclass, field
@@ -112,6 +113,7 @@ class Link:
         # Test hook / tap: if set, called instead of the socket (protocol tests, no sockets).
         self.sink: Callable[[bytes, Addr], None] | None = None
         self.errors = 0
+        self.rx_exceptions = 0
         self.dropped = 0
         self.rx = 0
         self.tx = 0
@@ -150,8 +152,12 @@ class Link:
         addr = (addr[0], addr[1])
         try:
             self.on_datagram(self, data, addr)
-        except Exception:  # the receive path must never die; handlers log their own errors
+        except Exception as e:  # the receive path must never die; handlers log their own errors
             self.errors += 1
+            self.rx_exceptions += 1
+            if self.rx_exceptions <= 5:  # visible (the soak counts them), never a flood
+                logging.getLogger("sitl.mavlink").error(
+                    "mavlink receive: %s: %s", type(e).__name__, e, exc_info=True)
 
     def heard(self, addr: Addr) -> bool:
         """Note a valid datagram from ``addr``; True if it is a new peer."""
