@@ -48,7 +48,7 @@ FAST_STREAMS = (30, 31, 32, 33, 36, 105, 375)  # ATTITUDE* .. ACTUATOR_OUTPUT_ST
 MISSION_TIMEOUT_S = 400.0  # [s sim] one mission, takeoff to disarmed
 WALL_GUARD = 120.0         # [s wall] any single wait gives up after this
 EARTH_R = 6371000.0        # [m]
-_EXC_RE = re.compile(r"Traceback \(most recent call last\)|^mavlink \S+: \w+(Error|Exception)\b")
+_EXC_RE = re.compile(r"Traceback \(most recent call last\)|^mavlink .+?: \w*(Error|Exception)\b")
 
 
 def rss_mb(pid: int) -> float:
