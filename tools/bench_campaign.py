@@ -2,7 +2,7 @@
 """Campaign throughput benchmark: runs/minute for 30 s (sim) scenarios, and where a run's
 wall time goes (interpreter start, imports, emulator start to first heartbeat, flying).
 
-    python tools/bench_campaign.py [--runs 20] [--jobs 2] [--spec configs/campaigns/lambda_sweep.yaml]
+    python tools/bench_campaign.py [--runs 20] [--jobs 2] [--spec configs/campaigns/pair_sweep.yaml]
 
 Prints one line per measurement; the runs/min figure is (finished runs) / (wall time of the
 whole campaign, process pool start included) * 60. Because the machine may be shared, it
@@ -52,9 +52,9 @@ def import_profile() -> list[tuple[float, str]]:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=20)
+    ap.add_argument("--runs", type=int, default=32)
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
-    ap.add_argument("--spec", default=str(REPO / "configs/campaigns/lambda_sweep.yaml"))
+    ap.add_argument("--spec", default=str(REPO / "configs/campaigns/pair_sweep.yaml"))
     ap.add_argument("--skip-startup", action="store_true")
     ap.add_argument("--launcher", choices=("fork", "spawn"), default="fork")
     a = ap.parse_args()

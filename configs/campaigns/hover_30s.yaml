@@ -8,7 +8,7 @@ timeline:
   - arm: true
   - takeoff: 10
   - wait: {event: takeoff_complete, timeout: 25}
-  - at: 30                  # [s sim since boot]: end of the run
+  - at: 30                  # [s sim from the scenario start]: end of the run
 expect:
   no_crash: true
   alt_error_after_fault: 1.5

@@ -7,7 +7,7 @@ Spec (YAML)::
     sweep:
       motors: [1, 2, [1, 2]]          # a motor, or a list of motors faulted together
       lambda: [1.0, 0.8, 0.6]
-      onset: [12.0]                   # [s sim since boot] when the lambdas are set
+      onset: [12.0]                   # [s sim from the scenario start] when the lambdas are set
       params: {MPC_Z_VEL_MAX_UP: [2.0, 3.0]}   # optional: any MAVLink parameter (boot value)
     heatmaps: [{x: lambda, y: motors, value: max_alt_err}]   # optional
     recover_threshold: 0.5            # [m]
@@ -201,8 +201,9 @@ def _execute_run(run: dict) -> dict:
                "pass" if res.passed else "fail")
     row = {"run_id": run["run_id"], "motors": "+".join(map(str, run["motors"])),
            "lambda": run["lambda"], "onset": run["onset"],
-           "fault_t": (res.record.fault_t if res.record and res.record.fault_t is not None
-                       else math.nan),
+           # actual onset, counted like `onset` from the scenario start
+           "fault_t": (res.record.fault_t - res.record.start_t
+                       if res.record and res.record.fault_t is not None else math.nan),
            "params": ";".join(f"{k}={v:g}" for k, v in run["params"].items()),
            "outcome": outcome, "passed": int(res.passed),
            "max_alt_err": met.max_alt_err, "max_pos_err": met.max_pos_err,

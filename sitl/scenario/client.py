@@ -248,9 +248,11 @@ class VehicleClient:
             if time.monotonic() - t0 > timeout_real:
                 raise LinkError(f"no HEARTBEAT/GLOBAL_POSITION_INT from sysid {self.sysid} "
                                 f"within {timeout_real:.0f} s")
-        self.command(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_HOME_POSITION,
-                     check=False)
-        self.wait_until(lambda: self.home is not None, timeout_sim=5.0)
+        # HOME_POSITION also streams (0.5 Hz): ask once, then take whichever comes first.
+        self.conn.mav.command_long_send(self.sysid, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
+                                        mavlink.MAVLINK_MSG_ID_HOME_POSITION, 0, 0, 0, 0, 0, 0)
+        if not self.wait_until(lambda: self.home is not None, timeout_sim=10.0):
+            raise LinkError("no HOME_POSITION from the vehicle")
 
     STATE_MSGS = ("LOCAL_POSITION_NED", "ATTITUDE", "GLOBAL_POSITION_INT")
     # Streams this client never reads: stopped so neither side spends time on them.

@@ -114,7 +114,8 @@ class RunRecord:
     route: list = field(default_factory=list)         # (n, e) planned horizontal targets in order
     mission_start_t: float | None = None
     mission_complete_t: float | None = None
-    fault_t: float | None = None                      # first lambda < 1 / motor failure
+    start_t: float = 0.0                              # scenario start (t0 of `at` times)
+    fault_t: float | None = None                      # first lambda step / motor failure
     crash_reported_t: float | None = None             # STATUSTEXT "crash"
     end_t: float = 0.0
     armed_at_end: bool = False

@@ -13,7 +13,8 @@ A scenario is a YAML mapping::
     schedule: [STEP, ...]           # fired concurrently when their `at`/`on` trigger comes
     expect: {NAME: LIMIT, ...}
 
-A STEP has at most one action key and optional timing keys: ``at`` [s sim since boot],
+A STEP has at most one action key and optional timing keys: ``at`` [s sim from the scenario
+start, i.e. once the client is connected],
 ``after`` [s sim after the previous step], ``on`` (an event, waited for first), ``timeout``
 [s sim] and ``label`` (a name expectations can refer to). Errors are `ScenarioError`,
 one line naming the file, the key path and the reason.
@@ -80,7 +81,7 @@ class Step:
     key: str                     # "timeline[3]" for messages
     action: str | None           # None: a pure delay / wait for `on`
     args: dict = field(default_factory=dict)
-    at: float | None = None      # [s sim since boot]
+    at: float | None = None      # [s sim from the scenario start]
     after: float | None = None   # [s sim after the previous step]
     on: EventSpec | None = None
     timeout: float = DEFAULT_WAIT_TIMEOUT

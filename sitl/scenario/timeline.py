@@ -2,7 +2,8 @@
 scheduled steps when their trigger comes, and records what it did in a `RunRecord`.
 
 All timing is the vehicle's sim time (``client.t`` [s], from time_boot_ms), never wall time,
-so a run means the same at --speed 1 and --speed max.
+so a run means the same at --speed 1 and --speed max. ``at`` and the ``time`` event count
+from the scenario start ``t0`` (client connected and set up).
 """
 from __future__ import annotations
 
@@ -32,8 +33,12 @@ class Timeline:
         self.pending = list(scenario.schedule)
         self.target: tuple[float, float, float] | None = None  # (n, e, alt) last goto/takeoff
         self.takeoff_alt: float | None = None
-        self.t_prev = 0.0
-        self.t_limit = scenario.timeout
+        # Timeline times count from the start of the scenario (the vehicle's sim time when
+        # the client is connected and set up): at --speed max the vehicle may have run for
+        # a variable few seconds by then, and `at: 15` must mean the same in every run.
+        self.t0 = client.t
+        self.t_limit = self.t0 + scenario.timeout
+        rec.start_t = self.t0
         self._in_schedule = False
         self._seq_of_wp: dict[int, int] = {}
         self._last_wp_seq: int | None = None
@@ -88,7 +93,7 @@ class Timeline:
                 if math.dist((c.n, c.e, -c.d), (n, e, alt)) <= val and \
                         math.sqrt(c.vn ** 2 + c.ve ** 2 + c.vd ** 2) < ARRIVED_SPEED:
                     return True
-            if name == "time" and c.t >= val:
+            if name == "time" and c.t >= self.t0 + val:
                 return True
         return False
 
@@ -125,7 +130,7 @@ class Timeline:
         self._in_schedule = True
         try:
             for st in list(self.pending):
-                if (st.at is not None and self.c.t >= st.at) or \
+                if (st.at is not None and self.c.t >= self.t0 + st.at) or \
                         (st.on is not None and st.at is None and self.happened(st.on)):
                     self.pending.remove(st)
                     self.do(st)
@@ -135,18 +140,18 @@ class Timeline:
     def wait(self, pred, timeout: float, what: str, key: str) -> None:
         remaining = self.t_limit - self.c.t
         if remaining <= 0:
-            raise TimelineError(f"{key}: scenario timeout {self.t_limit:g} s reached before {what}")
+            raise TimelineError(f"{key}: scenario timeout {self.sc.timeout:g} s reached before {what}")
         ok = self.c.wait_until(pred, timeout_sim=min(timeout, remaining), on_pump=self._tick)
         if not ok:
             if timeout >= remaining:
-                raise TimelineError(f"{key}: scenario timeout {self.t_limit:g} s reached "
+                raise TimelineError(f"{key}: scenario timeout {self.sc.timeout:g} s reached "
                                     f"waiting for {what}")
             raise TimelineError(f"{key}: {what} did not happen within {timeout:g} s")
 
     def run(self) -> None:
         for st in self.sc.timeline:
             if st.at is not None:
-                self.wait(lambda: self.c.t >= st.at, math.inf, f"t={st.at:g} s", st.key)
+                self.wait(lambda: self.c.t >= self.t0 + st.at, math.inf, f"t={st.at:g} s", st.key)
             elif st.after is not None:
                 t0 = self.c.t
                 self.wait(lambda: self.c.t >= t0 + st.after, math.inf,
