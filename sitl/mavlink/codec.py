@@ -30,6 +30,17 @@ def float_to_int_bytewise(f: float) -> int:
     return _I.unpack(_F.pack(f))[0]
 
 
+_HDR = struct.Struct("<BBBBBBBHB")
+_CRC_EXTRA = [bytes((i,)) for i in range(256)]
+_mcrf4xx = getattr(mav, "mcrf4xx", None)   # pymavlink's compiled CRC (fastcrc), if any
+
+
+def _payload_only(mav_, crc_extra, payload, force_mavlink1=False):
+    """Stands in for ``MAVLink_message._pack`` while `Encoder.encode` asks a message for
+    its payload: the message's own ``pack`` orders and packs the fields."""
+    return payload, crc_extra
+
+
 class Encoder:
     """Packs messages from (sysid, compid) as MAVLink 2 (signing: see signing.py, which
     configures ``self.mav``)."""
@@ -42,10 +53,32 @@ class Encoder:
         return self.mav.srcSystem
 
     def encode(self, msg) -> bytes:
-        """One frame for ``msg`` (a pymavlink message object); advances the sequence."""
-        buf = msg.pack(self.mav)
-        self.mav.seq = (self.mav.seq + 1) & 0xFF
-        return bytes(buf)
+        """One frame for ``msg`` (a pymavlink message object); advances the sequence.
+        Unsigned frames are framed here (the same bytes as pymavlink's ``pack``, at a
+        fifth of its cost: telemetry at --speed max is thousands of frames a second);
+        signed ones by pymavlink."""
+        m = self.mav
+        if m.signing.sign_outgoing or _mcrf4xx is None:
+            buf = msg.pack(m)
+            m.seq = (m.seq + 1) & 0xFF
+            return bytes(buf)
+        msg._pack = _payload_only
+        try:
+            payload, crc_extra = msg.pack(m)
+        finally:
+            del msg._pack
+        # MAVLink 2 drops trailing zero bytes of the payload (at least one byte stays)
+        plen = len(payload)
+        if payload[plen - 1] == 0:
+            payload = payload.rstrip(b"\0") or payload[:1]
+            plen = len(payload)
+        seq = m.seq
+        msgid = msg._header.msgId
+        body = _HDR.pack(253, plen, 0, 0, seq, m.srcSystem, m.srcComponent, msgid & 0xFFFF,
+                         msgid >> 16) + payload
+        crc = _mcrf4xx(_CRC_EXTRA[crc_extra], _mcrf4xx(body[1:], 0xFFFF))
+        m.seq = (seq + 1) & 0xFF
+        return body + crc.to_bytes(2, "little")
 
 
 class Decoder:

@@ -59,7 +59,7 @@ class Quadrotor:
 
     def _make_derivs(self) -> None:
         self._deriv = make_full_deriv(self.af)
-        self._step_rotor = rk4.make_full_step(self.af)
+        self._step_rotor = rk4.make_fused_step(self.af) or rk4.make_full_step(self.af)
         self._step_direct = rk4.make_full_step_direct(self.af)
 
     def _integrate_rotor(self, dt, a1, a2, a3, a4, w1, w2, w3, w4, k1, k2, k3, k4):

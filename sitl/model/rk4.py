@@ -12,6 +12,7 @@ Thrust of rotor i at speed a: f = k_i a^2 with k_i = lambda_i C_T rho A r^2.
 from __future__ import annotations
 
 import math
+import re
 
 from sitl.model.airframe import Airframe
 from sitl.model.dynamics import make_full_deriv
@@ -159,3 +160,102 @@ def make_generic_step(deriv, l: float, d: float, n: int):
         return (tuple(s[i] + h6 * (K1[i] + 2.0 * (K2[i] + K3[i]) + K4[i]) for i in idx), a_new)
 
     return step
+
+
+# --- fused step (principal axes) ---------------------------------------------------------
+# `make_full_step` with the derivative of `dynamics._make_principal_deriv` written into each
+# stage and the airframe's constants as literals: no call, tuple or unpacking per stage.
+# Every expression is the one of the unfused pair, in the same order, so the result is
+# bit-identical (tests/test_model_fused.py); only the layout is generated.
+_STAGE = """
+    f1, f2, f3, f4 = k1 * {b}1 * {b}1, k2 * {b}2 * {b}2, k3 * {b}3 * {b}3, k4 * {b}4 * {b}4
+    fz, tx, ty, tz = f1 + f2 + f3 + f4, L * (f4 - f2), L * (f3 - f1), D * (f1 - f2 + f3 - f4)
+    xx = {qx} * {qx}
+    yy = {qy} * {qy}
+    zz = {qz} * {qz}
+    xy = {qx} * {qy}
+    xz = {qx} * {qz}
+    yz = {qy} * {qz}
+    wx = {qw} * {qx}
+    wy = {qw} * {qy}
+    wz = {qw} * {qz}
+    r31 = 2.0 * (xz - wy)
+    r32 = 2.0 * (yz + wx)
+    r33 = 1.0 - 2.0 * (xx + yy)
+    {K}0 = (1.0 - 2.0 * (yy + zz)) * {u} + 2.0 * ((xy - wz) * {v} + (xz + wy) * {w})
+    {K}1 = 2.0 * ((xy + wz) * {u} + (yz - wx) * {w}) + (1.0 - 2.0 * (xx + zz)) * {v}
+    {K}2 = r31 * {u} + r32 * {v} + r33 * {w}
+    {K}3 = -0.5 * ({qx} * {p} + {qy} * {q} + {qz} * {r})
+    {K}4 = 0.5 * ({qw} * {p} + {qy} * {r} - {qz} * {q})
+    {K}5 = 0.5 * ({qw} * {q} + {qz} * {p} - {qx} * {r})
+    {K}6 = 0.5 * ({qw} * {r} + {qx} * {q} - {qy} * {p})
+    {K}7 = {r} * {v} - {q} * {w} - KTM * {u} - G * r31
+    {K}8 = {p} * {w} - {r} * {u} - KTM * {v} - G * r32
+    {K}9 = {q} * {u} - {p} * {v} + (fz * MINV - KTM * {w}) - G * r33
+    {K}10 = (tx - KR * {p} + CX * {q} * {r}) * AX
+    {K}11 = (ty - KR * {q} + CY * {r} * {p}) * AY
+    {K}12 = (tz - KR * {r} + CZ * {p} * {q}) * AZ
+"""
+_STATE = ("qw", "qx", "qy", "qz", "u", "v", "w", "p", "q", "r")
+
+
+def _stage_inputs(prev: str, hname: str) -> str:
+    """Stage state s + h K_prev for the rotational and velocity states (3 .. 12)."""
+    return "".join(f"    s{n} = {n} + {hname} * {prev}{i}\n" for i, n in enumerate(_STATE, 3))
+
+
+def _fused_source() -> str:
+    src = ["def step(s, h, tau, a1, a2, a3, a4, w1, w2, w3, w4, k1, k2, k3, k4):\n",
+           "    x, y, z, qw, qx, qy, qz, u, v, w, p, q, r = s\n",
+           "    xt = h / tau\n",
+           "    rh2 = 1.0 - 0.5 * xt\n",
+           "    rh3 = 1.0 - 0.5 * xt + 0.25 * xt * xt\n",
+           "    rh4 = 1.0 - xt + 0.5 * xt * xt - 0.25 * xt * xt * xt\n",
+           "    rhn = 1.0 - xt + xt * xt * (0.5 - xt * (1.0 / 6.0 - xt / 24.0))\n",
+           "    e1, e2, e3, e4 = a1 - w1, a2 - w2, a3 - w3, a4 - w4\n",
+           "    hh = 0.5 * h\n"]
+    plain = dict(zip(_STATE, _STATE))
+    staged = {n: "s" + n for n in _STATE}
+    src.append(_STAGE.format(K="A", b="a", **plain))
+    for K, prev, hname, rho in (("B", "A", "hh", "rh2"), ("C", "B", "hh", "rh3"),
+                                ("E", "C", "h", "rh4")):
+        src.append(f"    b1, b2, b3, b4 = w1 + e1 * {rho}, w2 + e2 * {rho}, "
+                   f"w3 + e3 * {rho}, w4 + e4 * {rho}\n")
+        src.append(_stage_inputs(prev, hname))
+        src.append(_STAGE.format(K=K, b="b", **staged))
+    src.append("""
+    h6 = h / 6.0
+    qw += h6 * (A3 + 2.0 * (B3 + C3) + E3)
+    qx += h6 * (A4 + 2.0 * (B4 + C4) + E4)
+    qy += h6 * (A5 + 2.0 * (B5 + C5) + E5)
+    qz += h6 * (A6 + 2.0 * (B6 + C6) + E6)
+    n = 1.0 / sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    return ((x + h6 * (A0 + 2.0 * (B0 + C0) + E0),
+             y + h6 * (A1 + 2.0 * (B1 + C1) + E1),
+             z + h6 * (A2 + 2.0 * (B2 + C2) + E2),
+             qw * n, qx * n, qy * n, qz * n,
+             u + h6 * (A7 + 2.0 * (B7 + C7) + E7),
+             v + h6 * (A8 + 2.0 * (B8 + C8) + E8),
+             w + h6 * (A9 + 2.0 * (B9 + C9) + E9),
+             p + h6 * (A10 + 2.0 * (B10 + C10) + E10),
+             q + h6 * (A11 + 2.0 * (B11 + C11) + E11),
+             r + h6 * (A12 + 2.0 * (B12 + C12) + E12)),
+            (w1 + e1 * rhn, w2 + e2 * rhn, w3 + e3 * rhn, w4 + e4 * rhn))
+""")
+    return "".join(src)
+
+
+def make_fused_step(af: Airframe):
+    """`make_full_step` for r_g = 0 and a diagonal inertia (the principal-axes derivative),
+    fused into one function; None for other airframes (use `make_full_step`)."""
+    if af.r_g != (0.0, 0.0, 0.0) or not af.ixy == af.ixz == af.iyz == 0.0:
+        return None
+    consts = {"L": af.l, "D": af.d, "G": af.g, "MINV": 1.0 / af.m, "KTM": af.k_t * (1.0 / af.m),
+              "KR": af.k_r, "AX": 1.0 / af.ixx, "AY": 1.0 / af.iyy, "AZ": 1.0 / af.izz,
+              "CX": af.iyy - af.izz, "CY": af.izz - af.ixx, "CZ": af.ixx - af.iyy}
+    src = _fused_source()
+    for k in sorted(consts, key=len, reverse=True):   # literals: LOAD_CONST in the loop
+        src = re.sub(rf"\b{k}\b", repr(float(consts[k])), src)
+    ns = {"sqrt": _sqrt}
+    exec(compile(src, f"<rk4 fused step {af.m} kg>", "exec"), ns)
+    return ns["step"]
