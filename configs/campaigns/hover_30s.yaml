@@ -3,7 +3,8 @@
 name: hover-30s
 description: Take off to 10 m and hover until t = 30 s (sim); the fault comes from the sweep.
 timeout: 60
-telemetry_hz: 5             # [Hz] judging uses the ground-truth CSV; telemetry only drives the waits
+telemetry_hz: 10            # [Hz] judging uses the truth CSV; telemetry drives the waits (and
+                            # the onset: a scheduled step fires on the first message past it)
 timeline:
   - arm: true
   - takeoff: 10

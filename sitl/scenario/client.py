@@ -368,6 +368,27 @@ class VehicleClient:
                     return got
         raise LinkError(f"no PARAM_VALUE echo for {name}")
 
+    def set_params_float(self, values: dict[str, float]) -> None:
+        """Several REAL32 PARAM_SETs at once (one round trip: the lambdas of a multi-motor
+        fault land within the same few ms of sim time), each checked against its echo."""
+        todo = dict(values)
+        for _ in range(3):
+            for name in todo:
+                self._params.pop(name, None)
+                self.conn.mav.param_set_send(self.sysid, 1, name.encode(), float(todo[name]),
+                                             mavlink.MAV_PARAM_TYPE_REAL32)
+            t0 = time.monotonic()
+            while todo and time.monotonic() - t0 < 1.0:
+                self.pump(0.02)
+                for name in [n for n in todo if n in self._params]:
+                    got = self._params[name][0]
+                    if abs(got - todo[name]) > 1e-5 * max(1.0, abs(todo[name])):
+                        raise LinkError(f"parameter {name}: set {todo[name]}, vehicle kept {got}")
+                    del todo[name]
+            if not todo:
+                return
+        raise LinkError(f"no PARAM_VALUE echo for {', '.join(todo)}")
+
     # ---- missions ---------------------------------------------------------------------
     def upload_mission(self, items: list[dict], timeout_real: float = 10.0) -> None:
         """Upload MISSION_ITEM_INTs (dicts with frame, command, params, x, y, z) answering the

@@ -283,6 +283,7 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
         tr = trace_from_telemetry(client.tel.pos, client.tel.att)
     if tr is not None and len(tr):
         tr = _clip(tr, rec.end_t)
+        _refine_fault_time(rec, tr)
         res.trace = tr
         res.metrics = compute_metrics(rec, tr)
         res.checks = evaluate(sc.expect, rec, tr, res.metrics)
@@ -297,6 +298,21 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
     if out is None or not keep_logs:
         shutil.rmtree(work, ignore_errors=True)
     return res
+
+
+def _refine_fault_time(rec: RunRecord, tr: Trace) -> None:
+    """The client knows when it sent the fault (an earlier bound); the truth log's lambda
+    columns show when the model applied it: use that when it is there."""
+    if rec.fault_t is None or not tr.lam:
+        return
+    i0 = tr.index_at(rec.fault_t - 1e-9)
+    if i0 == 0 or i0 >= len(tr):
+        return
+    before = tr.lam[i0 - 1]
+    for i in range(i0, min(len(tr), tr.index_at(rec.fault_t + 5.0))):
+        if tr.lam[i] != before:
+            rec.fault_t = tr.t[i]
+            return
 
 
 def _clip(tr: Trace, t_end: float) -> Trace:

@@ -220,18 +220,19 @@ class Timeline:
                     c.set_param(name, val)
                 detail = ", ".join(f"{k}={v}" for k, v in args["values"].items())
             elif a == "lambda":
-                for m, lam in args["values"].items():
-                    c.set_param(f"SIM_MOT{m}_LAMBDA", lam, mavlink.MAV_PARAM_TYPE_REAL32)
                 # The first lambda step is the fault onset, even at 1.0 (a campaign's
-                # healthy reference run is judged over the same window).
+                # healthy reference run is judged over the same window); the runner refines
+                # it from the truth log's lambda columns when they show the change.
                 self._fault()
+                c.set_params_float({f"SIM_MOT{m}_LAMBDA": lam
+                                    for m, lam in args["values"].items()})
                 detail = ", ".join(f"lambda{m}={v:g}" for m, v in args["values"].items())
             elif a in ("fail_motor", "clear_motor"):
                 ftype = FAILURE_TYPE_OFF if a == "fail_motor" else FAILURE_TYPE_OK
-                for m in args["motors"]:
-                    c.command(mavlink.MAV_CMD_INJECT_FAILURE, FAILURE_UNIT_SYSTEM_MOTOR, ftype, m)
                 if a == "fail_motor":
                     self._fault()
+                for m in args["motors"]:
+                    c.command(mavlink.MAV_CMD_INJECT_FAILURE, FAILURE_UNIT_SYSTEM_MOTOR, ftype, m)
                 detail = "motors " + ",".join(map(str, args["motors"]))
         except LinkError as e:
             raise TimelineError(f"{st.key} {a}: {e}") from None
