@@ -268,11 +268,11 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
         if client is not None:
             client.close()
     res.record = rec
-    res.error = rec.timeline_error
     if rec.timeline_error:
         hint = _emulator_error(work / "emulator-stderr.txt")
         if hint:
             rec.timeline_error += f" [emulator: {hint}]"
+    res.error = rec.timeline_error
     truth = find_truth_csv(work / "logs")
     tr = trace_from_truth_csv(truth) if truth else None
     if truth is not None:
@@ -294,9 +294,8 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
     res.wall_time = time.monotonic() - t_wall0
     res.client_cpu = time.process_time() - cpu0
     if out is not None:
-        _save(res, sc, work, out, client, plot)
-    if out is None or not keep_logs:
-        shutil.rmtree(work, ignore_errors=True)
+        _save(res, sc, work, out, client, plot, keep_logs)
+    shutil.rmtree(work, ignore_errors=True)  # emptied by _save, or not wanted
     return res
 
 
@@ -371,12 +370,13 @@ def _tail(p: Path, n: int = 300) -> str:
         return ""
 
 
-def _save(res: ScenarioResult, sc: Scenario, work: Path, out: Path, client, plot: bool) -> None:
+def _save(res: ScenarioResult, sc: Scenario, work: Path, out: Path, client, plot: bool,
+          keep_logs: bool = True) -> None:
     out.mkdir(parents=True, exist_ok=True)
     res.out_dir = str(out)
-    if res.trace is not None:
+    if res.trace is not None and keep_logs:
         res.trace.source = res.trace.source.replace(str(work), str(out))
-    for p in work.iterdir():
+    for p in work.iterdir() if keep_logs else ():
         dst = out / p.name
         if dst.exists():
             shutil.rmtree(dst, ignore_errors=True) if dst.is_dir() else dst.unlink()
