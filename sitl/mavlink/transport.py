@@ -110,6 +110,7 @@ class Link:
         self.on_datagram = on_datagram
         self.allow_remote = allow_remote
         self.transport: asyncio.DatagramTransport | None = None
+        self._sock: socket.socket | None = None   # the transport's socket (fast send path)
         # Test hook / tap: if set, called instead of the socket (protocol tests, no sockets).
         self.sink: Callable[[bytes, Addr], None] | None = None
         self.errors = 0
@@ -134,6 +135,7 @@ class Link:
         sock.setblocking(False)
         self.transport, _ = await loop.create_datagram_endpoint(
             lambda: _Protocol(self), sock=sock)
+        self._sock = sock
 
     @property
     def local_addr(self) -> Addr | None:
@@ -182,8 +184,22 @@ class Link:
 
     def broadcast(self, data: bytes) -> None:
         """Send to every current peer of this link (fixed remote included)."""
+        t = self.transport
+        if self.sink is not None or t is None or t.is_closing() or t.get_write_buffer_size():
+            for a in self.peers.addresses():
+                self.send_to(data, a)
+            return
+        # Nothing queued in the transport: straight to the socket, as the transport's own
+        # sendto does first (telemetry at --speed max is thousands of datagrams a second).
+        sock = self._sock
         for a in self.peers.addresses():
-            self.send_to(data, a)
+            try:
+                sock.sendto(data, a)
+                self.tx += 1
+            except (BlockingIOError, InterruptedError):
+                self.send_to(data, a)   # the transport queues it and keeps the order
+            except (OSError, ValueError):
+                self.errors += 1
 
     def close(self) -> None:
         if self.transport is not None:
