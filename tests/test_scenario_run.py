@@ -42,9 +42,13 @@ def run(tmp_path_factory):
     ok.write_text(textwrap.dedent(SHORT.format(name="short-hover", heading=0)))
     bad = tmp / "impossible.yaml"
     bad.write_text(textwrap.dedent(SHORT.format(name="impossible", heading=180)))
+    refused = tmp / "refused.yaml"  # OFFBOARD without a setpoint stream: PX4 refuses it
+    refused.write_text("name: refused\ntimeline:\n  - arm: true\n  - mode: OFFBOARD\n"
+                       "expect: {no_crash: true}\n")
     junit = tmp / "junit.xml"
     rep = tmp / "report"
-    r = subprocess.run([sys.executable, "-m", "sitl", "test", str(ok), str(bad), "--junit",
+    r = subprocess.run([sys.executable, "-m", "sitl", "test", str(ok), str(bad), str(refused),
+                        "--junit",
                         str(junit), "--speed", "max", "--report-dir", str(rep),
                         "--instance", INSTANCES],
                        cwd=REPO, capture_output=True, text=True, timeout=240)
@@ -64,11 +68,18 @@ def test_exit_code_and_lines(run):
     assert 170 <= off_by <= 180, line
 
 
+def test_refused_command_is_reported(run):
+    r, _, _ = run
+    block = r.stdout.split("FAIL refused", 1)[1]
+    line = block.splitlines()[1]
+    assert "timeline: timeline[1] mode:" in line and "TEMPORARILY_REJECTED" in line, r.stdout
+
+
 def test_junit(run):
     _, junit, _ = run
     root = ET.parse(junit).getroot()
     suite = root.find("testsuite")
-    assert suite.get("tests") == "2" and suite.get("failures") == "1"
+    assert suite.get("tests") == "3" and suite.get("failures") == "2"
     cases = {c.get("name"): c for c in suite.findall("testcase")}
     assert cases["short-hover"].find("failure") is None
     fail = cases["impossible"].find("failure")
