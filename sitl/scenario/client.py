@@ -292,6 +292,7 @@ class VehicleClient:
 
     def _cmd(self, send: Callable[[int], None], cmd: int, check: bool, retries: int) -> int:
         self._acks.pop(cmd, None)
+        n_texts = len(self.tel.texts)
         for attempt in range(retries + 1):
             send(min(attempt, 255))
             t0 = time.monotonic()
@@ -303,12 +304,22 @@ class VehicleClient:
                         continue
                     if check and res[-1] != 0:
                         raise LinkError(f"command {cmd} refused: "
-                                        f"{RESULT_NAMES.get(res[-1], res[-1])}{self._last_text()}")
+                                        f"{RESULT_NAMES.get(res[-1], res[-1])}"
+                                        f"{self._texts_since(n_texts)}")
                     return res[-1]
         raise LinkError(f"no COMMAND_ACK for command {cmd} after {retries + 1} tries")
 
     def _last_text(self) -> str:
         return f" ({self.tel.texts[-1][2]})" if self.tel.texts else ""
+
+    def _texts_since(self, n: int, wait: float = 0.1) -> str:
+        """The STATUSTEXTs that came after index ``n`` (the vehicle explains a refusal
+        there, usually just after the ACK: wait ``wait`` [s wall] for it)."""
+        t0 = time.monotonic()
+        while len(self.tel.texts) <= n and time.monotonic() - t0 < wait:
+            self.pump(0.01)
+        texts = [t for _, _, t in self.tel.texts[n:]]
+        return f" ({'; '.join(texts)})" if texts else ""
 
     def set_mode(self, name: str) -> None:
         main, sub = PX4_MODES[name]
