@@ -97,6 +97,7 @@ def test_results_and_heatmaps(camp):
     assert len(rs) == 4
     for r in rs:
         assert r["outcome"] != "error", r["failures"]
+        assert 20 <= int(r["instance"]) <= 23  # each run its own emulator from --instances
         float(r["max_alt_err"])  # a number for every run: the fault window was judged
         assert r["crashed"] in ("0", "1")
     by = {(r["motors"], r["lambda"]): r for r in rs}
