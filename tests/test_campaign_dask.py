@@ -9,7 +9,6 @@ import sys
 import textwrap
 from pathlib import Path
 
-
 import distributed  # the optional extra sitl[campaign]; part of the test extra, so CI has it
 
 REPO = Path(__file__).resolve().parent.parent
