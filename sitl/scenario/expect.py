@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-CRASH_TOUCHDOWN_SPEED = 3.0  # [m/s] vertical speed at ground contact counted as a crash
+CRASH_TOUCHDOWN_SPEED = 3.0  # [m/s] default (= SIM_CRASH_SPD's); RunRecord.crash_speed rules
 CRASH_GROUND_TILT = 60.0     # [deg] tilt while on the ground counted as a crash
 GROUND_ALT = 0.15            # [m] below this height the vehicle is taken to be on the ground
 
@@ -122,6 +122,7 @@ class RunRecord:
     landed_at_end: bool = False
     timeline_error: str | None = None                 # a wait that timed out, a refusal ...
     altitude_end_t: float | None = None               # first land/RTL after the fault
+    crash_speed: float = CRASH_TOUCHDOWN_SPEED        # [m/s] the vehicle's SIM_CRASH_SPD
 
 
 def _seg_dist(px, py, ax, ay, bx, by) -> float:
@@ -139,9 +140,10 @@ def _route_dist(route, n, e) -> float:
     return min(_seg_dist(n, e, *route[k], *route[k + 1]) for k in range(len(route) - 1))
 
 
-def crash_check(tr: Trace) -> tuple[float | None, str, float]:
+def crash_check(tr: Trace, crash_speed: float = CRASH_TOUCHDOWN_SPEED
+                ) -> tuple[float | None, str, float]:
     """(time of the first crash or None, why, worst touchdown speed [m/s]). A crash is a
-    ground contact faster than CRASH_TOUCHDOWN_SPEED or a tilt beyond CRASH_GROUND_TILT
+    ground contact faster than ``crash_speed`` [m/s] or a tilt beyond CRASH_GROUND_TILT
     while on the ground (judged from the trace, not from what the vehicle reports)."""
     worst = 0.0
     crash_t, why = None, ""
@@ -153,7 +155,7 @@ def crash_check(tr: Trace) -> tuple[float | None, str, float]:
         if i > 0 and not tr.on_ground[i - 1]:  # touchdown
             v = max(vmax_air, tr.vd[i - 1], tr.vd[i])
             worst = max(worst, v)
-            if v > CRASH_TOUCHDOWN_SPEED and crash_t is None:
+            if crash_speed > 0 and v > crash_speed and crash_t is None:
                 crash_t, why = tr.t[i], f"touchdown at {v:.1f} m/s"
         tilt = tr.tilt_deg(i)
         if tilt > CRASH_GROUND_TILT and crash_t is None and tr.t[i] > 0.5:
@@ -195,7 +197,7 @@ def compute_metrics(rec: RunRecord, tr: Trace, recover_threshold: float = 0.5) -
     m = Metrics()
     if not len(tr):
         return m
-    m.crash_t, m.crash_why, m.touchdown_speed = crash_check(tr)
+    m.crash_t, m.crash_why, m.touchdown_speed = crash_check(tr, rec.crash_speed)
     # The trajectory gives the impact; a vehicle report (flip detector) counts when the
     # trajectory shows none (e.g. the run ended before the vehicle reached the ground).
     if rec.crash_reported_t is not None and m.crash_t is None:
@@ -294,7 +296,7 @@ def evaluate(expect: dict, rec: RunRecord, tr: Trace, met: Metrics) -> list[Chec
                 out.append(Check(name, not math.isnan(v) and v <= lim, v, lim,
                                  f"{v:.2f} m from the route vs limit {lim:g} m"))
         elif name == "no_crash":
-            out.append(Check(name, not met.crashed, met.touchdown_speed, CRASH_TOUCHDOWN_SPEED,
+            out.append(Check(name, not met.crashed, met.touchdown_speed, rec.crash_speed,
                              f"crashed at t={met.crash_t:.1f} s: {met.crash_why}" if met.crashed
                              else f"no crash (worst touchdown {met.touchdown_speed:.1f} m/s)"))
         elif name == "crash":

@@ -97,6 +97,15 @@ def claim_instance(pool=INSTANCE_POOL, wait: float = 600.0) -> Iterator[int]:
         time.sleep(0.1)
 
 
+def _config_param(sc: Scenario, name: str, default: float) -> float:
+    """A MAVLink parameter's boot value in this scenario's vehicle config."""
+    try:
+        from sitl.config import load_config
+        return float(load_config(sc.config_path, sc.overrides).params.get(name, default))
+    except Exception:  # noqa: BLE001 - validated before; the default is a fine fallback
+        return default
+
+
 def _ports_free(n: int) -> bool:
     """The UDP ports instance ``n`` needs (ours 14540+n; the vehicle's 14580+n, 18570+n)."""
     import socket
@@ -221,6 +230,7 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
     work = Path(tempfile.mkdtemp(prefix="sitl-scn-"))
     out = Path(out_dir) if out_dir is not None else None
     rec = RunRecord(name=sc.name)
+    rec.crash_speed = _config_param(sc, "SIM_CRASH_SPD", rec.crash_speed)
     client = None
     try:
         with claim_instance(pool) as inst:
