@@ -62,7 +62,8 @@ def test_exit_code_and_lines(run):
     assert "PASS short-hover" in out, out
     assert "FAIL impossible" in out, out
     # which expectation, measured value vs limit
-    line = next(ln for ln in out.splitlines() if "heading:" in ln)
+    line = next(ln for ln in out.splitlines() if ln.startswith("FAIL impossible"))
+    assert "heading:" in line, line  # names the failed expectation on the scenario's line
     assert "vs tolerance 10 deg" in line, line
     off_by = float(line.split("off by")[1].split("deg")[0])
     assert 170 <= off_by <= 180, line
@@ -70,8 +71,7 @@ def test_exit_code_and_lines(run):
 
 def test_refused_command_is_reported(run):
     r, _, _ = run
-    block = r.stdout.split("FAIL refused", 1)[1]
-    line = block.splitlines()[1]
+    line = next(ln for ln in r.stdout.splitlines() if ln.startswith("FAIL refused"))
     assert "timeline: timeline[1] mode:" in line and "TEMPORARILY_REJECTED" in line, r.stdout
 
 

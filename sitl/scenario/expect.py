@@ -317,7 +317,7 @@ def evaluate(expect: dict, rec: RunRecord, tr: Trace, met: Metrics) -> list[Chec
             hdg = math.degrees(tr.yaw[i]) % 360.0
             err = abs(_wrap180(hdg - a["target"]))
             out.append(Check(name, err <= lim, err, lim,
-                             f"heading {hdg:.1f} deg at {a['at']}, off by {err:.1f} deg "
+                             f"{hdg:.1f} deg at {a['at']}, off by {err:.1f} deg "
                              f"vs tolerance {lim:g} deg"))
         elif name == "max_tilt":
             v = met.max_tilt

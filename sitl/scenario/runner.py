@@ -62,11 +62,10 @@ class ScenarioResult:
         return out + [c.line() for c in self.checks if not c.ok]
 
     def line(self) -> str:
+        """One line: verdict, name, each failed expectation (measured vs limit), times."""
         head = f"{'PASS' if self.passed else 'FAIL'} {self.name}"
         tail = f"  ({self.sim_time:.1f} s sim, {self.wall_time:.1f} s wall)"
-        if self.passed:
-            return head + tail
-        return head + tail + "".join(f"\n    - {f}" for f in self.failures)
+        return head + ("" if self.passed else ": " + "; ".join(self.failures)) + tail
 
 
 @contextlib.contextmanager
