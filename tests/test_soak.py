@@ -19,6 +19,7 @@ def test_short_soak(tmp_path):
     assert out.exists(), r.stdout + r.stderr
     rep = json.loads(out.read_text())
     assert rep["exceptions"] == 0, rep
+    assert rep["client_socket_drops"] <= 0, rep  # else the gap count below is not the vehicle's
     assert rep["heartbeat_gaps"] == 0, rep
     assert rep["emulator_alive_at_end"], rep
     assert rep["missions_completed"] >= 1 and rep["missions_failed"] == 0, rep

@@ -17,13 +17,16 @@ cannot cancel the client's own upload).
 
 Reported: RSS at the start (after the first mission, when the heap has warmed up) and
 the end, exceptions in the emulator's stderr, HEARTBEAT gaps (sim time between two
-heartbeats > 1.5 s, timed by the sim clock carried in the telemetry), missions done.
+heartbeats > 1.5 s, timed by the sim clock carried in the telemetry), missions done, and
+the datagrams the kernel dropped at this client's socket (a reader thread empties it, so
+that a stalled client does not count as a vehicle that missed its heartbeats).
 Targets (exit code 1 if missed): RSS growth < --max-rss-growth MB (5), no exceptions,
 no heartbeat gaps, the emulator still running, at least one mission per 200 s of sim time.
 """
 from __future__ import annotations
 
 import argparse
+import collections
 import json
 import math
 import os
@@ -34,13 +37,13 @@ import socket
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import common as mav  # noqa: E402
 
 HB_GAP_MS = 1500           # [ms sim] a heartbeat interval above this is a gap
@@ -51,6 +54,21 @@ EARTH_R = 6371000.0        # [m]
 _EXC_RE = re.compile(r"Traceback \(most recent call last\)|^mavlink .+?: \w*(Error|Exception)\b")
 
 
+def udp_drops(port: int) -> int:
+    """Datagrams the kernel dropped at our socket on 127.0.0.1:port (receive buffer full:
+    this client fell behind), from /proc/net/udp; -1 if unknown."""
+    key = f"0100007F:{port:04X}"
+    try:
+        with open("/proc/net/udp") as f:
+            for line in f:
+                parts = line.split()
+                if len(parts) > 12 and parts[1] == key:
+                    return int(parts[-1])
+    except OSError:
+        pass
+    return -1
+
+
 def rss_mb(pid: int) -> float:
     with open(f"/proc/{pid}/status") as f:
         for line in f:
@@ -59,14 +77,44 @@ def rss_mb(pid: int) -> float:
     return float("nan")
 
 
+class Udp:
+    """The client's UDP socket with a reader thread: datagrams are taken off the socket at
+    once and parsed later, so a busy machine that stalls the parser does not make the kernel
+    drop telemetry (which would show up as heartbeat gaps that the vehicle never had).
+    ``write`` is the file interface pymavlink sends through."""
+
+    def __init__(self, port: int, peer: tuple[str, int]):
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8 << 20)
+        self.sock.bind(("127.0.0.1", port))
+        self.peer = peer
+        self.queue: collections.deque[bytes] = collections.deque()
+        self.max_queue = 0
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self) -> None:
+        recv, q = self.sock.recv, self.queue
+        while True:
+            try:
+                q.append(recv(65535))
+            except OSError:
+                return
+
+    def write(self, buf: bytes) -> None:
+        self.sock.sendto(buf, self.peer)
+
+    def close(self) -> None:
+        self.sock.close()
+
+
 class Client:
     """pymavlink on the API link; tracks what the mission loop waits for."""
 
     def __init__(self, instance: int):
         self.sysid = 1 + instance
-        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{14540 + instance}",
-                                               source_system=245, source_component=190)
-        self.conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8 << 20)
+        self.udp = Udp(14540 + instance, ("127.0.0.1", 14580 + instance))
+        self.mav = mav.MAVLink(self.udp, srcSystem=245, srcComponent=190)
+        self.mav.robust_parsing = True
         self.sim_ms = 0
         self.hb_sim_ms: list[int] = []
         self.armed = False
@@ -81,12 +129,17 @@ class Client:
         self.received = 0
         self._next_hb_ms = 0
 
+    def _messages(self):
+        q = self.udp.queue
+        if len(q) > self.udp.max_queue:
+            self.udp.max_queue = len(q)
+        while q:
+            for m in self.mav.parse_buffer(q.popleft()) or ():
+                yield m
+
     def pump(self) -> int:
         n = 0
-        while True:
-            m = self.conn.recv_match(blocking=False)
-            if m is None:
-                break
+        for m in self._messages():
             n += 1
             if m.get_srcSystem() != self.sysid:
                 continue
@@ -115,13 +168,13 @@ class Client:
         self.received += n
         if self.sim_ms >= self._next_hb_ms:  # we are a GCS: 1 Hz in sim time
             self._next_hb_ms = self.sim_ms + 1000
-            self.conn.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 4)
+            self.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 4)
         return n
 
     def command(self, cmd: int, *p: float) -> None:
         p = list(p) + [0.0] * (7 - len(p))
         self.acks.pop(cmd, None)
-        self.conn.mav.command_long_send(self.sysid, 1, cmd, 0, *p)
+        self.mav.command_long_send(self.sysid, 1, cmd, 0, *p)
 
 
 class Fuzzer:
@@ -247,7 +300,7 @@ class Soak:
         for _ in range(5):
             c.requests.clear()
             c.mission_acks.clear()
-            c.conn.mav.mission_count_send(c.sysid, 1, len(items), 0)
+            c.mav.mission_count_send(c.sysid, 1, len(items), 0)
             sent_ok = True
             while sent_ok:
                 if not self.wait(lambda: c.requests or c.mission_acks, 5.0):
@@ -260,7 +313,7 @@ class Soak:
                     break
                 seq = c.requests.pop(0)
                 if 0 <= seq < len(items):
-                    c.conn.mav.send(items[seq])
+                    c.mav.send(items[seq])
         return False
 
     def command_ok(self, cmd: int, *p: float) -> bool:
@@ -348,11 +401,12 @@ def main(argv=None) -> int:
     soak.pid, soak.rss0, soak.rss0_sim_s = proc.pid, None, 0.0
     c = soak.client
     report: dict = {}
+    drops, alive, rss1 = -1, False, float("nan")
     try:
         if not soak.wait(lambda: c.home is not None and len(c.hb_sim_ms) > 0, 30.0):
             raise SystemExit(f"soak: no telemetry from the emulator; see {err_path}")
         # a battery that outlasts the soak (the default 5000 mAh would not)
-        c.conn.mav.param_set_send(c.sysid, 1, b"BAT1_CAPACITY", 100000.0,
+        c.mav.param_set_send(c.sysid, 1, b"BAT1_CAPACITY", 100000.0,
                                   mav.MAV_PARAM_TYPE_REAL32)
         # like MAVSDK, ask for what we use: the 50 Hz streams at 10 Hz on our link, so a
         # busy machine that stalls this client for a moment does not overflow its socket
@@ -362,6 +416,7 @@ def main(argv=None) -> int:
         soak.run()
         alive = proc.poll() is None
         rss1 = rss_mb(proc.pid) if alive else float("nan")
+        drops = udp_drops(14540 + args.instance)
     finally:
         if proc.poll() is None:
             proc.terminate()
@@ -384,6 +439,7 @@ def main(argv=None) -> int:
         "rss_end_mb": round(rss1, 2), "rss_growth_mb": round(rss1 - rss0, 2),
         "exceptions": exceptions, "heartbeats": len(hb), "heartbeats_expected": expected,
         "heartbeat_gaps": len(gaps), "gaps_at_sim_s": gaps[:10],
+        "client_socket_drops": drops, "client_max_backlog": c.udp.max_queue,
         "max_heartbeat_interval_s": round(max(intervals, default=0) / 1000.0, 3),
         "fuzz_datagrams": soak.fuzz.sent, "messages_received": c.received,
         "emulator_alive_at_end": alive, "emulator_exit": proc.returncode,
