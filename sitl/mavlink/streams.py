@@ -63,6 +63,9 @@ class Streams:
         self.node = node
         self.rate_scale = rate_scale
         self._sched: dict[object, dict[str, list[int]]] = {}
+        # the same schedule lists by stream: [(StreamDef, [(link, [period, next]), ...])]
+        self._rows: list[tuple[StreamDef, list[tuple[object, list[int]]]]] = []
+        self._next_due = 0      # [us] nothing is due before this (0: look)
         self.errors = 0
 
     def _default_period(self, d: StreamDef, link) -> int:
@@ -73,6 +76,8 @@ class Streams:
 
     def add_link(self, link, t_us: int) -> None:
         self._sched[link] = {d.name: [self._default_period(d, link), t_us] for d in TABLE}
+        self._rows = [(d, [(lk, s[d.name]) for lk, s in self._sched.items()]) for d in TABLE]
+        self._next_due = 0
 
     # --- lookup / control
     def name_of(self, msg_id: int) -> str | None:
@@ -96,6 +101,7 @@ class Streams:
         else:
             s[0] = max(1, int(interval_us))
         s[1] = self.node.vehicle.t_us  # take effect now
+        self._next_due = 0
 
     def interval_us(self, link, name: str) -> int:
         p = self._sched[link][name][0]
@@ -109,21 +115,25 @@ class Streams:
     def poll(self, t_us: int, send: Callable[[bytes, list], None]) -> None:
         """Send every message due at sim time ``t_us`` (once per link, even if a chunk
         spans several periods: a late stream resyncs instead of bursting)."""
-        sched = self._sched
-        for d in TABLE:
+        if t_us < self._next_due:
+            return  # most polls at high speed: nothing due yet
+        nxt = 1 << 62
+        for d, entries in self._rows:
             due = None
-            for link, s in sched.items():
-                sl = s[d.name]
+            for link, sl in entries:
                 p = sl[0]
-                if p <= 0 or t_us < sl[1]:
+                if p <= 0:
                     continue
-                sl[1] += p
-                if sl[1] <= t_us:
-                    sl[1] = t_us + p
-                if due is None:
-                    due = [link]
-                else:
-                    due.append(link)
+                if t_us >= sl[1]:
+                    sl[1] += p
+                    if sl[1] <= t_us:
+                        sl[1] = t_us + p
+                    if due is None:
+                        due = [link]
+                    else:
+                        due.append(link)
+                if sl[1] < nxt:
+                    nxt = sl[1]
             if due is None:
                 continue
             try:
@@ -133,9 +143,11 @@ class Streams:
                 self.node.log_error(f"stream {d.name}", e)
                 continue
             send(self.node.encode(msg), due)
+        self._next_due = nxt
 
     def due_now(self, link, names: tuple[str, ...]) -> None:
         """Make the named streams due at once on ``link`` (first contact, start-up)."""
         t = self.node.vehicle.t_us
         for n in names:
             self._sched[link][n][1] = t
+        self._next_due = 0
