@@ -110,6 +110,7 @@ def heatmap(rows: list[dict], x: str, y: str, value: str, path: str | Path, titl
             grid[i][j] = v if math.isnan(grid[i][j]) else max(grid[i][j], v)
         crash[i][j] |= str(r.get("crashed")) in ("1", "True", "true")
     plt = _plt()
+    import matplotlib.patheffects as pe
     fig, ax = plt.subplots(figsize=(1.2 + 0.9 * len(xs), 1.2 + 0.6 * len(ys)))
     im = ax.imshow(grid, cmap="viridis_r" if value != "outcome_code" else "RdYlGn_r",
                    aspect="auto", origin="lower")
@@ -120,9 +121,14 @@ def heatmap(rows: list[dict], x: str, y: str, value: str, path: str | Path, titl
         for j in range(len(xs)):
             g = grid[i][j]
             txt = "X" if (mark_crash and crash[i][j]) else ("" if math.isnan(g) else f"{g:.2g}")
+            if txt == "X":  # white with a black outline: readable on any colour
+                ax.text(j, i, txt, ha="center", va="center", fontsize=11, fontweight="bold",
+                        color="white", path_effects=[pe.withStroke(linewidth=2.5,
+                                                                   foreground="black")])
+                continue
             dark = not math.isnan(g) and im.norm(g) > 0.5  # viridis_r: high = dark
             ax.text(j, i, txt, ha="center", va="center", fontsize=8,
-                    color="red" if txt == "X" else ("white" if dark else "black"))
+                    color="white" if dark else "black")
     fig.colorbar(im, ax=ax, label=f"{value} [{unit}]" if unit else value)
     ax.set_title(title + ("  (X = crash)" if mark_crash else ""), fontsize=9)
     fig.tight_layout()
