@@ -87,3 +87,13 @@ def test_bad_key_file_is_one_line(tmp_path):
                        text=True, timeout=30)
     assert r.returncode == 2
     assert len(r.stderr.strip().splitlines()) == 1 and "signing key" in r.stderr
+
+
+def test_unsigned_heartbeats_do_not_keep_the_data_link(signed):
+    """With signing on, only a signed GCS HEARTBEAT proves the GCS is there."""
+    c = signed
+    c.set_param("COM_DL_LOSS_T", 5)
+    c.sleep(2.0)  # signed heartbeats (the client sends one per sim second)
+    assert not c.text_seen("Connection to ground station lost")
+    c.conn.disable_signing()  # heartbeats keep coming, unsigned
+    c.wait(lambda: c.text_seen("Connection to ground station lost"), 120.0, "loss")
