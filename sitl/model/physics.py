@@ -38,6 +38,7 @@ class Quadrotor:
         self._weight = af.m * af.g  # [N]
         self.lam = [1.0, 1.0, 1.0, 1.0]       # applied Lambda
         self._lam_next = [1.0, 1.0, 1.0, 1.0]  # set_lambda() target, applied at next step
+        self._lam_set = False                  # set_lambda() called since the last step
         self.f_cmd = [0.0, 0.0, 0.0, 0.0]     # [N] after clamp to [0, f_max]
         self.f_actual = [0.0, 0.0, 0.0, 0.0]  # [N]
         self.rotor_speed = [0.0, 0.0, 0.0, 0.0]  # [rad/s] magnitude; spin sign per MODEL.md
@@ -59,14 +60,10 @@ class Quadrotor:
 
     def _make_derivs(self) -> None:
         self._deriv = make_full_deriv(self.af)
+        # One RK4 step in the air with the rotor lag (called straight from `step`):
+        # (s, h, tau, a1..a4, w1..w4, k1..k4) -> (s_new, rotor speeds a1..a4 new).
         self._step_rotor = rk4.make_fused_step(self.af) or rk4.make_full_step(self.af)
         self._step_direct = rk4.make_full_step_direct(self.af)
-
-    def _integrate_rotor(self, dt, a1, a2, a3, a4, w1, w2, w3, w4, k1, k2, k3, k4):
-        """One RK4 step in the air with the rotor lag; returns the new rotor speeds."""
-        self._s, sp = self._step_rotor(self._s, dt, self._tau, a1, a2, a3, a4,
-                                       w1, w2, w3, w4, k1, k2, k3, k4)
-        return sp
 
     def _integrate_direct(self, dt, f1, f2, f3, f4) -> None:
         """One RK4 step in the air with constant rotor thrusts [N]."""
@@ -81,6 +78,7 @@ class Quadrotor:
         if not 0.0 <= lam <= 1.0:  # also refuses NaN
             raise ValueError(f"lambda {lam!r} not in [0, 1]")
         self._lam_next[i - 1] = lam
+        self._lam_set = True
 
     def place(self, x_nwu: float, y_nwu: float, yaw: float = 0.0) -> None:
         """Put the vehicle at rest on the ground at (x, y) [m] N-W-Up with heading
@@ -126,9 +124,10 @@ class Quadrotor:
         if not 0.0 <= c4 <= fmax:
             c4 = fmax if c4 > fmax else 0.0
         self.f_cmd = [c1, c2, c3, c4]
-        lam = self._lam_next
-        if lam != self.lam:
-            self.lam = list(lam)
+        if self._lam_set:
+            self._lam_set = False
+            if self._lam_next != self.lam:
+                self.lam = list(self._lam_next)
         l1, l2, l3, l4 = self.lam
         if self.rotor_model:
             ik = self._inv_k_f
@@ -150,8 +149,8 @@ class Quadrotor:
                                a1, a2, a3, a4)
                     return
                 a1, a2, a3, a4 = self.rotor_speed  # lift-off: integrate this step in the air
-            a1, a2, a3, a4 = self._integrate_rotor(dt, a1, a2, a3, a4, w1, w2, w3, w4,
-                                                   k1, k2, k3, k4)
+            self._s, (a1, a2, a3, a4) = self._step_rotor(self._s, dt, self._tau, a1, a2, a3,
+                                                         a4, w1, w2, w3, w4, k1, k2, k3, k4)
             self.rotor_speed = [a1, a2, a3, a4]
             self.f_actual = [k1 * a1 * a1, k2 * a2 * a2, k3 * a3 * a3, k4 * a4 * a4]
         else:
@@ -165,7 +164,7 @@ class Quadrotor:
             self.f_actual = [f1, f2, f3, f4]
             ik = self._inv_k_f
             self.rotor_speed = [_sqrt(c1 * ik), _sqrt(c2 * ik), _sqrt(c3 * ik), _sqrt(c4 * ik)]
-        if self._z() < 0.0:
+        if self._s[2] < 0.0:   # z [m] up (both models' states start with x, y, z)
             self._ground_contact()
         else:
             self.on_ground = False

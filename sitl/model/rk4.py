@@ -12,7 +12,6 @@ Thrust of rotor i at speed a: f = k_i a^2 with k_i = lambda_i C_T rho A r^2.
 from __future__ import annotations
 
 import math
-import re
 
 from sitl.model.airframe import Airframe
 from sitl.model.dynamics import make_full_deriv
@@ -169,7 +168,7 @@ def make_generic_step(deriv, l: float, d: float, n: int):
 # bit-identical (tests/test_model_fused.py); only the layout is generated.
 _STAGE = """
     f1, f2, f3, f4 = k1 * {b}1 * {b}1, k2 * {b}2 * {b}2, k3 * {b}3 * {b}3, k4 * {b}4 * {b}4
-    fz, tx, ty, tz = f1 + f2 + f3 + f4, L * (f4 - f2), L * (f3 - f1), D * (f1 - f2 + f3 - f4)
+    fz, tx, ty, tz = f1 + f2 + f3 + f4, {L} * (f4 - f2), {L} * (f3 - f1), {D} * (f1 - f2 + f3 - f4)
     xx = {qx} * {qx}
     yy = {qy} * {qy}
     zz = {qz} * {qz}
@@ -189,12 +188,12 @@ _STAGE = """
     {K}4 = 0.5 * ({qw} * {p} + {qy} * {r} - {qz} * {q})
     {K}5 = 0.5 * ({qw} * {q} + {qz} * {p} - {qx} * {r})
     {K}6 = 0.5 * ({qw} * {r} + {qx} * {q} - {qy} * {p})
-    {K}7 = {r} * {v} - {q} * {w} - KTM * {u} - G * r31
-    {K}8 = {p} * {w} - {r} * {u} - KTM * {v} - G * r32
-    {K}9 = {q} * {u} - {p} * {v} + (fz * MINV - KTM * {w}) - G * r33
-    {K}10 = (tx - KR * {p} + CX * {q} * {r}) * AX
-    {K}11 = (ty - KR * {q} + CY * {r} * {p}) * AY
-    {K}12 = (tz - KR * {r} + CZ * {p} * {q}) * AZ
+    {K}7 = {r} * {v} - {q} * {w} - {KTM} * {u} - {G} * r31
+    {K}8 = {p} * {w} - {r} * {u} - {KTM} * {v} - {G} * r32
+    {K}9 = {q} * {u} - {p} * {v} + (fz * {MINV} - {KTM} * {w}) - {G} * r33
+    {K}10 = (tx - {KR} * {p} + {CX} * {q} * {r}) * {AX}
+    {K}11 = (ty - {KR} * {q} + {CY} * {r} * {p}) * {AY}
+    {K}12 = (tz - {KR} * {r} + {CZ} * {p} * {q}) * {AZ}
 """
 _STATE = ("qw", "qx", "qy", "qz", "u", "v", "w", "p", "q", "r")
 
@@ -204,7 +203,7 @@ def _stage_inputs(prev: str, hname: str) -> str:
     return "".join(f"    s{n} = {n} + {hname} * {prev}{i}\n" for i, n in enumerate(_STATE, 3))
 
 
-def _fused_source() -> str:
+def _fused_source(consts: dict) -> str:
     src = ["def step(s, h, tau, a1, a2, a3, a4, w1, w2, w3, w4, k1, k2, k3, k4):\n",
            "    x, y, z, qw, qx, qy, qz, u, v, w, p, q, r = s\n",
            "    xt = h / tau\n",
@@ -216,13 +215,13 @@ def _fused_source() -> str:
            "    hh = 0.5 * h\n"]
     plain = dict(zip(_STATE, _STATE))
     staged = {n: "s" + n for n in _STATE}
-    src.append(_STAGE.format(K="A", b="a", **plain))
+    src.append(_STAGE.format(K="A", b="a", **plain, **consts))
     for K, prev, hname, rho in (("B", "A", "hh", "rh2"), ("C", "B", "hh", "rh3"),
                                 ("E", "C", "h", "rh4")):
         src.append(f"    b1, b2, b3, b4 = w1 + e1 * {rho}, w2 + e2 * {rho}, "
                    f"w3 + e3 * {rho}, w4 + e4 * {rho}\n")
         src.append(_stage_inputs(prev, hname))
-        src.append(_STAGE.format(K=K, b="b", **staged))
+        src.append(_STAGE.format(K=K, b="b", **staged, **consts))
     src.append("""
     h6 = h / 6.0
     qw += h6 * (A3 + 2.0 * (B3 + C3) + E3)
@@ -253,9 +252,8 @@ def make_fused_step(af: Airframe):
     consts = {"L": af.l, "D": af.d, "G": af.g, "MINV": 1.0 / af.m, "KTM": af.k_t * (1.0 / af.m),
               "KR": af.k_r, "AX": 1.0 / af.ixx, "AY": 1.0 / af.iyy, "AZ": 1.0 / af.izz,
               "CX": af.iyy - af.izz, "CY": af.izz - af.ixx, "CZ": af.ixx - af.iyy}
-    src = _fused_source()
-    for k in sorted(consts, key=len, reverse=True):   # literals: LOAD_CONST in the loop
-        src = re.sub(rf"\b{k}\b", repr(float(consts[k])), src)
+    # as literals (LOAD_CONST in the loop), in parentheses (a negative one stays one term)
+    src = _fused_source({k: f"({float(v)!r})" for k, v in consts.items()})
     ns = {"sqrt": _sqrt}
     exec(compile(src, f"<rk4 fused step {af.m} kg>", "exec"), ns)
     return ns["step"]

@@ -28,12 +28,12 @@ class SimplifiedQuadrotor(Quadrotor):
         af = self.af
         self._deriv = make_simplified_deriv(af)
         self._gstep = rk4.make_generic_step(self._deriv, af.l, af.d, 12)
+        self._step_rotor = self._rotor_step
 
-    def _integrate_rotor(self, dt, a1, a2, a3, a4, w1, w2, w3, w4, k1, k2, k3, k4):
-        s, sp = self._gstep(self._s, dt, self._tau, a1, a2, a3, a4, w1, w2, w3, w4,
-                            k1, k2, k3, k4)
-        self._s = s[:8] + (_wrap(s[8]),) + s[9:]
-        return sp
+    def _rotor_step(self, s, dt, tau, a1, a2, a3, a4, w1, w2, w3, w4, k1, k2, k3, k4):
+        """`Quadrotor._step_rotor` for this state (psi wrapped to [-pi, pi))."""
+        s, sp = self._gstep(s, dt, tau, a1, a2, a3, a4, w1, w2, w3, w4, k1, k2, k3, k4)
+        return s[:8] + (_wrap(s[8]),) + s[9:], sp
 
     def _integrate_direct(self, dt, f1, f2, f3, f4) -> None:
         s, _ = self._gstep(self._s, dt, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
