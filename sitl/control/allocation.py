@@ -43,19 +43,34 @@ class Allocator:
         self.rp_scale = 1.0
         self.sat = 0
         self.f = (0.0, 0.0, 0.0, 0.0)
+        # the constants above in one tuple: one unpack per call instead of 14 look-ups
+        self._k = (f_max, self.cf, self.p1, self.p2, self.p3, self.p4, self.q1, self.q2,
+                   self.q3, self.q4, self.r1, self.r2, self.r3, self.r4)
 
     def allocate(self, u_f: float, tx_frd: float, ty_frd: float, tz_frd: float
                  ) -> tuple[float, float, float, float]:
         """u_f [N] collective along -z_FRD (= +z_FLU); t*_frd [N m]. Returns (f1..f4) [N]."""
         tp, tq, tr = torque_frd_to_flu(tx_frd, ty_frd, tz_frd)
-        fm = self.f_max
+        fm, cf, p1, p2, p3, p4, q1, q2, q3, q4, r1, r2, r3, r4 = self._k
         # 1. roll/pitch differential; scaled down (direction kept) if its span exceeds f_max
-        a1 = self.p1 * tp + self.q1 * tq
-        a2 = self.p2 * tp + self.q2 * tq
-        a3 = self.p3 * tp + self.q3 * tq
-        a4 = self.p4 * tp + self.q4 * tq
-        hi = max(a1, a2, a3, a4)
-        lo = min(a1, a2, a3, a4)
+        a1 = p1 * tp + q1 * tq
+        a2 = p2 * tp + q2 * tq
+        a3 = p3 * tp + q3 * tq
+        a4 = p4 * tp + q4 * tq
+        # max() and min() of the four, unrolled (same comparisons, same result with NaN)
+        hi = lo = a1
+        if a2 > hi:
+            hi = a2
+        if a3 > hi:
+            hi = a3
+        if a4 > hi:
+            hi = a4
+        if a2 < lo:
+            lo = a2
+        if a3 < lo:
+            lo = a3
+        if a4 < lo:
+            lo = a4
         sat = 0
         k = 1.0
         if hi - lo > fm:
@@ -70,7 +85,7 @@ class Allocator:
                   ((SAT_PITCH_POS if ty_frd > 0 else SAT_PITCH_NEG) if ty_frd else 0)
         self.rp_scale = k
         # 2. collective: shifted (equal on all motors) into what roll/pitch leave free
-        c = self.cf * u_f
+        c = cf * u_f
         if c > fm - hi:
             c = fm - hi
         if c < -lo:
@@ -80,10 +95,10 @@ class Allocator:
         b3 = c + a3
         b4 = c + a4
         # 3. yaw: the largest fraction of the demand that keeps every motor in [0, f_max]
-        y1 = self.r1 * tr
-        y2 = self.r2 * tr
-        y3 = self.r3 * tr
-        y4 = self.r4 * tr
+        y1 = r1 * tr
+        y2 = r2 * tr
+        y3 = r3 * tr
+        y4 = r4 * tr
         k = 1.0
         # per motor: the fraction of its yaw share that fits (unrolled: hot path)
         if y1 > 0.0:

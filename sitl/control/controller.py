@@ -28,6 +28,7 @@ class Controller:
                  rate_div: int = 1) -> None:
         self.dt, self.dt_outer = dt, dt_outer
         self.att_div, self.rate_div = att_div, rate_div
+        self._dt_rate = dt * rate_div     # [s] rate-loop period
         self.m, self.g, self.f_max = model.m, model.g, model.f_max
         self.alloc = Allocator(mixer, model.f_max, model.l, model.d)
         self.rate = RateController()
@@ -129,7 +130,7 @@ class Controller:
         p0, p1, p2 = self.rate_sp
         w0, w1, w2 = st.omega_frd
         a = self.alloc
-        u0, u1, u2 = self.rate.update(p0, p1, p2, w0, w1, w2, self.dt * self.rate_div, a.sat,
+        u0, u1, u2 = self.rate.update(p0, p1, p2, w0, w1, w2, self._dt_rate, a.sat,
                                       sp.in_air)
         u0 = 1.0 if u0 > 1.0 else (-1.0 if u0 < -1.0 else u0)
         u1 = 1.0 if u1 > 1.0 else (-1.0 if u1 < -1.0 else u1)

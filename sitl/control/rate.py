@@ -40,6 +40,9 @@ class RateController:
         (self._kd0, self._kd1, self._kd2) = self.kd
         (self._kf0, self._kf1, self._kf2) = self.kff
         (self._il0, self._il1, self._il2) = self.ilim
+        # what `update` reads, in one tuple (one unpack instead of 15 look-ups per step)
+        self._k = (self._kp0, self._kp1, self._kp2, self._kd0, self._kd1, self._kd2,
+                   self._kf0, self._kf1, self._kf2)
 
     def reset(self) -> None:
         """Clear integrators and the derivative memory (on the ground, at arming)."""
@@ -56,9 +59,10 @@ class RateController:
         e1 = sp1 - w1
         e2 = sp2 - w2
         inv = 1.0 / dt
-        u0 = self._kp0 * e0 + self.i0 - self._kd0 * (w0 - self._w0) * inv + self._kf0 * sp0
-        u1 = self._kp1 * e1 + self.i1 - self._kd1 * (w1 - self._w1) * inv + self._kf1 * sp1
-        u2 = self._kp2 * e2 + self.i2 - self._kd2 * (w2 - self._w2) * inv + self._kf2 * sp2
+        kp0, kp1, kp2, kd0, kd1, kd2, kf0, kf1, kf2 = self._k
+        u0 = kp0 * e0 + self.i0 - kd0 * (w0 - self._w0) * inv + kf0 * sp0
+        u1 = kp1 * e1 + self.i1 - kd1 * (w1 - self._w1) * inv + kf1 * sp1
+        u2 = kp2 * e2 + self.i2 - kd2 * (w2 - self._w2) * inv + kf2 * sp2
         self._w0 = w0
         self._w1 = w1
         self._w2 = w2
