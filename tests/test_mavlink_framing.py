@@ -44,6 +44,8 @@ def test_every_common_message_frames_like_pymavlink():
             theirs = bytes(cls(*args).pack(ref))
             assert ours == theirs, cls.msgname
             assert [m.get_type() for m in Decoder().parse(ours)] == [cls.msgname]
+            ref.seq = enc.mav.seq
+            assert enc.encode_args(cls, tuple(args)) == bytes(cls(*args).pack(ref)), cls.msgname
 
 
 def test_message_object_is_left_as_it_was():
@@ -60,4 +62,6 @@ def test_signed_frames_still_signed():
     enc.mav.signing.link_id = 1
     enc.mav.signing.timestamp = 1
     f = enc.encode(mav.MAVLink_heartbeat_message(2, 12, 0, 0, 4, 3))
+    assert f[2] & mav.MAVLINK_IFLAG_SIGNED and len(f) == 12 + 9 + 13
+    f = enc.encode_args(mav.MAVLink_heartbeat_message, (2, 12, 0, 0, 4, 3))
     assert f[2] & mav.MAVLINK_IFLAG_SIGNED and len(f) == 12 + 9 + 13

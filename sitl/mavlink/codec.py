@@ -41,12 +41,31 @@ def _payload_only(mav_, crc_extra, payload, force_mavlink1=False):
     return payload, crc_extra
 
 
+def _args_packer(cls):
+    """``pack(args) -> payload`` for message class ``cls``: its constructor arguments (in
+    ``fieldnames`` order) packed as its own ``pack`` packs its attributes (wire order,
+    arrays spread), without building the message object."""
+    pos = {n: i for i, n in enumerate(cls.fieldnames)}
+    kind = dict(zip(cls.fieldnames, cls.fieldtypes))
+    parts = []
+    for name, n in zip(cls.ordered_fieldnames, cls.array_lengths):
+        i = pos[name]
+        if n and kind[name] != "char":
+            parts += [f"a[{i}][{k}]" for k in range(n)]
+        else:
+            parts.append(f"a[{i}]")
+    ns = {"_p": cls.unpacker.pack}
+    exec(f"def pack(a):\n    return _p({', '.join(parts)})\n", ns)
+    return ns["pack"]
+
+
 class Encoder:
     """Packs messages from (sysid, compid) as MAVLink 2 (signing: see signing.py, which
     configures ``self.mav``)."""
 
     def __init__(self, sysid: int, compid: int = 1):
         self.mav = MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self._packers: dict[type, object] = {}
 
     @property
     def sysid(self) -> int:
@@ -67,13 +86,28 @@ class Encoder:
             payload, crc_extra = msg.pack(m)
         finally:
             del msg._pack
+        return self._frame(msg._header.msgId, crc_extra, payload)
+
+    def encode_args(self, cls, args) -> bytes:
+        """`encode` of ``cls(*args)`` (same bytes), without building the message object
+        when the frame is not signed: for the telemetry streams."""
+        m = self.mav
+        if m.signing.sign_outgoing or _mcrf4xx is None:
+            return self.encode(cls(*args))
+        pack = self._packers.get(cls)
+        if pack is None:
+            pack = self._packers[cls] = _args_packer(cls)
+        return self._frame(cls.id, cls.crc_extra, pack(args))
+
+    def _frame(self, msgid: int, crc_extra: int, payload: bytes) -> bytes:
+        """Unsigned MAVLink 2 frame of a packed payload; advances the sequence."""
+        m = self.mav
         # MAVLink 2 drops trailing zero bytes of the payload (at least one byte stays)
         plen = len(payload)
         if payload[plen - 1] == 0:
             payload = payload.rstrip(b"\0") or payload[:1]
             plen = len(payload)
         seq = m.seq
-        msgid = msg._header.msgId
         body = _HDR.pack(253, plen, 0, 0, seq, m.srcSystem, m.srcComponent, msgid & 0xFFFF,
                          msgid >> 16) + payload
         crc = _mcrf4xx(_CRC_EXTRA[crc_extra], _mcrf4xx(body[1:], 0xFFFF))

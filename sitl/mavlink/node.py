@@ -131,6 +131,15 @@ class MavlinkNode:
                 fn(data, t)
         return data
 
+    def encode_args(self, cls, args) -> bytes:
+        """`encode` of ``cls(*args)`` without building the message (telemetry streams)."""
+        data = self.enc.encode_args(cls, args)
+        if self._taps:
+            t = self.vehicle.t_us
+            for fn in self._taps:
+                fn(data, t)
+        return data
+
     def reply(self, ctx, msg) -> None:
         ctx.link.send_to(self.encode(msg), ctx.addr)
 

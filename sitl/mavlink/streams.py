@@ -22,10 +22,19 @@ class StreamDef:
     msg_id: int
     hz: float                    # default rate; 0 = only on request
     build: Callable[[object], object]
+    cls: type | None = None      # with args: the message class ...
+    args: Callable[[object], tuple] | None = None  # ... and its constructor arguments
 
 
 def _def(name: str, hz: float, build) -> StreamDef:
     return StreamDef(name, getattr(mav, f"MAVLINK_MSG_ID_{name}"), hz, build)
+
+
+def _fast(name: str, hz: float, args) -> StreamDef:
+    """A stream whose builder gives constructor arguments: framed without a message
+    object when sent (`Encoder.encode_args`), built as one on request."""
+    cls = getattr(mav, f"MAVLink_{name.lower()}_message")
+    return StreamDef(name, cls.id, hz, lambda n: cls(*args(n)), cls, args)
 
 
 # Order matters at start-up: SYS_STATUS before the first HEARTBEAT (MAVSDK health).
@@ -33,17 +42,17 @@ TABLE: tuple[StreamDef, ...] = (
     _def("SYS_STATUS", 2.0, tm.sys_status),
     _def("HEARTBEAT", 1.0, tm.heartbeat),
     _def("EXTENDED_SYS_STATE", 5.0, tm.extended_sys_state),
-    _def("ATTITUDE", 50.0, tm.attitude),
-    _def("ATTITUDE_QUATERNION", 50.0, tm.attitude_quaternion),
-    _def("GLOBAL_POSITION_INT", 50.0, tm.global_position_int),
-    _def("LOCAL_POSITION_NED", 50.0, tm.local_position_ned),
+    _fast("ATTITUDE", 50.0, tm.attitude_args),
+    _fast("ATTITUDE_QUATERNION", 50.0, tm.attitude_quaternion_args),
+    _fast("GLOBAL_POSITION_INT", 50.0, tm.global_position_int_args),
+    _fast("LOCAL_POSITION_NED", 50.0, tm.local_position_ned_args),
     _def("GPS_RAW_INT", 5.0, tm.gps_raw_int),
     _def("HOME_POSITION", 0.5, tm.home_position),
     _def("BATTERY_STATUS", 1.0, tm.battery_status),
-    _def("VFR_HUD", 10.0, tm.vfr_hud),
-    _def("SERVO_OUTPUT_RAW", 50.0, tm.servo_output_raw),
-    _def("ACTUATOR_OUTPUT_STATUS", 50.0, tm.actuator_output_status),
-    _def("HIGHRES_IMU", 50.0, tm.highres_imu),
+    _fast("VFR_HUD", 10.0, tm.vfr_hud_args),
+    _fast("SERVO_OUTPUT_RAW", 50.0, tm.servo_output_raw_args),
+    _fast("ACTUATOR_OUTPUT_STATUS", 50.0, tm.actuator_output_status_args),
+    _fast("HIGHRES_IMU", 50.0, tm.highres_imu_args),
     _def("SCALED_PRESSURE", 5.0, tm.scaled_pressure),
     _def("MISSION_CURRENT", 1.0, tm.mission_current),
     _def("SYSTEM_TIME", 1.0, tm.system_time),
@@ -137,12 +146,15 @@ class Streams:
             if due is None:
                 continue
             try:
-                msg = d.build(self.node)
+                if d.args is not None:
+                    data = self.node.encode_args(d.cls, d.args(self.node))
+                else:
+                    data = self.node.encode(d.build(self.node))
             except Exception as e:  # a builder bug must not stop the heartbeat
                 self.errors += 1
                 self.node.log_error(f"stream {d.name}", e)
                 continue
-            send(self.node.encode(msg), due)
+            send(data, due)
         self._next_due = nxt
 
     def due_now(self, link, names: tuple[str, ...]) -> None:

@@ -94,30 +94,30 @@ def extended_sys_state(n):
     return S.MAVLink_extended_sys_state_message(S.MAV_VTOL_STATE_UNDEFINED, ls)
 
 
-def attitude(n):
+# The streams at 10 Hz and more: ``<name>_args(n)`` gives the message's constructor
+# arguments (the stream table frames them without building a message object).
+def attitude_args(n):
     e, _q, w = _att(n)
-    return S.MAVLink_attitude_message(_ms(n), e[0], e[1], e[2], w[0], w[1], w[2])
+    return (_ms(n), e[0], e[1], e[2], w[0], w[1], w[2])
 
 
-def attitude_quaternion(n):
+def attitude_quaternion_args(n):
     _e, q, w = _att(n)
-    return S.MAVLink_attitude_quaternion_message(_ms(n), q[0], q[1], q[2], q[3],
-                                                 w[0], w[1], w[2], [1.0, 0.0, 0.0, 0.0])
+    return (_ms(n), q[0], q[1], q[2], q[3], w[0], w[1], w[2], (1.0, 0.0, 0.0, 0.0))
 
 
-def global_position_int(n):
+def global_position_int_args(n):
     lat, lon, alt, _pos, vel = _pos_vel(n)
     home_alt = n.vehicle.home.alt_amsl
     yaw = _att(n)[0][2]
-    return S.MAVLink_global_position_int_message(
-        _ms(n), int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)),
-        int(round((alt - home_alt) * 1000)), int(round(vel[0] * 100)), int(round(vel[1] * 100)),
-        int(round(vel[2] * 100)), _cdeg(yaw))
+    return (_ms(n), int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)),
+            int(round((alt - home_alt) * 1000)), int(round(vel[0] * 100)),
+            int(round(vel[1] * 100)), int(round(vel[2] * 100)), _cdeg(yaw))
 
 
-def local_position_ned(n):
+def local_position_ned_args(n):
     _la, _lo, _al, p, v = _pos_vel(n)
-    return S.MAVLink_local_position_ned_message(_ms(n), p[0], p[1], p[2], v[0], v[1], v[2])
+    return (_ms(n), p[0], p[1], p[2], v[0], v[1], v[2])
 
 
 def gps_raw_int(n):
@@ -156,14 +156,14 @@ def battery_status(n):
         int(t_rem), charge, [0, 0, 0, 0], 0, 0)
 
 
-def vfr_hud(n):
+def vfr_hud_args(n):
     _la, _lo, alt, _p, vel = _pos_vel(n)
     st = n.vehicle.state
     gs = math.hypot(vel[0], vel[1])
     hdg = int(math.degrees(_att(n)[0][2]) % 360.0) % 360
     f_max = n.f_max()
     thr = int(round(100.0 * sum(st.f_cmd) / (4.0 * f_max))) if f_max > 0 else 0
-    return S.MAVLink_vfr_hud_message(gs, gs, hdg, max(0, min(100, thr)), alt, -vel[2])
+    return (gs, gs, hdg, max(0, min(100, thr)), alt, -vel[2])
 
 
 def _pwm(n) -> list[int]:
@@ -178,28 +178,29 @@ def _pwm(n) -> list[int]:
     return out
 
 
-def servo_output_raw(n):
+def servo_output_raw_args(n):
     p = _pwm(n)
-    return S.MAVLink_servo_output_raw_message(n.vehicle.t_us & 0xFFFFFFFF, 0, p[0], p[1], p[2],
-                                              p[3], 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
+    return (n.vehicle.t_us & 0xFFFFFFFF, 0, p[0], p[1], p[2], p[3],
+            0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
 
 
-def actuator_output_status(n):
+_ZEROS28 = [0.0] * 28
+
+
+def actuator_output_status_args(n):
     p = _pwm(n)
-    return S.MAVLink_actuator_output_status_message(
-        n.vehicle.t_us, 4, [float(x) for x in p] + [0.0] * 28)
+    return (n.vehicle.t_us, 4, [float(x) for x in p] + _ZEROS28)
 
 
-def highres_imu(n):
+def highres_imu_args(n):
     st = n.vehicle.state
     nz = n.noise
     a = nz.accel(st.accel_frd)
     g = nz.gyro(st.omega_frd)
     m = nz.mag(rotate_ned_to_frd(st.q_frd_ned, MAG_NED))
     alt = nz.baro_alt(st.alt_amsl)
-    return S.MAVLink_highres_imu_message(
-        st.t_us, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2], pressure_hpa(alt),
-        0.0, alt, 25.0, 0x1FFF, 0)
+    return (st.t_us, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2], pressure_hpa(alt),
+            0.0, alt, 25.0, 0x1FFF, 0)
 
 
 def scaled_pressure(n):
