@@ -255,10 +255,15 @@ def bench_pacing(inst: int, seconds: float) -> dict:
             if t == "ATTITUDE":
                 pts.append((now, msg.time_boot_ms / 1e3))
         w_span = now - w_start
-        (w0, s0), (w1, s1) = pts[0], pts[-1]
-        ratio = (s1 - s0) / (w1 - w0)
+        # least-squares slope of sim time over wall time: robust to the odd late receipt
+        # at either end of the window (a 60 ms stall there would read as 0.1 % by itself)
+        n = len(pts)
+        mw = sum(w for w, _ in pts) / n
+        ms = sum(x for _, x in pts) / n
+        ratio = (sum((w - mw) * (x - ms) for w, x in pts)
+                 / sum((w - mw) ** 2 for w, _ in pts))
         # worst deviation of sim time from the fitted line (jitter of the pacing + receipt)
-        dev = max(abs((s - s0) - ratio * (w - w0)) for w, s in pts)
+        dev = max(abs((x - ms) - ratio * (w - mw)) for w, x in pts)
         rates = {}
         for name, hz in sorted(nominal.items()):
             got = counts.get(name, 0) / w_span
