@@ -76,7 +76,7 @@ def test_sigkill_during_param_burst(tmp_path):
     restart: the file parses (no 'unreadable' line) and every value is one that was sent
     (or the default); values echoed well before the kill (0.5 s wall) are all there."""
     state = tmp_path / "state"
-    names = ["GF_MAX_HOR_DIST", "BAT1_CAPACITY", "GF_MAX_VER_DIST"]
+    names = ["GF_MAX_HOR_DIST", "BAT1_CAPACITY"]  # the float params with ranges >= 10000
     rng_delays = [0.3, 0.55, 0.8, 1.1]
     sent: set[float] = set()
     checked = 0  # rounds in which some generation was echoed 0.5 s before the kill
@@ -88,8 +88,8 @@ def test_sigkill_during_param_burst(tmp_path):
         try:
             c.connect()
             t_kill = time.monotonic() + delay
-            g = 100 * (k + 1)
-            while time.monotonic() < t_kill:
+            g = 2000 * k + 1  # a round stays below the next round's numbers (and 10000)
+            while time.monotonic() < t_kill and g < 2000 * (k + 1) - 1:
                 g += 1
                 sent.add(float(g))  # sent, maybe applied, even if the kill beats the echo
                 for n in names:
