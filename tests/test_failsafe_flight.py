@@ -192,15 +192,16 @@ def test_flip_disarms(fly):
 
 
 def test_wall_clock_gcs_is_not_lost_at_high_speed(fly):
-    """QGC and MAVSDK send HEARTBEAT at 1 Hz of wall time: at --speed max that is many
-    seconds of sim time between heartbeats, more than COM_DL_LOSS_T, yet the link is alive."""
+    """QGC and MAVSDK send HEARTBEAT at 1 Hz of wall time (here every 1.5 s: a slow machine
+    must still give > 5 s of sim between two): at --speed max that is more sim time than
+    COM_DL_LOSS_T between heartbeats, yet the link is alive."""
     c = fly(28, speed="max", gcs_heartbeat=False)
     c.set_param("COM_DL_LOSS_T", 5)
-    w_end = time.monotonic() + 5.0
+    w_end = time.monotonic() + 7.0
     next_hb, sent_at = 0.0, []
     while time.monotonic() < w_end:
         if time.monotonic() >= next_hb:
-            next_hb = time.monotonic() + 1.0
+            next_hb = time.monotonic() + 1.5
             c.conn.mav.heartbeat_send(6, 8, 0, 0, 4)
             sent_at.append(c.t)
         c.pump()

@@ -45,13 +45,13 @@ def test_unsigned_refused_and_reported_telemetry_flows(signed):
     c = signed
     c.conn.disable_signing()  # from here on an unsigned client, like a stranger
     n_acks = len(c.acks)
+    t0 = c.t
     c.conn.mav.command_long_send(c.sysid, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)
     c.conn.mav.param_set_send(c.sysid, 1, b"GF_MAX_HOR_DIST", 55.0, 9)
     c.sleep(2.0)
     assert len(c.acks) == n_acks  # no ACK: the command was dropped
     assert not c.armed
-    t0 = c.t
-    c.wait(lambda: c.text_seen("Signing: refused", t0 - 2.0), 3.0, "refusal report")
+    c.wait(lambda: c.text_seen("Signing: refused", t0), 3.0, "refusal report")
     # unsigned telemetry requests are still answered
     assert c.get_param("GF_MAX_HOR_DIST") == 0.0
     hb = c.heartbeats
