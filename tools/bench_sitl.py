@@ -14,7 +14,8 @@ pacing  at --speed 1: sim/wall ratio over the window (drift), the emulator's own
         late chunks and its worst lag behind the deadline (the OS not scheduling it in
         time), the worst deviation as seen by the client (adds the client's own delays),
         and each stream's measured rate against its default.
-ack     COMMAND_ACK round-trip latency at --speed 1 (p50, p99), 500 commands.
+ack     COMMAND_ACK round-trip latency at --speed 1 (p50, p99), 500 commands, up to the
+        ACK's arrival in the client's socket (kernel timestamp).
 fleet   largest --count N (all flying) that one process pinned to one core keeps in real
         time (sim/wall >= 0.99 over the window).
 memory  resident memory of one process with 1 and with 20 vehicles: per-vehicle cost.
@@ -33,6 +34,7 @@ import shutil
 import signal
 import socket
 import statistics
+import struct
 import subprocess
 import sys
 import tempfile
@@ -282,18 +284,43 @@ def bench_pacing(inst: int, seconds: float) -> dict:
         emu.cleanup()
 
 
+SO_TIMESTAMP = getattr(socket, "SO_TIMESTAMP", 29)  # Linux value; Python may not export it
+
+
 def bench_ack(inst: int, n: int = 500) -> dict:
+    """COMMAND_LONG -> COMMAND_ACK round trips at --speed 1: from just before the send to
+    the ACK's arrival in the client's socket (kernel receive timestamp: the client's own
+    wake-up and parsing are not counted), matched on the raw MAVLink 2 header."""
     m = connect(inst)
     emu = Emu(inst, "--speed", "1")
     try:
         m.wait_heartbeat(timeout=10)
+        sock = m.port
+        sock.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMP, 1)
         lat = []
         for _ in range(n):
-            t = time.perf_counter()
+            sock.setblocking(False)
+            try:
+                while sock.recv(65536):
+                    pass
+            except BlockingIOError:
+                pass
+            sock.settimeout(1.0)
+            t = time.time()
             m.mav.command_long_send(1 + inst, 1, 512, 0, 148, 0, 0, 0, 0, 0, 0)
-            ack = m.recv_match(type="COMMAND_ACK", blocking=True, timeout=1.0)
-            if ack is not None:
-                lat.append(time.perf_counter() - t)
+            try:
+                while True:
+                    data, anc, _, _ = sock.recvmsg(65536, socket.CMSG_SPACE(16))
+                    if data[:1] == b"\xfd" and data[7:10] == b"\x4d\x00\x00":
+                        t_rx = time.time()
+                        for level, kind, raw in anc:
+                            if level == socket.SOL_SOCKET and kind == SO_TIMESTAMP:
+                                sec, usec = struct.unpack("qq", raw[:16])
+                                t_rx = sec + usec * 1e-6
+                        lat.append(t_rx - t)
+                        break
+            except socket.timeout:
+                pass
             time.sleep(0.005)
         lat.sort()
         return {"n": len(lat), "p50_ms": statistics.median(lat) * 1e3,
