@@ -5,6 +5,7 @@ import shutil
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 from pymavlink import mavutil
@@ -44,8 +45,8 @@ def test_run_folder_contents(run_dir):
 
 def test_tlog_reads_with_mavlogdump(run_dir):
     tlog = run_dir / f"sysid{SYSID}.tlog"
-    tool = shutil.which("mavlogdump.py") or str(__import__("pathlib").Path(sys.executable).parent
-                                               / "mavlogdump.py")
+    # installed beside the interpreter by pymavlink (the venv's bin/ may not be on PATH)
+    tool = shutil.which("mavlogdump.py") or str(Path(sys.executable).parent / "mavlogdump.py")
     p = subprocess.run([sys.executable, tool, "--types", "HEARTBEAT,COMMAND_ACK,COMMAND_LONG",
                         str(tlog)], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr[-2000:]
