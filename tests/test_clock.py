@@ -9,28 +9,39 @@ from sitl.clock import MAX_CHUNK_US, MaxSpeedClock, RealTimeClock, _round_chunk,
 
 
 async def _drive(clock, sim_s, dt_us=1000, work=None):
-    """The app's loop shape with a stand-in workload; returns (sim_s, wall_s)."""
+    """The app's loop shape with a stand-in workload. Returns (sim_s, wall_s, lateness):
+    lateness[k] = how far behind its deadline [s] chunk k started."""
     t = 0
     clock.start(t, dt_us)
     w0 = time.perf_counter()
     end = int(sim_s * 1e6)
+    late = []
     while t < end:
+        late.append(time.perf_counter() - w0 - t / (clock.speed or 1) / 1e6)
         t = clock.next_target(t)
         if work:
             work(t)
         await clock.wait(t)
-    return t / 1e6, time.perf_counter() - w0
+    return t / 1e6, time.perf_counter() - w0, late
+
+
+def _median(xs):
+    return sorted(xs)[len(xs) // 2]
 
 
 @pytest.mark.parametrize("speed", [1.0, 4.0])
 def test_realtime_no_drift(speed):
-    # 2 s of wall time: a sleep-per-chunk loop drifts by its sleep lateness (~0.1 ms per
-    # chunk, 500 chunks at speed 1 = 50 ms); deadline pacing stays within one late wake-up.
+    # 2 s of wall time. Sleeping one chunk per chunk drifts by the sleep's lateness (~0.1 ms
+    # a chunk: 50 ms over 500 chunks at speed 1); deadline pacing keeps the typical lateness
+    # flat. Medians, so that one stall of a busy machine does not decide the outcome.
     clock = RealTimeClock(speed)
     spin = lambda t: sum(range(2000))  # noqa: E731 - a little CPU per chunk
-    sim, wall = asyncio.run(_drive(clock, 2.0 * speed, work=spin))
-    assert wall == pytest.approx(sim / speed, abs=0.02), (sim, wall)
-    assert wall >= sim / speed - 1e-3  # never ahead of real time
+    sim, wall, late = asyncio.run(_drive(clock, 2.0 * speed, work=spin))
+    n = max(10, len(late) // 10)
+    first, last = _median(late[:n]), _median(late[-n:])
+    assert last < 0.003 and last - first < 0.002, (first, last)
+    assert min(late) > -1e-3  # never ahead of real time
+    assert sim / wall == pytest.approx(speed, rel=0.05)
 
 
 def test_realtime_catches_up_after_stall():
@@ -42,11 +53,12 @@ def test_realtime_catches_up_after_stall():
             stalled.append(t)
             time.sleep(0.3)  # the process stalls for 300 ms (GC, swap, a busy neighbour)
 
-    sim, wall = asyncio.run(_drive(clock, 1.5, work=work))
+    sim, wall, late = asyncio.run(_drive(clock, 1.5, work=work))
     assert stalled
     assert clock.late_chunks > 0 and clock.max_lag_s >= 0.25
-    # the lost 300 ms were caught up: the end is on schedule again
-    assert wall == pytest.approx(sim, abs=0.03), (sim, wall)
+    assert max(late) >= 0.25
+    # the lost 300 ms were caught up: by the end, chunks start on schedule again
+    assert _median(late[-50:]) < 0.003, late[-50:]
 
 
 def test_maxspeed_does_not_sleep_but_yields():
@@ -60,7 +72,7 @@ def test_maxspeed_does_not_sleep_but_yields():
 
     async def main():
         task = asyncio.create_task(other())
-        sim, wall = await _drive(clock, 20.0)
+        sim, wall, _ = await _drive(clock, 20.0)
         task.cancel()
         return sim, wall
 
