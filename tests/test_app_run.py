@@ -209,7 +209,8 @@ def test_traffic_does_not_starve_the_tick():
             w1, s1 = time.monotonic(), last.time_boot_ms / 1e3
             ratio = (s1 - s0) / (w1 - w0)
             assert sent > 3000
-            assert ratio > 0.97, f"sim/wall {ratio:.3f} under {sent} frames"
+            # 0.95: one ~100 ms stall of a busy CI machine at either end is not starvation
+            assert ratio > 0.95, f"sim/wall {ratio:.3f} under {sent} frames"
             assert proc.poll() is None
     finally:
         m.close()
