@@ -83,8 +83,9 @@ def add_run_parser(sub) -> None:
     p = sub.add_parser(
         "run", help="run the emulator (one or more vehicles) until Ctrl-C",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        description="Run simulated PX4-flavoured quadrotors that QGroundControl, MAVSDK and "
-                    "pymavlink can fly over MAVLink/UDP on 127.0.0.1.",
+        description="Run simulated PX4-flavoured quadrotors that QGroundControl, MAVSDK and\n"
+                    "pymavlink fly over MAVLink/UDP on 127.0.0.1, with telemetry on Zenoh and\n"
+                    "a flight log per run.",
         epilog=f"Ports of instance i (sysid 1+i):\n"
                f"  GCS link  udp 127.0.0.1:{GCS_LOCAL}+i -> 127.0.0.1:{GCS_REMOTE} (QGroundControl)\n"
                f"  API link  udp 127.0.0.1:{API_LOCAL}+i -> 127.0.0.1:{API_REMOTE}+i "
