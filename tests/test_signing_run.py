@@ -29,6 +29,8 @@ def test_outgoing_frames_are_signed(signed):
     c = signed
     c.sleep(1.0)
     assert c.last["HEARTBEAT"].get_signed()
+    assert len(c.last) > 8 and all(m.get_signed() for m in c.last.values()), \
+        [t for t, m in c.last.items() if not m.get_signed()]  # every stream, fast-framed too
     assert c.conn.mav.signing.goodsig_count > 10 and c.conn.mav.signing.badsig_count == 0
 
 
