@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from sitl.control import setpoint as spk
+from sitl.control import ftc, setpoint as spk
 from sitl.control.allocation import SAT_YAW_NEG, SAT_YAW_POS, Allocator
 from sitl.control.attitude import AttitudeController, thrust_to_attitude, yaw_of
 from sitl.control.position import PositionController
@@ -36,6 +36,7 @@ class Controller:
         self.pos = PositionController(model.m, model.g, 4.0 * model.f_max,
                                       getattr(model.af, "k_t", 0.0) if hasattr(model, "af") else 0.0)
         self.params = params
+        self._ftc, self._plant = None, (model, mixer)   # rotor-loss mode (CTL_FTC_MODE)
         self.configure()
         params.subscribe(self._on_param)
         self._att_cnt = 0
@@ -61,6 +62,7 @@ class Controller:
         self.att.configure(p)
         self.pos.configure(p)
         self.thr_min = p["MPC_THR_MIN"] * 4.0 * self.f_max
+        ftc.configure(self, p)
 
     def _on_param(self, name: str, value) -> None:
         if name.startswith(("MC_", "MPC_", "CTL_")):

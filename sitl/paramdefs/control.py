@@ -95,6 +95,11 @@ PARAMS: list[Param] = [
           "Adaptive law: lower projection bound of theta1_hat (collective effectiveness)."),
     Param("CTL_ALT_TH_MAX", 1.5, "1", 1.0, 5.0,
           "Adaptive law: upper projection bound of theta1_hat."),
+    # --- this project: rotor-loss fault-tolerant mode (sitl/control/ftc.py) -------------
+    Param("CTL_FTC_MODE", 0, "", 0, 1,
+          "Rotor loss: 0 off (the cascade as PX4), 1 give up yaw and spin on the other three "
+          "rotors (Mueller & D'Andrea relaxed hover + LQR) once a lambda_i is 0 in flight "
+          "(perfect fault detection: the applied Lambda is read).", kind="int", choices=(0, 1)),
     # --- loop rates (config only) -------------------------------------------------------
     Param("pos_rate_hz", 50, "Hz", 10, 1000,
           "Commander and position/velocity loop rate (must divide the physics rate).",

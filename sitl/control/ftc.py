@@ -1,0 +1,214 @@
+"""Rotor-loss fault-tolerant mode (CTL_FTC_MODE = 1): when a rotor is lost the vehicle
+gives up yaw, spins, and flies on with the other three (Mueller and D'Andrea, ICRA 2014;
+the set-up is `sitl.control.ftc_design`).
+
+Fault detection is PERFECT by assumption: the controller reads the applied Lambda from the
+vehicle state and engages as soon as one lambda_i is 0 while it flies a TRAJECTORY
+setpoint. A real vehicle needs a detector (PX4 documents "a few hundred milliseconds at
+best"); this mode shows what the control law can do, not what detection allows. Once
+engaged it stays engaged until the setpoint is OFF or IDLE (disarmed or landed).
+
+Loops (frames NED / FRD, plain floats per tick):
+- outer (position-loop rate): position P -> velocity PI -> acceleration -> desired
+  thrust direction t (NED unit vector) and magnitude |F| [N]; yaw setpoints are ignored.
+- inner (every rate-loop step): e = R^T t in the body; scheduled LQR on
+  (p, q, e_x, e_y, lagged tau_x, tau_y) around the relaxed hover at the measured spin
+  rate -> roll/pitch torques; collective S = |F| / (-n_z); a 3x3 solve gives the thrusts
+  of the remaining rotors (torques first, collective shifted into what is left).
+"""
+from __future__ import annotations
+
+import math
+
+from sitl.control import setpoint as spk
+
+_isfinite = math.isfinite
+# Outer-loop gains, slower than the healthy cascade: the spinning inner loop settles in
+# about half a second.
+_KP_XY, _KV_XY, _KI_XY, _A_XY_MAX, _V_XY_MAX = 0.5, 1.2, 0.1, 2.0, 2.0
+_KP_Z, _KV_Z, _KI_Z, _V_UP_MAX, _V_DN_MAX = 1.0, 3.0, 1.0, 1.5, 1.5
+_I_XY_MAX, _I_Z_MAX = 1.0, 3.0       # [m/s^2] integrator limits
+
+
+def configure(ctl, params) -> None:
+    """Install or remove the mode on a `Controller` (its ``update`` is shadowed by an
+    instance attribute, so with CTL_FTC_MODE = 0 the healthy tick is untouched)."""
+    if params["CTL_FTC_MODE"] == 1:
+        if ctl._ftc is None:
+            ctl._ftc = RotorLossFTC(ctl, *ctl._plant)
+        ctl.update = ctl._ftc.update
+    elif ctl._ftc is not None:
+        # (never touch ctl.__dict__ otherwise: materialising it slows every attribute
+        # read of the healthy tick)
+        ctl._ftc.engaged = None
+        if getattr(ctl, "update", None) == ctl._ftc.update:
+            del ctl.update
+
+
+class RotorLossFTC:
+    def __init__(self, ctl, model, mixer) -> None:
+        self.ctl = ctl
+        self._base = type(ctl).update.__get__(ctl)     # the healthy cascade
+        # numpy only here: the vehicle does not import it unless the mode is on
+        from sitl.control import ftc_design as fd
+        self._sched = (fd.SCHEDULE_LO, fd.SCHEDULE_HI, fd.SCHEDULE_N)
+        a = fd.airframe_from(model, mixer)
+        self.m, self.g, self.f_max = a.m, a.g, a.f_max
+        self.dt_in = ctl._dt_rate
+        self.dt_out = ctl.dt_outer
+        self.tau_m = a.tau_m
+        self.designs = {i: fd.design(a, i, self.dt_in) for i in (1, 2, 3, 4)}
+        self.engaged = None       # the Design in use, None when not engaged
+        self.spin = 0.0           # [rad/s] last measured spin rate (FRD z)
+
+    # --- the tick -----------------------------------------------------------------------
+    def update(self, st, sp, outer: bool):
+        """`Controller.update` with the rotor-loss mode: (f1, f2, f3, f4) [N]."""
+        D = self.engaged
+        if D is None:
+            if sp.kind == spk.TRAJECTORY and sp.in_air:
+                lam = st.lam
+                if 0.0 in lam:
+                    self._engage(self.designs[lam.index(0.0) + 1], st)
+                    return self._tick(st, sp, True)
+            return self._base(st, sp, outer)
+        if sp.kind <= spk.IDLE:
+            self.engaged = None
+            self.ctl._last_kind = spk.OFF      # the cascade resets its integrators
+            return self._base(st, sp, outer)
+        return self._tick(st, sp, outer)
+
+    def _engage(self, D, st) -> None:
+        self.engaged = D
+        self._rows = D.rows
+        lo, hi, n = self._sched
+        self._n = n
+        self._k_sched = (n - 1) / ((hi - lo) * D.r_bar)
+        self._lo = lo * D.r_bar
+        (self._m00, self._m01, self._m02), (self._m10, self._m11, self._m12), \
+            (self._m20, self._m21, self._m22) = D.M_inv
+        # realised torques (FRD) feed the rotor-lag states of the LQR
+        B = self.ctl._plant[1].B      # FLU rows of the mixer
+        self._bx = tuple(B[1][i] for i in D.motors)
+        self._by = tuple(-B[2][i] for i in D.motors)
+        self._ta = self._torque(*(st.f_actual[i] for i in D.motors))
+        self._ix = self._iy = self._iz = 0.0
+        self._t = (0.0, 0.0, -1.0)
+        self._fmag = self.m * self.g
+        self._s_clamped = 0
+
+    def _torque(self, f0, f1, f2):
+        bx, by = self._bx, self._by
+        return (bx[0] * f0 + bx[1] * f1 + bx[2] * f2, by[0] * f0 + by[1] * f1 + by[2] * f2)
+
+    def _outer(self, st, sp) -> None:
+        """Position/velocity loop: desired thrust direction self._t (NED) and |F| [N]."""
+        x, y, z = st.pos_ned
+        vx, vy, vz = st.v_ned
+        dt = self.dt_out
+        vsx = self._vel_sp(sp.x, x, sp.vx, _KP_XY)
+        vsy = self._vel_sp(sp.y, y, sp.vy, _KP_XY)
+        h = math.hypot(vsx, vsy)
+        if h > _V_XY_MAX:
+            vsx, vsy = vsx * _V_XY_MAX / h, vsy * _V_XY_MAX / h
+        vsz = self._vel_sp(sp.z, z, sp.vz, _KP_Z)
+        vsz = -_V_UP_MAX if vsz < -_V_UP_MAX else (_V_DN_MAX if vsz > _V_DN_MAX else vsz)
+        ax = _KV_XY * (vsx - vx) + self._ix + (sp.ax if _isfinite(sp.ax) else 0.0)
+        ay = _KV_XY * (vsy - vy) + self._iy + (sp.ay if _isfinite(sp.ay) else 0.0)
+        az = _KV_Z * (vsz - vz) + self._iz
+        h = math.hypot(ax, ay)
+        if h > _A_XY_MAX:
+            ax, ay = ax * _A_XY_MAX / h, ay * _A_XY_MAX / h
+        else:
+            self._ix = _clamp(self._ix + _KI_XY * (vsx - vx) * dt, _I_XY_MAX)
+            self._iy = _clamp(self._iy + _KI_XY * (vsy - vy) * dt, _I_XY_MAX)
+        ez = vsz - vz
+        # anti-windup: no integration further into a clamped collective
+        if not ((self._s_clamped > 0 and ez < 0.0) or (self._s_clamped < 0 and ez > 0.0)):
+            self._iz = _clamp(self._iz + _KI_Z * ez * dt, _I_Z_MAX)
+        fx, fy, fz = self.m * ax, self.m * ay, self.m * (az - self.g)
+        if fz > -0.2 * self.m * self.g:      # never ask for thrust downwards or sideways
+            fz = -0.2 * self.m * self.g
+        n = math.sqrt(fx * fx + fy * fy + fz * fz)
+        self._t = (fx / n, fy / n, fz / n)
+        self._fmag = n
+
+    @staticmethod
+    def _vel_sp(pos_sp, pos, vel_sp, kp) -> float:
+        """PX4 semantics: position (NaN: not controlled) -> velocity, plus feed-forward."""
+        v = vel_sp if _isfinite(vel_sp) else 0.0
+        if _isfinite(pos_sp):
+            v += kp * (pos_sp - pos)
+        return v
+
+    def _tick(self, st, sp, outer: bool):
+        ctl = self.ctl
+        if outer:
+            self._outer(st, sp)
+        ctl._rate_cnt -= 1
+        if ctl._rate_cnt > 0:
+            return ctl.f
+        ctl._rate_cnt = ctl.rate_div
+        D = self.engaged
+        p, q, r = st.omega_frd
+        self.spin = r
+        qw, qx, qy, qz = st.q_frd_ned
+        t0, t1, t2 = self._t
+        # e = R^T t, R: FRD -> NED
+        ex = ((1.0 - 2.0 * (qy * qy + qz * qz)) * t0 + 2.0 * (qx * qy + qw * qz) * t1
+              + 2.0 * (qx * qz - qw * qy) * t2)
+        ey = (2.0 * (qx * qy - qw * qz) * t0 + (1.0 - 2.0 * (qx * qx + qz * qz)) * t1
+              + 2.0 * (qy * qz + qw * qx) * t2)
+        k = int((r - self._lo) * self._k_sched + 0.5)
+        k = 0 if k < 0 else (self._n - 1 if k >= self._n else k)
+        (pk, qk, exk, eyk, ezk, txk, tyk, k00, k01, k02, k03, k04, k05,
+         k10, k11, k12, k13, k14, k15) = self._rows[k]
+        tax, tay = self._ta
+        x0, x1, x2, x3, x4, x5 = p - pk, q - qk, ex - exk, ey - eyk, tax - txk, tay - tyk
+        tx = txk - (k00 * x0 + k01 * x1 + k02 * x2 + k03 * x3 + k04 * x4 + k05 * x5)
+        ty = tyk - (k10 * x0 + k11 * x1 + k12 * x2 + k13 * x3 + k14 * x4 + k15 * x5)
+        S = self._fmag / -ezk
+        f0, f1, f2 = self._allocate(S, tx, ty)
+        ftx, fty = self._torque(f0, f1, f2)
+        if self.tau_m > 0.0:
+            a = self.dt_in / self.tau_m
+            self._ta = (tax + (ftx - tax) * a, tay + (fty - tay) * a)
+        else:
+            self._ta = (ftx, fty)
+        f = [0.0, 0.0, 0.0, 0.0]
+        i0, i1, i2 = D.motors
+        f[i0], f[i1], f[i2] = f0, f1, f2
+        ctl.f = out = (f[0], f[1], f[2], f[3])
+        ctl.thrust = S if self._s_clamped <= 0 else min(S, f0 + f1 + f2)
+        return out
+
+    def _allocate(self, S, tx, ty):
+        """Thrusts of the remaining rotors [N] for collective S [N] and FRD torques [N m]:
+        the torques are kept, S is moved into the range that keeps every rotor in
+        [0, f_max] (self._s_clamped: +1 lowered, -1 raised, 0 as asked)."""
+        fm = self.f_max
+        m00, m01, m02, m10, m11, m12, m20, m21, m22 = (
+            self._m00, self._m01, self._m02, self._m10, self._m11, self._m12,
+            self._m20, self._m21, self._m22)
+        b0, b1, b2 = m01 * tx + m02 * ty, m11 * tx + m12 * ty, m21 * tx + m22 * ty
+        lo, hi = -1e9, 1e9
+        for b, c in ((b0, m00), (b1, m10), (b2, m20)):
+            if c > 1e-9:
+                lo = max(lo, -b / c)
+                hi = min(hi, (fm - b) / c)
+        self._s_clamped = 0
+        if lo <= hi:
+            if S > hi:
+                S, self._s_clamped = hi, 1
+            elif S < lo:
+                S, self._s_clamped = lo, -1
+        else:
+            S, self._s_clamped = 0.5 * (lo + hi), 1
+        f0, f1, f2 = b0 + m00 * S, b1 + m10 * S, b2 + m20 * S
+        return (fm if f0 > fm else (0.0 if f0 < 0.0 else f0),
+                fm if f1 > fm else (0.0 if f1 < 0.0 else f1),
+                fm if f2 > fm else (0.0 if f2 < 0.0 else f2))
+
+
+def _clamp(x: float, lim: float) -> float:
+    return lim if x > lim else (-lim if x < -lim else x)
