@@ -2,11 +2,12 @@
 gives up yaw, spins, and flies on with the other three (Mueller and D'Andrea, ICRA 2014;
 the set-up is `sitl.control.ftc_design`).
 
-Fault detection is PERFECT by assumption: the controller reads the applied Lambda from the
-vehicle state and engages as soon as one lambda_i is 0 while it flies a TRAJECTORY
-setpoint. A real vehicle needs a detector (PX4 documents "a few hundred milliseconds at
-best"); this mode shows what the control law can do, not what detection allows. Once
-engaged it stays engaged until the setpoint is OFF or IDLE (disarmed or landed).
+Fault detection: with CTL_FTC_MODE = 1 it is PERFECT by assumption (the controller reads
+the applied Lambda from the vehicle state and engages as soon as one lambda_i is 0 while it
+flies a TRAJECTORY setpoint): this shows what the control law can do, not what detection
+allows. With CTL_FTC_MODE = 2 `sitl.control.ftc_detect` decides from the rate response
+(a moment residual; tens of milliseconds on noise-free rates). Once engaged the mode stays
+engaged until the setpoint is OFF or IDLE (disarmed or landed).
 
 Loops (frames NED / FRD, plain floats per tick):
 - outer (position-loop rate): position P -> velocity PI -> acceleration -> desired
@@ -33,9 +34,13 @@ _I_XY_MAX, _I_Z_MAX = 1.0, 3.0       # [m/s^2] integrator limits
 def configure(ctl, params) -> None:
     """Install or remove the mode on a `Controller` (its ``update`` is shadowed by an
     instance attribute, so with CTL_FTC_MODE = 0 the healthy tick is untouched)."""
-    if params["CTL_FTC_MODE"] == 1:
+    mode = params["CTL_FTC_MODE"]
+    if mode in (1, 2):
         if ctl._ftc is None:
             ctl._ftc = RotorLossFTC(ctl, *ctl._plant)
+        if ctl._ftc.mode != mode:
+            ctl._ftc.mode = mode
+            ctl._ftc.detector.reset()
         ctl.update = ctl._ftc.update
     elif ctl._ftc is not None:
         # (never touch ctl.__dict__ otherwise: materialising it slows every attribute
@@ -58,22 +63,31 @@ class RotorLossFTC:
         self.dt_out = ctl.dt_outer
         self.tau_m = a.tau_m
         self.designs = {i: fd.design(a, i, self.dt_in) for i in (1, 2, 3, 4)}
+        from sitl.control.ftc_detect import RotorLossDetector
+        self.detector = RotorLossDetector(a, ctl.dt)
+        self.mode = 0             # 1: the applied Lambda is read, 2: the detector decides
         self.engaged = None       # the Design in use, None when not engaged
         self.spin = 0.0           # [rad/s] last measured spin rate (FRD z)
+        self.detected = None      # (motor, t_us) of the last engagement
 
     # --- the tick -----------------------------------------------------------------------
     def update(self, st, sp, outer: bool):
         """`Controller.update` with the rotor-loss mode: (f1, f2, f3, f4) [N]."""
         D = self.engaged
         if D is None:
-            if sp.kind == spk.TRAJECTORY and sp.in_air:
+            if self.mode == 2:
+                lost = self.detector.update(st.omega_frd, st.f_cmd) if sp.kind else 0
+            else:
                 lam = st.lam
-                if 0.0 in lam:
-                    self._engage(self.designs[lam.index(0.0) + 1], st)
-                    return self._tick(st, sp, True)
+                lost = lam.index(0.0) + 1 if 0.0 in lam else 0
+            if lost and sp.kind == spk.TRAJECTORY and sp.in_air:
+                self.detected = (lost, st.t_us)
+                self._engage(self.designs[lost], st)
+                return self._tick(st, sp, True)
             return self._base(st, sp, outer)
         if sp.kind <= spk.IDLE:
             self.engaged = None
+            self.detector.reset()
             self.ctl._last_kind = spk.OFF      # the cascade resets its integrators
             return self._base(st, sp, outer)
         return self._tick(st, sp, outer)

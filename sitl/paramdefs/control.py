@@ -96,10 +96,11 @@ PARAMS: list[Param] = [
     Param("CTL_ALT_TH_MAX", 1.5, "1", 1.0, 5.0,
           "Adaptive law: upper projection bound of theta1_hat."),
     # --- this project: rotor-loss fault-tolerant mode (sitl/control/ftc.py) -------------
-    Param("CTL_FTC_MODE", 0, "", 0, 1,
-          "Rotor loss: 0 off (the cascade as PX4), 1 give up yaw and spin on the other three "
-          "rotors (Mueller & D'Andrea relaxed hover + LQR) once a lambda_i is 0 in flight "
-          "(perfect fault detection: the applied Lambda is read).", kind="int", choices=(0, 1)),
+    Param("CTL_FTC_MODE", 0, "", 0, 2,
+          "Rotor loss: 0 off (the cascade as PX4); 1 and 2 give up yaw and spin on the other "
+          "three rotors (Mueller & D'Andrea relaxed hover + LQR) once a rotor is lost in "
+          "flight: 1 perfect detection (the applied Lambda is read), 2 detected from the rate "
+          "response (moment residual).", kind="int", choices=(0, 1, 2)),
     # --- loop rates (config only) -------------------------------------------------------
     Param("pos_rate_hz", 50, "Hz", 10, 1000,
           "Commander and position/velocity loop rate (must divide the physics rate).",
