@@ -86,8 +86,11 @@ def test_battery_low_returns_critical_lands(fly):
     bs = c.last["BATTERY_STATUS"]
     ss = c.last["SYS_STATUS"]
     assert bs.battery_remaining < 100 and bs.current_battery > 0
+    # SYS_STATUS (2 Hz) and BATTERY_STATUS (1 Hz) are up to 1 s of sim time apart, and this
+    # tiny battery drains several percent per second: allow that much, plus rounding.
+    drain_pct_per_s = bs.current_battery / 100.0 * (1000.0 / 3600.0) / 40.0 * 100.0
     assert ss.voltage_battery > 10000 and ss.battery_remaining == pytest.approx(
-        bs.battery_remaining, abs=2)
+        bs.battery_remaining, abs=1 + drain_pct_per_s)
     t0 = c.t
     c.wait(lambda: c.text_seen("Low battery", t0), 60.0, "low battery")
     c.wait(lambda: c.mode == "RTL", 2.0, "RTL on low battery")

@@ -4,7 +4,8 @@ name: motor-glitch-recovery
 description: Motor 2 cut for 0.15 s at 20 m, then restored; the vehicle must stay level
   enough (tilt < 40 deg), keep its height within 0.5 m and land normally.
 timeout: 100
-max_speed: 5             # the 0.15 s outage is timed by the client: keep its latency small in sim time
+max_speed: 2             # the 0.15 s outage is timed by the client: its wall-clock latency
+                         # (tens of ms on a busy machine) times the speed factor lengthens it
 timeline:
   - arm: true
   - takeoff: 20
