@@ -102,7 +102,6 @@ class FailsafeMonitor:
         self._gf_fired = False
         self._roll_since: int | None = None
         self._pitch_since: int | None = None
-        self._was_on_ground = True
         self._was_armed = False
         self.crashed = False       # latched until re-armed: the vehicle stays down
         self.crash_reason = ""
@@ -140,8 +139,8 @@ class FailsafeMonitor:
 
         state: ground truth (pos_ned [m], euler [rad], on_ground); landed_state: the
         commander's MAV_LANDED_STATE; battery_remaining [0..1] or None (no battery);
-        touchdown_speed [m/s]: vertical speed at the last touchdown (read on the tick
-        on_ground becomes true); home_ned [m]: home in the same local frame;
+        touchdown_speed [m/s]: highest touchdown speed since the previous step (0 if
+        none; `Quadrotor.take_touchdown_peak`), so a bounce cannot hide a hard landing; home_ned [m]: home in the same local frame;
         last_setpoint_us: the commander's latest offboard setpoint time, if it keeps one
         (else the times given to `offboard_setpoint` are used)."""
         out: list[Failsafe] = []
@@ -153,7 +152,6 @@ class FailsafeMonitor:
 
         # after a crash the vehicle is disarmed, so the others can only report
         self._check_crash(t_us, state, armed, touchdown_speed, out)
-        self._was_on_ground = state.on_ground
         if out:
             return out
         self._check_datalink(t_us, armed, in_air, mode, out)
@@ -170,7 +168,7 @@ class FailsafeMonitor:
             self._roll_since = self._pitch_since = None
             return
         spd = p["SIM_CRASH_SPD"]
-        if state.on_ground and not self._was_on_ground and spd > 0.0 and touchdown_speed > spd:
+        if spd > 0.0 and touchdown_speed > spd:
             self._crash(out, "crash", f"crash detected: touchdown {touchdown_speed:.1f} m/s")
             return
         if not armed:

@@ -64,6 +64,7 @@ class Vehicle:
         self._dt_outer = dt_outer
         self._pending_lambda: dict[int, float] = {}
         self._yaw_lost = 0
+        self._ftc_motor = 0
         self.params.subscribe(self._on_param)
         for name, i in _LAMBDA.items():
             if self.params[name] != 1.0:
@@ -122,10 +123,18 @@ class Vehicle:
         self.battery.step(st.f_actual, self._dt_outer)
         for fs in self.failsafe.step(self.t_us, st, c.armed, c.mode, c.landed_state,
                                      battery_remaining=self.battery.remaining,
-                                     touchdown_speed=self.model.touchdown_speed,
+                                     touchdown_speed=self.model.take_touchdown_peak(),
                                      last_setpoint_us=c.last_setpoint_us):
             self.emit(fs.severity, fs.text, fs.event_kind, failsafe=fs.kind)
             apply_failsafe(fs, c)
+        ftc = self.controller.ftc_engaged_motor
+        if ftc != self._ftc_motor:
+            if ftc:
+                self.emit(Severity.CRITICAL, f"motor {ftc} lost: spinning, yaw given up",
+                          "fault", motor=ftc, ftc=True)
+            else:
+                self.emit(Severity.INFO, "rotor-loss mode off", "fault", ftc=False)
+            self._ftc_motor = ftc
         lost = self.controller.yaw_lost_motor if c.armed else 0
         if lost != self._yaw_lost:
             if lost:

@@ -235,3 +235,26 @@ def test_link_loss_also_needs_wall_time_when_known():
     mon.wall_now(50.0 + SETPOINT_WALL_GRACE_S + 0.01)
     got = mon.step(4 * S, flying(), True, Mode.OFFBOARD, AIR, last_setpoint_us=0)
     assert [fs.kind for fs in got] == ["offboard_lost"]
+
+
+def test_hard_touchdown_followed_by_a_bounce_is_still_a_crash():
+    """Crash detection runs at the outer-loop rate; a hard touchdown that bounces back into
+    the air within one outer period must still be caught (the model keeps the peak)."""
+    from sitl.config import load_config
+    from sitl.model.physics import Quadrotor
+    q = Quadrotor.from_config(load_config())
+    q.set_state((0.0, 0.0, 0.5), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, -6.0), (0.0, 0.0, 0.0))
+    hover = q.m * q.g / 4
+    for _ in range(200):          # fall onto the ground at ~6 m/s ...
+        q.step((0.0,) * 4, 1e-3)
+        if q.on_ground:
+            break
+    assert q.on_ground
+    for _ in range(30):           # ... and leave it again at full thrust within 30 ms
+        q.step((q.f_max,) * 4, 1e-3)
+    assert not q.on_ground and q.touchdown_speed > 5.0
+    peak = q.take_touchdown_peak()
+    assert peak > 5.0 and q.take_touchdown_peak() == 0.0
+    _, mon = make(SIM_CRASH_SPD=3.0)
+    got = mon.step(1, flying(), True, Mode.HOLD, AIR, touchdown_speed=peak)
+    assert [fs.kind for fs in got] == ["crash"]

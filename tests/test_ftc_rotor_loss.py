@@ -86,7 +86,8 @@ def test_motor_loss_at_20m_spins_holds_and_lands():
 
     run_for(v, 8.0, watch)
     spin = abs(v.state.omega_frd[2])
-    assert v.controller._ftc.engaged is not None and v.commander.armed
+    assert v.controller.ftc_engaged_motor == 1 and v.commander.armed
+    assert any("motor 1 lost: spinning" in ev.text for ev in v.events)   # reported, not hidden
     assert 8.0 < spin < 12.0, spin                      # relaxed hover ~9.8 rad/s
     assert m["tilt"] < math.radians(35.0), math.degrees(m["tilt"])   # no flip
     assert m["sink"] < 1.5, m["sink"]

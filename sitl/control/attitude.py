@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+from sitl.model.frames import euler_to_quat as quat_from_euler  # noqa: F401 (re-export: ZYX Euler -> quaternion)
+
 
 def qmul(aw, ax, ay, az, bw, bx, by, bz):
     """Hamilton product a*b."""
@@ -43,13 +45,6 @@ def yaw_of(qw, qx, qy, qz) -> float:
     return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
 
 
-def quat_from_euler(roll, pitch, yaw):
-    """FRD->NED quaternion from ZYX Euler angles [rad]."""
-    cr, sr = math.cos(roll * 0.5), math.sin(roll * 0.5)
-    cp, sp = math.cos(pitch * 0.5), math.sin(pitch * 0.5)
-    cy, sy = math.cos(yaw * 0.5), math.sin(yaw * 0.5)
-    return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
 
 
 def thrust_to_attitude(tn, te, td, yaw):

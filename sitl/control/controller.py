@@ -56,6 +56,12 @@ class Controller:
         self._last_kind = spk.OFF
 
     # --- parameters ---------------------------------------------------------------------
+    @property
+    def ftc_engaged_motor(self) -> int:
+        """0, or the motor (1..4) the rotor-loss mode (CTL_FTC_MODE) is flying without."""
+        ftc = self._ftc
+        return ftc.engaged.lost if ftc is not None and ftc.engaged is not None else 0
+
     def configure(self) -> None:
         p = self.params
         self.rate.configure(p)

@@ -6,6 +6,8 @@ the ``sensors:`` config section; one `random.Random` per vehicle so runs are rep
 from __future__ import annotations
 
 import math
+
+from sitl.model.frames import euler_to_quat as quat_from_euler  # noqa: F401 (re-export: ZYX Euler -> quaternion)
 import random
 
 # Earth magnetic field at the default home (Zurich), NED [gauss]; only the direction matters
@@ -97,13 +99,6 @@ def rotate_ned_to_frd(q, v):
             r02 * a + r12 * b + r22 * c)
 
 
-def quat_from_euler(roll: float, pitch: float, yaw: float):
-    """(w, x, y, z) for the ZYX (yaw-pitch-roll) rotation FRD -> NED."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
 
 
 def pressure_hpa(alt_amsl: float) -> float:

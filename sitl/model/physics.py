@@ -44,6 +44,7 @@ class Quadrotor:
         self.rotor_speed = [0.0, 0.0, 0.0, 0.0]  # [rad/s] magnitude; spin sign per MODEL.md
         self.on_ground = True
         self.touchdown_speed = 0.0  # [m/s]
+        self._td_peak = 0.0  # [m/s] highest touchdown speed since take_touchdown_peak()
         self._make_derivs()
         self.place(0.0, 0.0, 0.0)
 
@@ -103,7 +104,7 @@ class Quadrotor:
         self.on_ground = False
         if self._z() <= 0.0:
             self._ground_contact()
-            self.touchdown_speed = 0.0
+            self.touchdown_speed = self._td_peak = 0.0
 
     def _set_rigid(self, pos, quat, v_b, omega_b) -> None:
         self._s = (*pos, *quat, *v_b, *omega_b)
@@ -174,6 +175,13 @@ class Quadrotor:
         self.f_actual = [f1, f2, f3, f4]
         self.rotor_speed = [a1, a2, a3, a4]
 
+    def take_touchdown_peak(self) -> float:
+        """Highest touchdown vertical speed [m/s] since the previous call (0.0 if none).
+        A consumer polling slower than the physics (crash detection at the outer-loop
+        rate) so misses no touchdown, even a hard one followed by a bounce."""
+        v, self._td_peak = self._td_peak, 0.0
+        return v
+
     # --- ground contact (kinematic clamp, as ArduPilot SITL) -----------------------------
     def _ground_contact(self) -> None:
         """Below the ground plane: record the touchdown speed (if it was airborne before
@@ -181,6 +189,8 @@ class Quadrotor:
         vz = self.v_nwu[2]
         if not self.on_ground:
             self.touchdown_speed = max(0.0, -vz)
+            if self.touchdown_speed > self._td_peak:
+                self._td_peak = self.touchdown_speed
         x, y, _ = self.pos_nwu
         self._set_ground(x, y, self.euler[2])
         self.on_ground = True
