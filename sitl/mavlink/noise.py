@@ -6,9 +6,9 @@ the ``sensors:`` config section; one `random.Random` per vehicle so runs are rep
 from __future__ import annotations
 
 import math
+import random
 
 from sitl.model.frames import euler_to_quat as quat_from_euler  # noqa: F401 (re-export: ZYX Euler -> quaternion)
-import random
 
 # Earth magnetic field at the default home (Zurich), NED [gauss]; only the direction matters
 # to clients (heading), the magnitude is plausible.
