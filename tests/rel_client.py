@@ -50,9 +50,12 @@ class Client:
     def mode(self) -> str:
         return BY_CUSTOM.get(self.custom_mode, str(self.custom_mode))
 
-    def pump(self) -> int:
+    def pump(self, max_wall_s: float | None = None) -> int:
+        """Read what has arrived; with max_wall_s, return after that much wall time even if
+        more keeps arriving (at --speed max a busy machine may never drain the socket)."""
         n = 0
-        while True:
+        end = None if max_wall_s is None else time.monotonic() + max_wall_s
+        while end is None or time.monotonic() < end:
             try:
                 m = self.conn.recv_match(blocking=False)
             except (ConnectionError, OSError):

@@ -207,11 +207,13 @@ def test_wall_clock_gcs_is_not_lost_at_high_speed(fly):
             next_hb = time.monotonic() + 1.5
             c.conn.mav.heartbeat_send(6, 8, 0, 0, 4)
             sent_at.append(c.t)
-        c.pump()
+        c.pump(max_wall_s=0.1)  # keep the 1.5 s wall cadence even if the socket never drains
         time.sleep(0.002)
     gaps = [b - a for a, b in zip(sent_at, sent_at[1:])]
     assert max(gaps) > 5.0, gaps  # the sim-time gap alone would have flagged a loss
-    assert not c.text_seen("Connection to ground station lost")
+    # judged from the first heartbeat of the 1.5 s cadence on: how long the connect step
+    # before it took in wall time depends on the machine's load, not on the rule tested
+    assert not c.text_seen("Connection to ground station lost", sent_at[0]), c.texts
     w0 = time.monotonic()
     c.wait(lambda: c.text_seen("Connection to ground station lost"), 600.0, "loss once silent")
     assert time.monotonic() - w0 < 6.0  # about 3 s wall after the last heartbeat
