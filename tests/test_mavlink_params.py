@@ -50,6 +50,8 @@ def test_read_by_index_and_by_name(rig):
     assert by_name[0].param_id == "SYS_AUTOSTART" and by_name[0].param_index == store.index("SYS_AUTOSTART")
     assert _pv(rig.send(mav.MAVLink_param_request_read_message(rig.sysid, 1, b"NO_SUCH", -1))) == []
     assert _pv(rig.send(mav.MAVLink_param_request_read_message(rig.sysid, 1, b"", 10000))) == []
+    # nothing at all goes out for a bad read: no STATUSTEXT to every GCS per stranger's request
+    assert rig.send(mav.MAVLink_param_request_read_message(rig.sysid, 1, b"", 10001)) == []
 
 
 def test_set_lambda_applies_next_step_and_refuses_out_of_range(rig):

@@ -53,8 +53,7 @@ def handle_request_read(node, msg, ctx) -> None:
     idx = msg.param_index
     if idx >= 0:
         p = store.by_index(idx)
-        if p is None:
-            node.statustext(Severity.WARNING, f"Param index {idx} out of range (0..{len(store) - 1})")
+        if p is None:  # as PX4: no answer (a STATUSTEXT would go to every GCS per bad read)
             return
         name = p.name
     else:
