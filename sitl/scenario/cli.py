@@ -10,14 +10,9 @@ import sys
 
 
 def _speed(text: str) -> str:
-    if text == "max":
-        return text
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number or 'max', got {text!r}") from None
-    if not v > 0:
-        raise argparse.ArgumentTypeError(f"speed must be > 0, got {text!r}")
+    """Validated as `sitl run --speed` validates it; kept as text for the emulator's command line."""
+    from sitl.cli import _speed as run_speed  # sitl.cli imports this module: import late
+    run_speed(text)
     return text
 
 
