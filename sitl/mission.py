@@ -36,7 +36,8 @@ def check_item(item: MissionItem) -> str | None:
             return f"mission item {item.seq}: altitude is not a number"
     if item.command == NAV_WAYPOINT and (item.x == 0 and item.y == 0):
         return f"mission item {item.seq}: waypoint without a position"
-    if item.command == NAV_WAYPOINT and not (-90e7 <= item.x <= 90e7 and -180e7 <= item.y <= 180e7):
+    if item.command in (NAV_WAYPOINT, NAV_TAKEOFF, NAV_LAND) and \
+            not (-90e7 <= item.x <= 90e7 and -180e7 <= item.y <= 180e7):
         return f"mission item {item.seq}: latitude/longitude out of range"
     return None
 

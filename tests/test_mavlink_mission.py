@@ -91,6 +91,26 @@ def test_unsupported_item_refused_with_reason(rig):
     assert of_type(r, "MISSION_COUNT")[0].count == 0
 
 
+@pytest.mark.parametrize("as_float, lat", [(True, 1e30), (False, 1_000_000_000)])
+def test_positioned_item_out_of_range_refused(rig, as_float, lat):
+    """A takeoff with lat/lon outside the globe (or outside int32 as a float MISSION_ITEM)
+    is refused at upload, so a stored mission can always be echoed back."""
+    lon = rig.cfg["home.home_lon"]
+    if as_float:
+        it = mav.MAVLink_mission_item_message(rig.sysid, 1, 0, 6, mav.MAV_CMD_NAV_TAKEOFF,
+                                              0, 1, 0, 0, 0, NAN, lat, lon, 5.0, 0)
+    else:
+        it = mav.MAVLink_mission_item_int_message(rig.sysid, 1, 0, 6, mav.MAV_CMD_NAV_TAKEOFF,
+                                                  0, 1, 0, 0, 0, NAN, lat, int(lon * 1e7),
+                                                  5.0, 0)
+    rig.send(mav.MAVLink_mission_count_message(rig.sysid, 1, 1, 0))
+    ack = of_type(rig.send(it), "MISSION_ACK")
+    assert ack and ack[0].type != mav.MAV_MISSION_ACCEPTED
+    r = rig.send(mav.MAVLink_mission_request_list_message(rig.sysid, 1, 0))
+    assert of_type(r, "MISSION_COUNT")[0].count == 0
+    assert not rig.node._errors
+
+
 def test_fence_and_rally_unsupported(rig):
     for mt in (1, 2):
         r = rig.send(mav.MAVLink_mission_count_message(rig.sysid, 1, 3, mt))

@@ -25,6 +25,7 @@ MISSION_TYPE_MISSION = 0
 REQUEST_RETRY_S = 0.5      # [s] wall time (clients time out and retry in wall time)
 MAX_RETRIES = 5
 MAX_ITEMS = 1000
+INT32_MIN, INT32_MAX = -(1 << 31), (1 << 31) - 1
 GLOBAL_FRAMES = (0, 3, 5, 6, 10, 11)    # x/y are lat/lon (float deg in MISSION_ITEM)
 _PARAM_RE = re.compile(r"param\s*([1-7])")
 
@@ -56,6 +57,9 @@ def item_from_msg(msg) -> MissionItem:
             x, y = round(x * 1e7), round(y * 1e7)
         else:
             x, y = round(x * 1e4), round(y * 1e4)
+        # stored verbatim and echoed as MISSION_ITEM_INT: x/y must fit its int32 fields
+        if not (INT32_MIN <= x <= INT32_MAX and INT32_MIN <= y <= INT32_MAX):
+            raise ValueError("x/y out of range")
     return MissionItem(seq=msg.seq, frame=msg.frame, command=msg.command, current=msg.current,
                        autocontinue=msg.autocontinue, param1=msg.param1, param2=msg.param2,
                        param3=msg.param3, param4=msg.param4, x=int(x), y=int(y), z=msg.z,
