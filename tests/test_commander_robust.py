@@ -56,4 +56,4 @@ def test_garbage_requests_while_flying(seed):
         assert all(math.isfinite(f) and 0.0 <= f <= fmax for f in v.state.f_cmd), v.state.f_cmd
         assert all(math.isfinite(f) for f in v.controller.f)       # no NaN from the controller
         assert all(map(math.isfinite, v.controller.q_sp + (v.controller.thrust,)))
-        assert all(math.isfinite(x) for x in v.state.pos_ned) or v.model.on_ground
+        assert all(math.isfinite(x) for x in v.state.pos_ned + v.state.v_ned), v.state.pos_ned

@@ -133,7 +133,7 @@ def test_zenoh_keys_rates_and_payloads():
     status = snap[key + "status"][-1][1]
     assert status["armed"] is False and status["landed_state"] == "ON_GROUND"
     assert isinstance(status["mode"], str)
-    assert status["battery"] is None or 0.0 <= status["battery"]["remaining"] <= 1.0
+    assert status["battery"] is not None and 0.0 <= status["battery"]["remaining"] <= 1.0
 
     fault = [p for _, p in got[key + "faults"] if p["lam"][1] == 0.5][0]
     assert fault["failed_motors"] == [2] and fault["lam"][0] == 1.0
