@@ -10,12 +10,9 @@ from __future__ import annotations
 
 import math
 
+from sitl.model.frames import wrap_pi  # noqa: F401 (re-exported for the tasks)
+
 _DEC = 0.9        # plan the braking with 90 % of the acceleration limit: arrive, not overshoot
-
-
-def wrap_pi(a: float) -> float:
-    """Angle wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class Shaper:

@@ -18,6 +18,7 @@ import math
 
 from sitl.api import VehicleState
 from sitl.model.physics import Quadrotor, quat_to_rotation
+from sitl.model.physics import euler_to_quat  # noqa: F401 (ZYX Euler -> quaternion, any frame pair)
 
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
@@ -84,15 +85,6 @@ def quat_to_euler(qw: float, qx: float, qy: float, qz: float):
     r11 = 1.0 - 2.0 * (qy * qy + qz * qz)
     return (math.atan2(r32, r33), -math.asin(max(-1.0, min(1.0, r31))),
             wrap_pi(math.atan2(r21, r11)))
-
-
-def euler_to_quat(roll: float, pitch: float, yaw: float):
-    """Unit quaternion (w, x, y, z) of R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    cf, sf = math.cos(roll / 2.0), math.sin(roll / 2.0)
-    ct, st = math.cos(pitch / 2.0), math.sin(pitch / 2.0)
-    cp, sp = math.cos(yaw / 2.0), math.sin(yaw / 2.0)
-    return (cp * ct * cf + sp * st * sf, cp * ct * sf - sp * st * cf,
-            cp * st * cf + sp * ct * sf, sp * ct * cf - cp * st * sf)
 
 
 def yaw_ned_to_psi(yaw: float) -> float:
