@@ -77,6 +77,21 @@ def test_retransmitted_and_out_of_order_items_re_request(rig):
     assert of_type(r, "MISSION_ACK")[0].type == mav.MAV_MISSION_ACCEPTED
 
 
+def test_last_item_resent_after_lost_ack_is_acked_again(rig):
+    """PX4: a client that missed the final MISSION_ACK resends the last item and gets the
+    ACK again (else MAVSDK/QGC report a failed upload of a stored mission)."""
+    items = _items(rig)
+    r = upload(rig, items)
+    assert of_type(r, "MISSION_ACK")[0].type == mav.MAV_MISSION_ACCEPTED
+    r = rig.send(items[-1])                         # the ACK was lost: resent
+    ack = of_type(r, "MISSION_ACK")
+    assert len(ack) == 1 and ack[0].type == mav.MAV_MISSION_ACCEPTED
+    assert not of_type(rig.send(items[0]), "MISSION_ACK")   # not the last item: ignored
+    assert not of_type(rig.send(items[-1], addr=("127.0.0.1", 40001)), "MISSION_ACK")
+    r = rig.send(mav.MAVLink_mission_clear_all_message(rig.sysid, 1, 0))
+    assert not of_type(rig.send(items[-1]), "MISSION_ACK")  # forgotten after a clear
+
+
 def test_unsupported_item_refused_with_reason(rig):
     items = _items(rig)
     items[1].command = mav.MAV_CMD_DO_SET_SERVO

@@ -92,6 +92,9 @@ class MissionProtocol:
     def __init__(self, node):
         self.node = node
         self.upload: _Upload | None = None
+        # (addr, sysid, last seq, result) of the upload that just ended: a partner that
+        # missed the final MISSION_ACK resends the last item and gets the ACK again (PX4)
+        self._done: tuple | None = None
 
     # --- helpers
     def _ack(self, ctx, result: int, mission_type: int = MISSION_TYPE_MISSION) -> None:
@@ -125,6 +128,7 @@ class MissionProtocol:
         if not self.node.for_us(msg, ctx) or not self._type_ok(msg, ctx):
             return
         cm = self.node.vehicle.commander
+        self._done = None
         if msg.count == 0:
             self.upload = None
             r = cm.mission_clear()
@@ -144,8 +148,10 @@ class MissionProtocol:
             return
         up = self.upload
         if up is None:
-            # An item nobody asked for (e.g. a late retransmission after the final ACK).
-            return
+            d = self._done
+            if d is not None and d[:3] == (ctx.addr, ctx.sysid, msg.seq):
+                self._ack(ctx, d[3])  # the final ACK was lost: send it again
+            return  # else an item nobody asked for
         if (ctx.addr, ctx.sysid) != (up.ctx.addr, up.ctx.sysid):
             self._ack(ctx, mav.MAV_MISSION_DENIED)  # another client mid-upload: busy
             return
@@ -175,11 +181,11 @@ class MissionProtocol:
             return
         self.upload = None
         r = self.node.vehicle.commander.mission_set(up.items)
-        if r.ok:
-            self._ack(ctx, mav.MAV_MISSION_ACCEPTED)
-        else:
+        result = mav.MAV_MISSION_ACCEPTED if r.ok else mav.MAV_MISSION_ERROR
+        if not r.ok:
             self.node.explain_refusal(r.reason)
-            self._ack(ctx, mav.MAV_MISSION_ERROR)
+        self._ack(ctx, result)
+        self._done = (ctx.addr, ctx.sysid, msg.seq, result)
 
     def poll(self) -> None:
         """Re-request a missing item after a silence; give up after MAX_RETRIES."""
@@ -221,6 +227,7 @@ class MissionProtocol:
         if not self.node.for_us(msg, ctx) or not self._type_ok(msg, ctx):
             return
         self.upload = None
+        self._done = None
         r = self.node.vehicle.commander.mission_clear()
         if not r.ok:
             self.node.explain_refusal(r.reason)
