@@ -75,6 +75,11 @@ def test_set_message_interval_per_link_and_stop(rig):
     assert [a.result for a in acks(r)] == [mav.MAV_RESULT_DENIED] and texts(r)
     r = rig.cmd(mav.MAV_CMD_GET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_VFR_HUD)
     assert of_type(r, "MESSAGE_INTERVAL")[0].interval_us == -1
+    # an interval MESSAGE_INTERVAL cannot carry (int32 us) is refused, and GET still answers
+    r = rig.cmd(mav.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_VFR_HUD, 1e12)
+    assert [a.result for a in acks(r)] == [mav.MAV_RESULT_DENIED] and texts(r)
+    r = rig.cmd(mav.MAV_CMD_GET_MESSAGE_INTERVAL, mav.MAVLINK_MSG_ID_VFR_HUD)
+    assert of_type(r, "MESSAGE_INTERVAL")[0].interval_us == -1
 
 
 def test_request_message_autopilot_version_home_and_unknown(rig):

@@ -28,6 +28,7 @@ FORCE_MAGIC = 21196          # PX4's "force" value in p2 of 400
 FAILURE_UNIT_MOTOR = 101     # FAILURE_UNIT_SYSTEM_MOTOR
 FAILURE_OK, FAILURE_OFF, FAILURE_WRONG = 0, 1, 4
 N_MOTORS = 4
+INT32_MAX = (1 << 31) - 1
 AMSL_FRAMES = (0, 5)         # MAV_FRAME_GLOBAL(_INT)
 REL_FRAMES = (3, 6, 10, 11)  # relative alt, terrain (no terrain model: relative to home)
 
@@ -246,6 +247,8 @@ def cmd_set_message_interval(node, c: Cmd) -> int:
         return UNSUPPORTED
     if interval < -1:
         raise Denied(f"param2 (interval) must be -1, 0 or > 0 us, got {interval:g}")
+    if interval > INT32_MAX:  # MESSAGE_INTERVAL reports it as an int32
+        raise Denied(f"param2 (interval) {interval:g} us is over {INT32_MAX} us")
     if name == "HEARTBEAT" and interval == -1:
         raise Denied("param2 (interval): HEARTBEAT cannot be stopped")
     node.streams.set_interval(c.ctx.link, name, interval)
