@@ -9,7 +9,7 @@ import pytest
 
 from tests.emulator import api_port, emulator, output
 
-mavsdk = pytest.importorskip("mavsdk")
+# mavsdk is a test dependency (pyproject): a missing install must fail, not skip
 from mavsdk import ComponentType, Configuration  # noqa: E402
 from mavsdk.asyncio import Mavsdk  # noqa: E402
 from mavsdk.asyncio.plugins.action import ActionAsync  # noqa: E402
