@@ -75,6 +75,17 @@ def _imu_stats(rig, seconds=4.0):
     return imu, msgs
 
 
+def test_high_voltage_pack_still_streams_sys_status():
+    """BAT1_N_CELLS = 16 at 4.35 V (allowed) is 69.6 V: over a uint16 in mV. SYS_STATUS
+    (MAVSDK's health) and BATTERY_STATUS must still go out, saturated."""
+    rig = Rig(instance=1, overrides={"params": {"BAT1_N_CELLS": 16, "BAT1_V_CHARGED": 4.35}})
+    assert rig.vehicle.battery.voltage * 1000 > 65535
+    msgs = _collect(rig)
+    ss, bs = of_type(msgs, "SYS_STATUS"), of_type(msgs, "BATTERY_STATUS")
+    assert ss and bs and rig.node.streams.errors == 0
+    assert ss[-1].voltage_battery == 65534 and bs[-1].voltages[0] == 65534
+
+
 def test_sensor_noise_seeded_and_configured():
     over = {"sensors": {"gyro_noise": 0.01, "accel_noise": 0.2, "gyro_bias": [0.02, 0, 0],
                         "gps_noise_h": 1.0, "seed": 7}}

@@ -83,9 +83,11 @@ def sys_status(n):
     if not n.prearm_ok():
         health &= ~S.MAV_SYS_STATUS_PREARM_CHECK
     volt, cur, rem = n.battery_now()[:3]
+    # a 16-cell pack (BAT1_N_CELLS allows it) is over the 65.5 V a uint16 mV can carry
     return S.MAVLink_sys_status_message(
-        SENSORS, SENSORS, health, 200, int(volt * 1000) if volt >= 0 else UINT16_MAX,
-        int(cur * 100) if cur >= 0 else -1, int(rem * 100) if rem >= 0 else -1,
+        SENSORS, SENSORS, health, 200,
+        min(int(volt * 1000), UINT16_MAX - 1) if volt >= 0 else UINT16_MAX,
+        min(int(cur * 100), INT16_MAX) if cur >= 0 else -1, int(rem * 100) if rem >= 0 else -1,
         0, 0, 0, 0, 0, 0)
 
 
@@ -152,7 +154,7 @@ def battery_status(n):
     cells[0] = min(int(volt * 1000), UINT16_MAX - 1)  # PX4: whole pack in voltages[0]
     return S.MAVLink_battery_status_message(
         0, S.MAV_BATTERY_FUNCTION_ALL, S.MAV_BATTERY_TYPE_LIPO, INT16_MAX, cells,
-        int(cur * 100), int(mah), int(energy_j / 100.0), int(round(rem * 100)),
+        min(int(cur * 100), INT16_MAX), int(mah), int(energy_j / 100.0), int(round(rem * 100)),
         int(t_rem), charge, [0, 0, 0, 0], 0, 0)
 
 
