@@ -36,6 +36,14 @@ def test_first_messages_sys_status_then_heartbeat_px4_identity(rig):
         assert ss.onboard_control_sensors_health & bit
 
 
+def test_first_contact_gets_sys_status_then_heartbeat(rig):
+    new = ("127.0.0.1", 40123)
+    r = rig.send(mav.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3), addr=new)
+    assert [m.get_type() for m in r][:2] == ["SYS_STATUS", "HEARTBEAT"]
+    assert not of_type(rig.send(mav.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3), addr=new),
+                       "HEARTBEAT")   # only at first contact
+
+
 EXPECTED_HZ = {"HEARTBEAT": 1, "SYS_STATUS": 2, "EXTENDED_SYS_STATE": 5, "ATTITUDE": 50,
                "ATTITUDE_QUATERNION": 50, "GLOBAL_POSITION_INT": 50, "LOCAL_POSITION_NED": 50,
                "GPS_RAW_INT": 5, "HOME_POSITION": 0.5, "BATTERY_STATUS": 1, "VFR_HUD": 10,

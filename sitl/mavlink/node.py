@@ -170,8 +170,10 @@ class MavlinkNode:
         if not msgs:
             return
         if link.heard(addr) and self.started:
-            # First contact: a heartbeat at once speeds up discovery on listen links.
-            link.send_to(self.encode(self.streams.build("HEARTBEAT")), addr)
+            # First contact: a heartbeat at once speeds up discovery on listen links;
+            # SYS_STATUS goes first, as at start-up (MAVSDK's health reads it).
+            for name in ("SYS_STATUS", "HEARTBEAT"):
+                link.send_to(self.encode(self.streams.build(name)), addr)
         t = self.vehicle.t_us
         for msg in msgs:
             if self._taps:
