@@ -57,7 +57,12 @@ def test_euler_quaternion_round_trip(roll, pitch, yaw):
     assert abs(frames.wrap_pi(r2 - roll)) < 1e-9
     assert p2 == pytest.approx(pitch, abs=1e-9)
     assert abs(frames.wrap_pi(y2 - yaw)) < 1e-9
-    assert frames.euler_to_quat(roll, pitch, yaw) == euler_to_quat(roll, pitch, yaw)
+    # independently of any quaternion code: R(q) == Rz(yaw) Ry(pitch) Rx(roll)
+    c, s = math.cos, math.sin
+    rx = np.array([[1, 0, 0], [0, c(roll), -s(roll)], [0, s(roll), c(roll)]])
+    ry = np.array([[c(pitch), 0, s(pitch)], [0, 1, 0], [-s(pitch), 0, c(pitch)]])
+    rz = np.array([[c(yaw), -s(yaw), 0], [s(yaw), c(yaw), 0], [0, 0, 1]])
+    assert np.abs(np.array(quat_to_rotation(*q)) - rz @ ry @ rx).max() < 1e-12
 
 
 @given(st.floats(-1e3, 1e3, allow_nan=False))
