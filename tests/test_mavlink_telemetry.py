@@ -75,6 +75,18 @@ def _imu_stats(rig, seconds=4.0):
     return imu, msgs
 
 
+def test_ned_to_frd_rotation_signs():
+    """Heading east (NED yaw +90 deg): north is on the left (FRD -y), east straight ahead;
+    nose up 30 deg: straight down is partly behind (FRD -x)."""
+    from sitl.mavlink.noise import quat_from_euler, rotate_ned_to_frd
+    q = quat_from_euler(0.0, 0.0, math.pi / 2)
+    assert rotate_ned_to_frd(q, (1.0, 0.0, 0.0)) == pytest.approx((0.0, -1.0, 0.0), abs=1e-12)
+    assert rotate_ned_to_frd(q, (0.0, 1.0, 0.0)) == pytest.approx((1.0, 0.0, 0.0), abs=1e-12)
+    q = quat_from_euler(0.0, math.radians(30.0), 0.0)
+    assert rotate_ned_to_frd(q, (0.0, 0.0, 1.0)) == pytest.approx((-0.5, 0.0, math.sqrt(0.75)),
+                                                                  abs=1e-12)
+
+
 def test_high_voltage_pack_still_streams_sys_status():
     """BAT1_N_CELLS = 16 at 4.35 V (allowed) is 69.6 V: over a uint16 in mV. SYS_STATUS
     (MAVSDK's health) and BATTERY_STATUS must still go out, saturated."""

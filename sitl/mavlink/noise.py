@@ -9,6 +9,7 @@ import math
 import random
 
 from sitl.model.frames import euler_to_quat as quat_from_euler  # noqa: F401 (re-export: ZYX Euler -> quaternion)
+from sitl.model.frames import quat_to_rotation
 
 # Earth magnetic field at the default home (Zurich), NED [gauss]; only the direction matters
 # to clients (heading), the magnitude is plausible.
@@ -88,12 +89,8 @@ class SensorNoise:
 
 
 def rotate_ned_to_frd(q, v):
-    """Vector v in NED -> FRD, with q = (w, x, y, z) the rotation FRD -> NED."""
-    w, x, y, z = q
-    # R^T v, R from the unit quaternion
-    r00 = 1 - 2 * (y * y + z * z); r01 = 2 * (x * y - w * z); r02 = 2 * (x * z + w * y)
-    r10 = 2 * (x * y + w * z); r11 = 1 - 2 * (x * x + z * z); r12 = 2 * (y * z - w * x)
-    r20 = 2 * (x * z - w * y); r21 = 2 * (y * z + w * x); r22 = 1 - 2 * (x * x + y * y)
+    """Vector v in NED -> FRD, with q = (w, x, y, z) the rotation FRD -> NED: R(q)^T v."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = quat_to_rotation(*q)
     a, b, c = v
     return (r00 * a + r10 * b + r20 * c, r01 * a + r11 * b + r21 * c,
             r02 * a + r12 * b + r22 * c)
