@@ -190,8 +190,8 @@ class SigningPolicy:
 
     def accept(self, msg: Any) -> bool:
         """Decide on one received message: True to handle it, False to drop it (counted).
-        Messages that need no signature are accepted; their signature, if any, is still
-        checked so that replays are kept out of the stream table."""
+        Messages that need no signature are accepted unchecked (their timestamps do not
+        enter the stream table; `authentic` checks a GCS heartbeat)."""
         if not self.needs_signature(msg):
             return True
         reason = self.verify(bytes(msg.get_msgbuf()))
