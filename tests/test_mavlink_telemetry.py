@@ -199,3 +199,14 @@ def test_on_request_streams_altitude_and_odometry():
     assert alt[-1].altitude_relative == pytest.approx(-st.pos_ned[2], abs=0.05)
     assert (odo[-1].x, odo[-1].y, odo[-1].z) == pytest.approx(st.pos_ned, abs=0.05)
     assert odo[-1].child_frame_id == mav.MAV_FRAME_BODY_FRD
+
+
+def test_sys_status_and_battery_status_round_the_charge_alike(monkeypatch):
+    """Both messages carry the same percentage for the same state of charge (99.6 % -> 100)."""
+    rig = Rig(instance=1)
+    real = rig.node.battery_now
+    monkeypatch.setattr(rig.node, "battery_now", lambda: (real()[0], real()[1], 0.996, *real()[3:]))
+    msgs = _collect(rig)
+    ss, bs = of_type(msgs, "SYS_STATUS"), of_type(msgs, "BATTERY_STATUS")
+    assert ss and bs
+    assert ss[-1].battery_remaining == bs[-1].battery_remaining == 100

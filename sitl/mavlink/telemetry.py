@@ -87,7 +87,7 @@ def sys_status(n):
     return S.MAVLink_sys_status_message(
         SENSORS, SENSORS, health, 200,
         min(int(volt * 1000), UINT16_MAX - 1) if volt >= 0 else UINT16_MAX,
-        min(int(cur * 100), INT16_MAX) if cur >= 0 else -1, int(rem * 100) if rem >= 0 else -1,
+        min(int(cur * 100), INT16_MAX) if cur >= 0 else -1, int(round(rem * 100)) if rem >= 0 else -1,
         0, 0, 0, 0, 0, 0)
 
 
