@@ -56,3 +56,25 @@ def tilt(v: Vehicle) -> float:
 
 def kinds(v: Vehicle, kind: str) -> list:
     return [e for e in v.events if e.kind == kind]
+
+
+class FlightWatch:
+    """Call once per tick (``run_for(v, T, watch)``): worst tilt in the air [rad], worst sink
+    below the start [m], worst horizontal offset from the start [m], and the speed of every
+    touchdown [m/s]."""
+
+    def __init__(self, v: Vehicle) -> None:
+        self.x0, self.y0, self.z0 = v.state.pos_ned
+        self.tilt = self.sink = self.xy = 0.0
+        self.touchdowns: list[float] = []
+        self._was_on_ground = v.state.on_ground
+
+    def __call__(self, v: Vehicle) -> None:
+        x, y, z = v.state.pos_ned
+        if not v.state.on_ground:
+            self.tilt = max(self.tilt, tilt(v))
+        self.sink = max(self.sink, z - self.z0)
+        self.xy = max(self.xy, math.hypot(x - self.x0, y - self.y0))
+        if v.state.on_ground and not self._was_on_ground:
+            self.touchdowns.append(v.model.touchdown_speed)
+        self._was_on_ground = v.state.on_ground

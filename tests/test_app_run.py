@@ -111,17 +111,18 @@ def _ack_round_trips(m, sysid, n):
 
 
 def test_command_ack_latency_at_speed_1():
-    # p99 < 5 ms, in at least one of three windows of 200 commands: a window can be spoilt
-    # by another process hogging both cores of a small CI machine (the emulator then waits
-    # to be scheduled), but an emulator that answers late (e.g. only between chunks of a
-    # busy tick) fails all three.
+    # p99 < 5 ms, in at least one of six windows of 200 commands: a window can be spoilt
+    # by another process hogging both cores of a small CI machine, or by the VM's host
+    # (seen: three spoilt windows in a row during a full suite run), but an emulator that
+    # answers late (e.g. only between chunks of a busy tick) fails all of them. The figure
+    # itself is measured by tools/ack_latency.py.
     inst = 12
     m = _listen(inst)
     try:
         with emulator(inst, speed="1") as proc:
             assert _wait_msg(m, "HEARTBEAT", 10) is not None, output(proc)
             p99s = []
-            for _ in range(3):
+            for _ in range(6):
                 lat = _ack_round_trips(m, 1 + inst, 200)
                 p50, p99 = statistics.median(lat), lat[int(0.99 * len(lat)) - 1]
                 p99s.append(p99)

@@ -1,6 +1,5 @@
 """Unit tests of the control pieces: allocation (B^-1 and priority saturation), attitude
 error and thrust -> attitude, rate PID anti-windup, and the import rule."""
-import ast
 import math
 import pathlib
 import random
@@ -11,6 +10,7 @@ from sitl.control.attitude import (AttitudeController, quat_from_euler, thrust_t
 from sitl.control.rate import RateController
 from sitl.model.frames import torque_frd_to_flu
 from sitl.model.mixer import Mixer
+from tests.import_rules import imported_modules
 
 L, D, FMAX = 0.255, 2.4e-3, 2.4525
 
@@ -109,12 +109,5 @@ def test_core_modules_import_no_io_libraries():
     files = list((root / "control").glob("*.py")) + [root / "commander.py", root / "mission.py",
                                                       root / "vehicle.py"]
     for f in files:
-        tree = ast.parse(f.read_text())
-        for node in ast.walk(tree):
-            names = []
-            if isinstance(node, ast.Import):
-                names = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom) and node.module:
-                names = [node.module]
-            for n in names:
-                assert n.split(".")[0] not in ("asyncio", "pymavlink", "zenoh"), f"{f}: {n}"
+        for n in imported_modules(f):
+            assert n.split(".")[0] not in ("asyncio", "pymavlink", "zenoh"), f"{f}: {n}"

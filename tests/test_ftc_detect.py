@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from tests.flight_helpers import hover_at, kinds, make_vehicle, run_for, tilt, wait_until
+from tests.flight_helpers import FlightWatch, hover_at, kinds, make_vehicle, run_for, wait_until
 
 
 @pytest.mark.parametrize("motor", [1, 2])
@@ -54,25 +54,14 @@ def test_detected_motor_loss_at_20m_is_survived():
     v = hover_at(20.0, {"CTL_FTC_MODE": 2})
     x0, y0, z0 = v.state.pos_ned
     v.params.set("SIM_MOT1_LAMBDA", 0.0)
-    m = {"tilt": 0.0, "sink": 0.0, "xy": 0.0}
-    touchdowns = []
-    was = [False]
-
-    def watch(v):
-        x, y, z = v.state.pos_ned
-        if not v.state.on_ground:
-            m["tilt"] = max(m["tilt"], tilt(v))
-        m["sink"] = max(m["sink"], z - z0)
-        m["xy"] = max(m["xy"], math.hypot(x - x0, y - y0))
-        if v.state.on_ground and not was[0]:
-            touchdowns.append(v.model.touchdown_speed)
-        was[0] = v.state.on_ground
+    watch = FlightWatch(v)
+    touchdowns = watch.touchdowns
 
     run_for(v, 8.0, watch)
     assert v.controller._ftc.engaged is not None and not kinds(v, "crash")
-    assert m["tilt"] < math.radians(45.0), math.degrees(m["tilt"])   # measured ~35 deg
-    assert m["sink"] < 6.0, m["sink"]                                # measured ~4.1 m
-    assert m["xy"] < 2.0, m["xy"]                                    # measured ~1.0 m
+    assert watch.tilt < math.radians(45.0), math.degrees(watch.tilt)   # measured ~35 deg
+    assert watch.sink < 6.0, watch.sink                                # measured ~4.1 m
+    assert watch.xy < 2.0, watch.xy                                    # measured ~1.0 m
     assert v.commander.land().ok
     wait_until(v, lambda v: (watch(v), not v.commander.armed)[1], 60.0)
     assert touchdowns and max(touchdowns) < v.params["SIM_CRASH_SPD"], touchdowns

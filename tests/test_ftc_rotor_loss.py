@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from sitl.control import ftc_design as fd
-from tests.flight_helpers import hover_at, kinds, make_vehicle, run_for, tilt, wait_until
+from tests.flight_helpers import FlightWatch, hover_at, kinds, make_vehicle, run_for, wait_until
 
 
 @pytest.fixture(scope="module")
@@ -70,28 +70,17 @@ def test_motor_loss_at_20m_spins_holds_and_lands():
     v = hover_at(20.0, {"CTL_FTC_MODE": 1})
     x0, y0, z0 = v.state.pos_ned
     v.params.set("SIM_MOT1_LAMBDA", 0.0)
-    m = {"tilt": 0.0, "sink": 0.0, "xy": 0.0}
-    touchdowns = []
-    was = [v.state.on_ground]
-
-    def watch(v):
-        x, y, z = v.state.pos_ned
-        if not v.state.on_ground:
-            m["tilt"] = max(m["tilt"], tilt(v))
-        m["sink"] = max(m["sink"], z - z0)
-        m["xy"] = max(m["xy"], math.hypot(x - x0, y - y0))
-        if v.state.on_ground and not was[0]:
-            touchdowns.append(v.model.touchdown_speed)
-        was[0] = v.state.on_ground
+    watch = FlightWatch(v)
+    touchdowns = watch.touchdowns
 
     run_for(v, 8.0, watch)
     spin = abs(v.state.omega_frd[2])
     assert v.controller.ftc_engaged_motor == 1 and v.commander.armed
     assert any("motor 1 lost: spinning" in ev.text for ev in v.events)   # reported, not hidden
     assert 8.0 < spin < 12.0, spin                      # relaxed hover ~9.8 rad/s
-    assert m["tilt"] < math.radians(35.0), math.degrees(m["tilt"])   # no flip
-    assert m["sink"] < 1.5, m["sink"]
-    assert m["xy"] < 1.5, m["xy"]
+    assert watch.tilt < math.radians(35.0), math.degrees(watch.tilt)   # no flip
+    assert watch.sink < 1.5, watch.sink
+    assert watch.xy < 1.5, watch.xy
     x, y, z = v.state.pos_ned
     assert abs(z - z0) < 0.5 and math.hypot(x - x0, y - y0) < 0.5   # back on the spot
     assert v.commander.land().ok

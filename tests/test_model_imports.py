@@ -1,12 +1,13 @@
 """sitl/model uses numpy and the standard library only, and every module imports alone
 (no import cycles); modules stay under 450 lines."""
-import ast
 import importlib
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+from tests.import_rules import imported_modules
 
 MODEL = Path(__file__).resolve().parent.parent / "sitl" / "model"
 MODULES = sorted(p for p in MODEL.glob("*.py"))
@@ -15,18 +16,11 @@ FORBIDDEN = {"asyncio", "pymavlink", "zenoh", "socket", "threading"}
 
 @pytest.mark.parametrize("path", MODULES, ids=lambda p: p.name)
 def test_no_io_imports_and_short(path):
-    tree = ast.parse(path.read_text())
-    for node in ast.walk(tree):
-        names = []
-        if isinstance(node, ast.Import):
-            names = [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.module:
-            names = [node.module]
-        for n in names:
-            top = n.split(".")[0]
-            assert top not in FORBIDDEN, f"{path.name} imports {n}"
-            assert top in {"sitl", "numpy", "math", "dataclasses", "__future__", "typing"}, \
-                f"{path.name} imports {n}"
+    for n in imported_modules(path):
+        top = n.split(".")[0]
+        assert top not in FORBIDDEN, f"{path.name} imports {n}"
+        assert top in {"sitl", "numpy", "math", "dataclasses", "__future__", "typing"}, \
+            f"{path.name} imports {n}"
     assert len(path.read_text().splitlines()) < 450
 
 
