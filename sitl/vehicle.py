@@ -22,6 +22,7 @@ from sitl.model.physics import Quadrotor
 from sitl.params import ParamStore
 
 _LAMBDA = {f"SIM_MOT{i}_LAMBDA": i for i in (1, 2, 3, 4)}
+_NEVER = 1 << 62        # [us] no timed fault pending
 
 
 def _div(rate_hz: int, loop_hz: int) -> int:
@@ -63,6 +64,11 @@ class Vehicle:
         self.failsafe = FailsafeMonitor(self.params)
         self._dt_outer = dt_outer
         self._pending_lambda: dict[int, float] = {}
+        # Timed faults: motor -> (t_us when it ends, lambda to restore). Kept here, in sim
+        # time, so a 0.15 s glitch lasts 0.15 s at any --speed, whatever the client's latency.
+        self._fault_end: dict[int, tuple[int, float]] = {}
+        self._next_fault_end_us = _NEVER
+        self._restoring = False
         self._yaw_lost = 0
         self._ftc_motor = 0
         self.params.subscribe(self._on_param)
@@ -84,10 +90,43 @@ class Vehicle:
         i = _LAMBDA.get(name)
         if i is not None:
             self._pending_lambda[i] = float(value)
+            if not self._restoring and self._fault_end.pop(i, None) is not None:
+                self._next_fault_end_us = min((t for t, _ in self._fault_end.values()),
+                                              default=_NEVER)
+
+    # --- faults -------------------------------------------------------------------------
+    def set_fault(self, motor: int, lam: float, duration_s: float = 0.0) -> str | None:
+        """Set motor `motor` (1..4) effectiveness to lam from the next step; with
+        duration_s > 0 [s sim] the previous value comes back after that much sim time.
+        A later write of SIM_MOTn_LAMBDA for that motor cancels the restore (last write
+        wins). Returns None, or the reason the value was refused."""
+        name = f"SIM_MOT{motor}_LAMBDA"
+        if name not in _LAMBDA:
+            return f"no motor {motor}"
+        # A glitch during a glitch restores what was there before the first one.
+        prev = self._fault_end.get(motor, (0, self.params[name]))[1]
+        err = self.params.set(name, lam)
+        if err is None and duration_s > 0.0:
+            self._fault_end[motor] = (self.t_us + int(round(duration_s * 1e6)), float(prev))
+            self._next_fault_end_us = min(t for t, _ in self._fault_end.values())
+        return err
+
+    def _end_faults(self) -> None:
+        due = [(i, lam) for i, (t, lam) in self._fault_end.items() if t <= self.t_us]
+        self._restoring = True
+        try:
+            for i, lam in due:
+                del self._fault_end[i]
+                self.params.set(f"SIM_MOT{i}_LAMBDA", lam)
+        finally:
+            self._restoring = False
+        self._next_fault_end_us = min((t for t, _ in self._fault_end.values()), default=_NEVER)
 
     # --- the tick -----------------------------------------------------------------------
     def tick(self) -> None:
         """One physics step of dt."""
+        if self.t_us >= self._next_fault_end_us:
+            self._end_faults()
         if self._pending_lambda:
             self._apply_faults()
         self._outer_cnt -= 1

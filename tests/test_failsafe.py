@@ -244,7 +244,6 @@ def test_hard_touchdown_followed_by_a_bounce_is_still_a_crash():
     from sitl.model.physics import Quadrotor
     q = Quadrotor.from_config(load_config())
     q.set_state((0.0, 0.0, 0.5), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, -6.0), (0.0, 0.0, 0.0))
-    hover = q.m * q.g / 4
     for _ in range(200):          # fall onto the ground at ~6 m/s ...
         q.step((0.0,) * 4, 1e-3)
         if q.on_ground:

@@ -213,6 +213,32 @@ def test_inject_failure_motor(rig):
     assert rig.vehicle.params["SIM_MOT1_LAMBDA"] == 1.0
 
 
+def test_inject_failure_with_duration_clears_in_sim_time(rig):
+    """param5 (sitl extension): the vehicle ends the failure itself after that many sim
+    seconds, to the step, whatever the client does meanwhile."""
+    v = rig.vehicle
+    v.params.set("SIM_MOT3_LAMBDA", 0.9)
+    rig.run(0.01)
+    t0 = v.t_us
+    r = rig.cmd(mav.MAV_CMD_INJECT_FAILURE, 101, 1, 3, 0, 0.15)   # motor 3 OFF for 0.15 s
+    assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED
+    assert v.params["SIM_MOT3_LAMBDA"] == 0.0
+    v.run_until(t0 + 140_000)
+    assert v.state.lam[2] == 0.0
+    v.run_until(t0 + 160_000)
+    assert v.params["SIM_MOT3_LAMBDA"] == pytest.approx(0.9)      # what was there before
+    assert v.state.lam[2] == pytest.approx(0.9)
+    # A write in between cancels the restore (last write wins).
+    rig.cmd(mav.MAV_CMD_INJECT_FAILURE, 101, 4, 1, 0.5, 0.1)
+    v.params.set("SIM_MOT1_LAMBDA", 0.8)
+    v.run_until(v.t_us + 300_000)
+    assert v.params["SIM_MOT1_LAMBDA"] == pytest.approx(0.8)
+    for p5 in (-1.0, math.inf, 1e9):
+        r = rig.cmd(mav.MAV_CMD_INJECT_FAILURE, 101, 1, 2, 0, p5)
+        assert [a.result for a in acks(r)] == [mav.MAV_RESULT_DENIED], p5
+    assert v.params["SIM_MOT2_LAMBDA"] == 1.0
+
+
 def test_set_mode_message_and_do_set_mode(rig):
     r = rig.send(mav.MAVLink_set_mode_message(rig.sysid, 1, Mode.POSCTL.value))
     assert acks(r) == [] and texts(r)            # no sticks yet: refused, and says why

@@ -26,6 +26,7 @@ timeline:
   - on: {mission_item_reached: 1}
     label: wp1
     fail_motor: [2, 3]
+  - fail_motor: {motors: 1, duration: 0.15}
   - wait: [landed, crash]
 schedule:
   - at: 30
@@ -49,13 +50,16 @@ def test_good_scenario_parses(tmp_path):
     sc = load_scenario(write(tmp_path, GOOD))
     assert sc.name == "t"
     assert [s.action for s in sc.timeline] == ["arm", "takeoff", "wait", "mission",
-                                               "start_mission", "lambda", "fail_motor", "wait"]
+                                               "start_mission", "lambda", "fail_motor", "fail_motor",
+                                               "wait"]
     assert sc.timeline[1].args == {"alt": 5.0}
     assert sc.timeline[2].timeout == 20.0
     assert sc.timeline[3].args["waypoints"][1].e == 10.0
     assert sc.timeline[5].after == 2.0 and sc.timeline[5].args["values"] == {1: 0.7}
     assert sc.timeline[6].args["motors"] == (2, 3) and sc.timeline[6].label == "wp1"
-    assert [n for n, _ in sc.timeline[7].args["event"].names] == ["landed", "crash"]
+    assert sc.timeline[6].args["duration"] == 0.0
+    assert sc.timeline[7].args == {"motors": (1,), "duration": 0.15}
+    assert [n for n, _ in sc.timeline[8].args["event"].names] == ["landed", "crash"]
     assert sc.schedule[0].at == 30.0
     assert sc.expect["alt_error_after_fault"] == {"max": 1.5, "settle": 2.0, "window": None}
 
@@ -78,6 +82,9 @@ BAD = [
     ("timeline: [{arm: true, land: true}]", "timeline[0]", "one action per step"),
     ("timeline: [{wait: teleported}]", "timeline[0].wait", "unknown event"),
     ("timeline: [{lambda: {5: 0.5}}]", "timeline[0].lambda.5", "1..4"),
+    ("timeline: [{fail_motor: {motors: 2, duration: -1}}]", "timeline[0].fail_motor.duration",
+     ">= 0"),
+    ("timeline: [{fail_motor: {duration: 1}}]", "timeline[0].fail_motor.motors", "required"),
     ("timeline: [{lambda: {1: 1.5}}]", "timeline[0].lambda.1", "<= 1"),
     ("timeline: [{param: {NOT_A_PARAM: 1}}]", "timeline[0].param.NOT_A_PARAM", "unknown"),
     ("timeline: [{mission: {waypoints: [[1, 2]]}}]", "timeline[0].mission.waypoints[0]", "expected"),

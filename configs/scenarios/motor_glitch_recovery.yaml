@@ -1,19 +1,17 @@
-# Motor 2 off for 0.15 s (INJECT_FAILURE OFF, then OK) in a 20 m hover: a short outage
-# the controller can ride out, unlike the permanent loss of motor_loss_20m.yaml.
+# Motor 2 off for 0.15 s (INJECT_FAILURE OFF with a duration) in a 20 m hover: a short
+# outage the controller can ride out, unlike the permanent loss of motor_loss_20m.yaml.
 name: motor-glitch-recovery
 description: Motor 2 cut for 0.15 s at 20 m, then restored; the vehicle must stay level
   enough (tilt < 40 deg), keep its height within 0.5 m and land normally.
 timeout: 100
-max_speed: 2             # the 0.15 s outage is timed by the client: its wall-clock latency
-                         # (tens of ms on a busy machine) times the speed factor lengthens it
 timeline:
   - arm: true
   - takeoff: 20
   - wait: {event: takeoff_complete, timeout: 40}
   - after: 3
-    fail_motor: 2
-  - after: 0.15            # [s sim]
-    clear_motor: 2
+    # The vehicle ends the outage itself after 0.15 s of sim time (INJECT_FAILURE param5),
+    # so it lasts exactly that long at any --speed, whatever the client's latency.
+    fail_motor: {motors: 2, duration: 0.15}
   - after: 10
     land: true
   - wait: {event: landed, timeout: 60}

@@ -28,6 +28,7 @@ FORCE_MAGIC = 21196          # PX4's "force" value in p2 of 400
 FAILURE_UNIT_MOTOR = 101     # FAILURE_UNIT_SYSTEM_MOTOR
 FAILURE_OK, FAILURE_OFF, FAILURE_WRONG = 0, 1, 4
 N_MOTORS = 4
+MAX_FAILURE_S = 3600.0      # [s sim] longest timed failure (INJECT_FAILURE param5)
 INT32_MAX = (1 << 31) - 1
 AMSL_FRAMES = (0, 5)         # MAV_FRAME_GLOBAL(_INT)
 REL_FRAMES = (3, 6, 10, 11)  # relative alt, terrain (no terrain model: relative to home)
@@ -295,9 +296,14 @@ def cmd_inject_failure(node, c: Cmd) -> int:
         lam = c.finite(4, "lambda")
         if not 0.0 <= lam <= 1.0:
             raise Denied(f"param4 (lambda) must be in [0, 1], got {lam:g}")
+    # param5 (a sitl extension; PX4 ignores it): the failure clears by itself after this
+    # many sim seconds, timed by the vehicle, not the client. NaN / 0 = until cleared.
+    duration_s = c.opt(5, "duration") or 0.0
+    if not 0.0 <= duration_s <= MAX_FAILURE_S:
+        raise Denied(f"param5 (duration) must be in [0, {MAX_FAILURE_S:g}] s, got {duration_s:g}")
     motors = range(1, N_MOTORS + 1) if inst == 0 else (int(inst),)
     for i in motors:
-        err = params.set(f"SIM_MOT{i}_LAMBDA", lam)
+        err = node.vehicle.set_fault(i, lam, 0.0 if ftype == FAILURE_OK else duration_s)
         if err:
             raise Denied(err)
     return ACCEPTED

@@ -12,7 +12,7 @@ import math
 
 from sitl.model import rk4
 from sitl.model.airframe import Airframe
-from sitl.model.dynamics import make_full_deriv, make_simplified_deriv
+from sitl.model.dynamics import make_full_deriv
 
 _sqrt = math.sqrt
 

@@ -281,8 +281,12 @@ def _action_args(v: _V, key: str, action: str, val: Any) -> dict:
             mi = v.int_(f"{k}.{m}", int(m) if isinstance(m, str) and m.isdigit() else m, 1, 4)
             out[mi] = v.num(f"{k}.{m}", lam, 0.0, 1.0)
         return {"values": out}
+    if action == "fail_motor" and isinstance(val, dict):
+        v.mapping(k, val, ("motors", "duration"), ("motors",))
+        return {"motors": v.motors(f"{k}.motors", val["motors"]),
+                "duration": v.num(f"{k}.duration", val.get("duration", 0.0), 0.0, 3600.0)}
     if action in ("fail_motor", "clear_motor"):
-        return {"motors": v.motors(k, val)}
+        return {"motors": v.motors(k, val), "duration": 0.0}
     if action == "wait":
         return {"event": v.event(k, val if not isinstance(val, dict) or "event" not in val
                                  else val["event"])}

@@ -232,8 +232,12 @@ class Timeline:
                 if a == "fail_motor":
                     self._fault()
                 for m in args["motors"]:
-                    c.command(mavlink.MAV_CMD_INJECT_FAILURE, FAILURE_UNIT_SYSTEM_MOTOR, ftype, m)
+                    # param5 = duration: the vehicle clears the failure in its own sim time.
+                    c.command(mavlink.MAV_CMD_INJECT_FAILURE, FAILURE_UNIT_SYSTEM_MOTOR, ftype, m,
+                              0, args["duration"])
                 detail = "motors " + ",".join(map(str, args["motors"]))
+                if args["duration"]:
+                    detail += f" for {args['duration']:g} s"
         except LinkError as e:
             raise TimelineError(f"{st.key} {a}: {e}") from None
         self.rec.actions.append((c.t, st.key, a or "delay", detail))
