@@ -370,9 +370,9 @@ class Commander:
             return Result.accept()
         if speed == -1.0 or math.isnan(speed):
             return Result.accept("no change")
-        vmax = self.params["MPC_XY_VEL_MAX"]
-        if not 0.0 < speed <= vmax:
-            return self._refuse(f"Speed {speed:.1f} m/s out of range (0, {vmax:.0f}]")
+        if not speed > 0.0:
+            return self._refuse(f"Speed {speed:.1f} m/s must be > 0")
+        # Above MPC_XY_VEL_MAX is accepted and flown at the limit (Limits.speed), as PX4.
         self.lim.speed_override = float(speed)
         return Result.accept()
 

@@ -80,7 +80,7 @@ def test_reposition_refusals_and_speed():
     run_for(v, 0.2)
     r = c.goto(10.0, 0.0, -5.0)
     assert not r.ok and r.temporary and "not in the air" in r.reason
-    assert not c.set_speed(50.0).ok
+    assert not c.set_speed(-3.0).ok
     v = hover_at(5.0, settle=0.5)
     c = v.commander
     assert not c.goto(math.nan, 0.0, -5.0).ok
@@ -89,6 +89,13 @@ def test_reposition_refusals_and_speed():
     top = []
     run_for(v, 6.0, lambda v: top.append(v.state.v_ned[0]))
     assert 1.8 < max(top) < 2.3
+    # Faster than MPC_XY_VEL_MAX: accepted, flown at the limit (PX4 clamps it too).
+    v.params.set("MPC_XY_VEL_MAX", 4.0)
+    assert c.set_speed(50.0).ok
+    assert c.goto(-20.0, 0.0, -5.0).ok
+    low = []
+    run_for(v, 9.0, lambda v: low.append(v.state.v_ned[0]))
+    assert 3.6 < -min(low) < 4.4
 
 
 def _stream(v, fn, seconds):

@@ -25,6 +25,7 @@ class Limits:
 
     def refresh(self, p) -> None:
         self.cruise = p["MPC_XY_CRUISE"]
+        self.xy_vel_max = p["MPC_XY_VEL_MAX"]
         self.acc_hor = p["MPC_ACC_HOR"]
         self.acc_hor_max = p["MPC_ACC_HOR_MAX"]
         self.vel_manual = p["MPC_VEL_MANUAL"]
@@ -51,7 +52,10 @@ class Limits:
 
     @property
     def speed(self) -> float:
-        return self.cruise if math.isnan(self.speed_override) else self.speed_override
+        """Auto-mode horizontal cruise speed [m/s]: a DO_CHANGE_SPEED / reposition speed
+        (or MPC_XY_CRUISE), never above MPC_XY_VEL_MAX, as PX4's FlightTaskAuto clamps it."""
+        v = self.cruise if math.isnan(self.speed_override) else self.speed_override
+        return v if v < self.xy_vel_max else self.xy_vel_max
 
 
 def expo(x: float, e: float, dz: float = 0.0) -> float:
