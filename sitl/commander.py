@@ -67,6 +67,10 @@ class Commander:
         self.sticks = Sticks()
         self.offboard = OffboardSetpoint(t_us=-1)
         self.last_setpoint_us: int | None = None
+        # Home [m, local NED]: the spawn point (the local frame's origin) until the first
+        # arming; then, as PX4, wherever the vehicle is armed on the ground. RTL, the
+        # geofence and HOME_POSITION use it; the local frame itself never moves.
+        self.home_ned: tuple[float, float, float] = (0.0, 0.0, 0.0)
         self.mission_items: list[MissionItem] = []
         self.mission_current = 0
         self.mission_state = ms.NO_MISSION
@@ -267,7 +271,6 @@ class Commander:
         return ManualTask("pos")
 
     # --- arming -----------------------------------------------------------------------
-    home_ned = (0.0, 0.0, 0.0)   # home is the origin of the local frame
 
     def prearm_check(self) -> str | None:
         """None if arming now would pass the pre-arm checks, else the reason."""
@@ -302,6 +305,10 @@ class Commander:
         self._landed_t = 0.0
         self.landed = st.on_ground if st is not None else True
         self.detector.reset(self.landed)
+        if st is not None and self.landed:
+            n, e, d = st.pos_ned
+            self.home_ned = (float(n), float(e), float(d))
+            self.emit(Severity.DEBUG, "Home position set", "home_set", n=n, e=e, d=d)
         self.emit(Severity.INFO, "Armed" + (" (forced)" if force else ""), "arm")
         if st is not None:
             self._reset_shaper(st)

@@ -163,7 +163,8 @@ class Vehicle:
         for fs in self.failsafe.step(self.t_us, st, c.armed, c.mode, c.landed_state,
                                      battery_remaining=self.battery.remaining,
                                      touchdown_speed=self.model.take_touchdown_peak(),
-                                     last_setpoint_us=c.last_setpoint_us):
+                                     last_setpoint_us=c.last_setpoint_us,
+                                     home_ned=c.home_ned):
             self.emit(fs.severity, fs.text, fs.event_kind, failsafe=fs.kind)
             apply_failsafe(fs, c)
         ftc = self.controller.ftc_engaged_motor

@@ -135,3 +135,27 @@ def test_stabilized_landing_auto_disarms():
         run_for(v, 0.05)
     assert not c.armed and v.model.on_ground and kinds(v, "landed")
     assert v.model.touchdown_speed < 1.5
+
+
+def test_home_moves_to_where_the_vehicle_is_armed():
+    """As PX4: home is set at arming (on the ground); RTL and the geofence use it, the local
+    frame's origin stays at the spawn point."""
+    v = hover_at(5.0, {"RTL_RETURN_ALT": 8.0, "COM_DISARM_LAND": 0.5}, settle=0.5)
+    c = v.commander
+    assert c.home_ned == (0.0, 0.0, 0.0)
+    assert c.goto(25.0, -10.0, -5.0).ok
+    wait_until(v, lambda v: math.hypot(v.state.pos_ned[0] - 25.0, v.state.pos_ned[1] + 10.0) < 0.3,
+               20.0)
+    assert c.land().ok
+    wait_until(v, lambda v: not c.armed, 30.0)
+    n0, e0, _ = v.state.pos_ned
+    assert c.arm().ok
+    assert c.home_ned[:2] == (n0, e0)
+    assert [e.data["n"] for e in kinds(v, "home_set")][-1] == n0
+    assert c.takeoff(5.0).ok
+    wait_until(v, lambda v: c.mode == Mode.HOLD, 30.0)
+    assert c.goto(0.0, 0.0, -5.0).ok                     # fly back over the spawn point
+    wait_until(v, lambda v: math.hypot(*v.state.pos_ned[:2]) < 0.5, 30.0)
+    assert c.set_mode(Mode.RTL).ok
+    wait_until(v, lambda v: not c.armed, 80.0)
+    assert math.hypot(v.state.pos_ned[0] - n0, v.state.pos_ned[1] - e0) < 0.5  # the new home

@@ -96,8 +96,10 @@ def test_battery_low_returns_critical_lands(fly):
     c.wait(lambda: c.mode == "RTL", 2.0, "RTL on low battery")
     assert c.text_seen("failsafe Return")
     c.wait(lambda: c.text_seen("Critical battery"), 60.0, "critical battery")
+    stale = c.last["BATTERY_STATUS"]        # 1 Hz: may predate the critical level
     c.wait(lambda: c.mode == "LAND", 2.0, "Land on critical battery")
-    assert c.last["BATTERY_STATUS"].battery_remaining < 7
+    c.wait(lambda: c.last["BATTERY_STATUS"] is not stale, 2.0, "a fresh BATTERY_STATUS")
+    assert c.last["BATTERY_STATUS"].battery_remaining <= 7   # BAT_CRIT_THR 7 %, rounded
 
 
 def test_geofence_horizontal_holds(fly):

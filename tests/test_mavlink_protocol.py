@@ -213,6 +213,21 @@ def test_inject_failure_motor(rig):
     assert rig.vehicle.params["SIM_MOT1_LAMBDA"] == 1.0
 
 
+def test_home_position_is_sent_at_arming_where_the_vehicle_stands(rig):
+    v = rig.vehicle
+    v.model.set_state((3.0, 2.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.0,) * 3, (0.0,) * 3)  # NWU
+    v.state.refresh(v.t_us)
+    rig.run(0.05)
+    rig.drain()
+    assert acks(rig.cmd(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1))[0].result == mav.MAV_RESULT_ACCEPTED
+    rig.run(0.01)
+    home = of_type(rig.replies(), "HOME_POSITION")
+    assert home, "HOME_POSITION not sent at arming"
+    assert (home[-1].x, home[-1].y) == pytest.approx((3.0, -2.0), abs=1e-3)  # local NED
+    lat, lon, _ = v.home.ned_to_lla(3.0, -2.0, 0.0)
+    assert (home[-1].latitude, home[-1].longitude) == (round(lat * 1e7), round(lon * 1e7))
+
+
 def test_inject_failure_with_duration_clears_in_sim_time(rig):
     """param5 (sitl extension): the vehicle ends the failure itself after that many sim
     seconds, to the step, whatever the client does meanwhile."""

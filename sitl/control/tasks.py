@@ -161,7 +161,8 @@ class RtlTask:
         RTL_MIN_DIST to the cone RTL_CONE_ANG, at least 2 NAV_ACC_RAD away from home (2 x the
         distance inside NAV_ACC_RAD); never below the current height."""
         p = c.params
-        dist = math.hypot(st.pos_ned[0], st.pos_ned[1])
+        hn, he, _ = c.home_ned
+        dist = math.hypot(st.pos_ned[0] - hn, st.pos_ned[1] - he)
         acc = p["NAV_ACC_RAD"]
         if dist <= acc:
             h = 2.0 * dist
@@ -183,15 +184,17 @@ class RtlTask:
 
     def update(self, c, st, dt) -> None:
         L = c.lim
+        hn, he, _ = c.home_ned
         if self.phase == "climb" and self.leg.reached(st, 1e9, L.alt_rad):
             self.phase = "return"
-            yaw = math.atan2(-st.pos_ned[1], -st.pos_ned[0]) if math.hypot(*st.pos_ned[:2]) > 2.0 else c.shaper.yaw
-            self.leg = GotoTask(0.0, 0.0, -self.h_return, yaw)
+            dn, de = hn - st.pos_ned[0], he - st.pos_ned[1]
+            yaw = math.atan2(de, dn) if math.hypot(dn, de) > 2.0 else c.shaper.yaw
+            self.leg = GotoTask(hn, he, -self.h_return, yaw)
             self.leg.enter(c, st)
         elif self.phase == "return" and self.leg.reached(st, 1.0, L.alt_rad):
             self.phase = "descend"
             h = min(self.h_return, c.params["RTL_DESCEND_ALT"])
-            self.leg = GotoTask(0.0, 0.0, -h, c.shaper.yaw)
+            self.leg = GotoTask(hn, he, -h, c.shaper.yaw)
             self.leg.enter(c, st)
             self.t_wait = 0.0
         elif self.phase == "descend" and self.leg.reached(st, 1.0, L.alt_rad):
@@ -199,7 +202,7 @@ class RtlTask:
             self.t_wait += dt
             if delay >= 0.0 and self.t_wait >= delay:
                 self.phase = "land"
-                self.leg = LandTask(0.0, 0.0)
+                self.leg = LandTask(hn, he)
                 self.leg.enter(c, st)
         self.leg.update(c, st, dt)
 

@@ -224,6 +224,8 @@ class MavlinkNode:
         if ev.kind == "mission_item_reached" and "seq" in ev.data:
             self.broadcast(mav.MAVLink_mission_item_reached_message(int(ev.data["seq"])))
             self.broadcast(self.streams.build("MISSION_CURRENT"))
+        elif ev.kind == "home_set":   # PX4 publishes a new home at once, not at 0.5 Hz
+            self.broadcast(self.streams.build("HOME_POSITION"))
         elif ev.kind in ("mission_complete", "mode"):
             self.broadcast(self.streams.build("MISSION_CURRENT"))
 

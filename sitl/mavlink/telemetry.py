@@ -108,9 +108,15 @@ def attitude_quaternion_args(n):
     return (_ms(n), q[0], q[1], q[2], q[3], w[0], w[1], w[2], (1.0, 0.0, 0.0, 0.0))
 
 
+def _home_alt(n) -> float:
+    """Home altitude AMSL [m] (home is where the vehicle was last armed; `vehicle.home`
+    is the local frame's origin)."""
+    return n.vehicle.home.alt_amsl - n.home_ned()[2]
+
+
 def global_position_int_args(n):
     lat, lon, alt, _pos, vel = _pos_vel(n)
-    home_alt = n.vehicle.home.alt_amsl
+    home_alt = _home_alt(n)
     yaw = _att(n)[0][2]
     return (_ms(n), int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)),
             int(round((alt - home_alt) * 1000)), int(round(vel[0] * 100)),
@@ -212,7 +218,7 @@ def scaled_pressure(n):
 
 def altitude(n):
     _la, _lo, alt, pos, _v = _pos_vel(n)
-    rel = alt - n.vehicle.home.alt_amsl
+    rel = alt - _home_alt(n)
     return S.MAVLink_altitude_message(n.vehicle.t_us, alt, alt, -pos[2], rel, math.nan, math.nan)
 
 

@@ -102,6 +102,9 @@ class VehicleClient:
         self.roll = self.pitch = self.yaw = 0.0
         self.lat = self.lon = None
         self.home: tuple[float, float, float] | None = None  # lat, lon [deg], alt AMSL [m]
+        # Home in the local frame [m]: the local frame's origin stays at the spawn point,
+        # home moves to wherever the vehicle is armed (as PX4).
+        self.home_ned: tuple[float, float, float] = (0.0, 0.0, 0.0)
         self.mission_seq = -1
         self.mission_state = 0
         self.mission_total = 0
@@ -186,6 +189,7 @@ class VehicleClient:
             self.landed_state = ls
         elif tp == "HOME_POSITION":
             self.home = (m.latitude / 1e7, m.longitude / 1e7, m.altitude / 1000.0)
+            self.home_ned = (m.x, m.y, m.z)
         elif tp == "MISSION_CURRENT":
             self.mission_seq = m.seq
             st = getattr(m, "mission_state", 0) or 0

@@ -123,6 +123,7 @@ class RunRecord:
     timeline_error: str | None = None                 # a wait that timed out, a refusal ...
     altitude_end_t: float | None = None               # first land/RTL after the fault
     crash_speed: float = CRASH_TOUCHDOWN_SPEED        # [m/s] the vehicle's SIM_CRASH_SPD
+    home_ne: tuple = (0.0, 0.0)                       # [m] home at the end (HOME_POSITION x, y)
 
 
 def _seg_dist(px, py, ax, ay, bx, by) -> float:
@@ -205,7 +206,7 @@ def compute_metrics(rec: RunRecord, tr: Trace, recover_threshold: float = 0.5) -
     m.crashed = m.crash_t is not None
     tilts = [tr.tilt_deg(i) for i in range(len(tr)) if not tr.on_ground[i]]
     m.max_tilt = max(tilts) if tilts else 0.0
-    m.final_dist_home = math.hypot(tr.n[-1], tr.e[-1])
+    m.final_dist_home = math.hypot(tr.n[-1] - rec.home_ne[0], tr.e[-1] - rec.home_ne[1])
     if rec.fault_t is not None:
         i0, i1, ref = fault_window(rec, tr)
         if m.crash_t is not None:

@@ -55,14 +55,16 @@ class Timeline:
             return wp.n, wp.e, wp.alt
         lat0, lon0, _ = self._home()
         n, e = latlon_to_ne(lat0, lon0, wp.lat, wp.lon)
-        return n, e, wp.alt
+        hn, he, _ = self.c.home_ned
+        return n + hn, e + he, wp.alt
 
     def global_(self, wp: Waypoint) -> tuple[int, int, float]:
         """(lat degE7, lon degE7, alt above home) of a waypoint."""
         if wp.lat is not None:
             return round(wp.lat * 1e7), round(wp.lon * 1e7), wp.alt
         lat0, lon0, _ = self._home()
-        lat, lon = ned_to_latlon(lat0, lon0, wp.n, wp.e)
+        hn, he, _ = self.c.home_ned
+        lat, lon = ned_to_latlon(lat0, lon0, wp.n - hn, wp.e - he)
         return round(lat * 1e7), round(lon * 1e7), wp.alt
 
     # ---- events -------------------------------------------------------------------
@@ -188,7 +190,7 @@ class Timeline:
                 self._altitude_change()
             elif a == "rtl":
                 c.set_mode("RTL")
-                self.rec.route.append((0.0, 0.0))
+                self.rec.route.append(tuple(c.home_ned[:2]))
                 self._altitude_change()
             elif a == "hold":
                 c.set_mode("HOLD")
