@@ -67,6 +67,10 @@ class Commander:
         self.sticks = Sticks()
         self.offboard = OffboardSetpoint(t_us=-1)
         self.last_setpoint_us: int | None = None
+        # Clients stream setpoints at wall-clock rates (MAVSDK: 20 Hz wall), so at --speed 20
+        # a live stream is sparse in sim time; the vehicle plugs in the failsafe monitor's
+        # wall-time view (the same rule as offboard-loss detection). No clock is read here.
+        self.setpoints_wall_alive: Callable[[], bool] = lambda: False
         # Home [m, local NED]: the spawn point (the local frame's origin) until the first
         # arming; then, as PX4, wherever the vehicle is armed on the ground. RTL, the
         # geofence and HOME_POSITION use it; the local frame itself never moves.
@@ -236,7 +240,7 @@ class Commander:
 
     def _g_offboard(self, mode) -> str | None:
         t = self.last_setpoint_us
-        ok = t is not None and self.t_us - t <= OFFBOARD_FRESH_US
+        ok = t is not None and (self.t_us - t <= OFFBOARD_FRESH_US or self.setpoints_wall_alive())
         return None if ok else "no offboard setpoint stream"
 
     # task factories

@@ -159,3 +159,20 @@ def test_home_moves_to_where_the_vehicle_is_armed():
     assert c.set_mode(Mode.RTL).ok
     wait_until(v, lambda v: not c.armed, 80.0)
     assert math.hypot(v.state.pos_ned[0] - n0, v.state.pos_ned[1] - e0) < 0.5  # the new home
+
+
+def test_offboard_entry_accepts_a_stream_live_in_wall_time():
+    """At --speed 20 a 20 Hz (wall) MAVSDK stream is 1 Hz in sim time: entry accepts it when
+    the failsafe monitor saw a setpoint within its wall-time grace, as loss detection does."""
+    v = hover_at(3.0, settle=0.2)
+    c = v.commander
+    sp = OffboardSetpoint(t_us=v.t_us, position_ned=tuple(v.state.pos_ned))
+    c.offboard_setpoint(sp)
+    v.failsafe.offboard_setpoint(v.t_us, wall_s=100.0)
+    run_for(v, 1.0)                                  # 1 s of sim time, 0.05 s of wall time
+    v.failsafe.wall_now(100.05)
+    assert c.set_mode(Mode.OFFBOARD).ok
+    assert c.set_mode(Mode.HOLD).ok
+    v.failsafe.wall_now(101.0)                       # the stream stopped (wall and sim)
+    r = c.set_mode(Mode.OFFBOARD)
+    assert not r.ok and "no offboard setpoint stream" in r.reason
