@@ -238,11 +238,19 @@ def test_inject_failure_with_duration_clears_in_sim_time(rig):
     r = rig.cmd(mav.MAV_CMD_INJECT_FAILURE, 101, 1, 3, 0, 0.15)   # motor 3 OFF for 0.15 s
     assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED
     assert v.params["SIM_MOT3_LAMBDA"] == 0.0
+    rig.drain()
+    rig.run(0.01)    # the change is broadcast as PARAM_VALUE (a GCS's list stays true)
+    pv = [m for m in of_type(rig.replies(), "PARAM_VALUE") if m.param_id == "SIM_MOT3_LAMBDA"]
+    assert [m.param_value for m in pv] == [0.0]
     v.run_until(t0 + 140_000)
     assert v.state.lam[2] == 0.0
     v.run_until(t0 + 160_000)
     assert v.params["SIM_MOT3_LAMBDA"] == pytest.approx(0.9)      # what was there before
     assert v.state.lam[2] == pytest.approx(0.9)
+    rig.drain()
+    rig.run(0.01)
+    pv = [m for m in of_type(rig.replies(), "PARAM_VALUE") if m.param_id == "SIM_MOT3_LAMBDA"]
+    assert [m.param_value for m in pv] == [pytest.approx(0.9)]
     # A write in between cancels the restore (last write wins).
     rig.cmd(mav.MAV_CMD_INJECT_FAILURE, 101, 4, 1, 0.5, 0.1)
     v.params.set("SIM_MOT1_LAMBDA", 0.8)

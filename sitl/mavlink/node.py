@@ -22,6 +22,7 @@ from sitl.mavlink.codec import Decoder, Encoder
 from sitl.mavlink.links import link_specs
 from sitl.mavlink.mission_proto import MissionProtocol
 from sitl.mavlink.noise import SensorNoise
+from sitl.mavlink.params_proto import param_value
 from sitl.mavlink.signing import SigningPolicy
 from sitl.mavlink.streams import Streams
 from sitl.mavlink.transport import Link
@@ -73,6 +74,11 @@ class MavlinkNode:
         p = vehicle.params.decl("MAV_SYS_ID")
         if p is not None and p.check(self.sysid) is None:
             vehicle.params.set("MAV_SYS_ID", self.sysid)  # report the identity in use
+        # Values the vehicle changes itself (INJECT_FAILURE, a timed failure ending, ...) are
+        # broadcast as PARAM_VALUE at the next poll, as PX4 does, so a GCS's parameter list
+        # stays true. PARAM_SET echoes its own at once (params_proto.handle_set).
+        self.params_changed: dict[str, None] = {}
+        vehicle.params.subscribe(lambda name, _v: self.params_changed.setdefault(name))
 
     # --- lifecycle --------------------------------------------------------------------
     async def start(self) -> None:
@@ -116,6 +122,11 @@ class MavlinkNode:
                 self.statustext(Severity.WARNING, line)
         while self._events:
             self._send_event(self._events.popleft())
+        if self.params_changed:
+            names = list(self.params_changed)
+            self.params_changed.clear()
+            for name in names:
+                self.broadcast(param_value(self.vehicle.params, name))
         self.streams.poll(self.vehicle.t_us, self._send_links)
 
     def _send_links(self, data: bytes, links: list) -> None:

@@ -5,7 +5,8 @@
 - PARAM_REQUEST_LIST sends every parameter; PARAM_REQUEST_READ by index when >= 0, else by
   name (unknown: no answer, as PX4).
 - PARAM_SET applies only with the declared type and inside the range; otherwise the
-  unchanged value is echoed and a STATUSTEXT says why. Accepted changes are broadcast.
+  unchanged value is echoed and a STATUSTEXT says why. Accepted changes are broadcast, and
+  so are values the vehicle changes itself (the node does that, at its next poll).
 """
 from __future__ import annotations
 
@@ -90,7 +91,8 @@ def handle_set(node, msg, ctx) -> None:
         node.statustext(Severity.WARNING, err)
         node.reply(ctx, param_value(store, name))
         return
-    # Accepted: every GCS learns the new value (PX4 broadcasts PARAM_VALUE).
+    # Accepted: every GCS learns the new value (PX4 broadcasts PARAM_VALUE), now.
+    node.params_changed.pop(name, None)
     node.broadcast(param_value(store, name))
 
 
