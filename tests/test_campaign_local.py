@@ -44,11 +44,29 @@ def rows(path: Path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
+STARTED: list[subprocess.Popen] = []
+
+
 def campaign(tmp: Path, *extra: str) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "sitl", "campaign", str(tmp / "spec.yaml"),
-                             "--out", str(tmp / "out"), "--jobs", "2", "--instances", INSTANCES,
-                             "--no-progress", *extra],
-                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p = subprocess.Popen([sys.executable, "-m", "sitl", "campaign", str(tmp / "spec.yaml"),
+                          "--out", str(tmp / "out"), "--jobs", "2", "--instances", INSTANCES,
+                          "--no-progress", *extra],
+                         cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    STARTED.append(p)
+    return p
+
+
+@pytest.fixture(autouse=True)
+def _stop_campaigns():
+    """A failed test (e.g. a communicate() timeout) must not leave a campaign running: its
+    workers would load the machine for every later test. Killing the parent is enough:
+    workers and emulators get SIGTERM when it dies (PR_SET_PDEATHSIG)."""
+    yield
+    while STARTED:
+        p = STARTED.pop()
+        if p.poll() is None:
+            p.kill()
+            p.communicate(timeout=30)
 
 
 @pytest.fixture(scope="module")

@@ -6,9 +6,12 @@ vehicle) and must fail naming it with the measured value and the limit.
 """
 from __future__ import annotations
 
+import os
+import signal
 import subprocess
 import sys
 import textwrap
+import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -104,3 +107,45 @@ def test_artifacts(run):
     assert res["passed"] and res["trace_source"].endswith(".csv")  # judged on ground truth
     lands = next(c for c in res["checks"] if c["name"] == "lands_within")
     assert lands["measured"] < 1.5
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        return [int(x) for x in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+    except OSError:
+        return []
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
+def test_killed_runner_leaves_no_emulator(tmp_path):
+    """`sitl test` killed with SIGKILL (a CI timeout) takes its emulator with it."""
+    sc = tmp_path / "long.yaml"
+    sc.write_text("name: long\ntimeout: 600\ntimeline:\n  - wait: {event: armed, timeout: 600}\n"
+                  "expect: {no_crash: true}\n")
+    p = subprocess.Popen([sys.executable, "-m", "sitl", "test", str(sc), "--speed", "1",
+                          "--instance", "39", "--no-plot",
+                          "--report-dir", str(tmp_path / "rep")],
+                         cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    kids: list[int] = []
+    try:
+        deadline = time.monotonic() + 60
+        while not kids and time.monotonic() < deadline and p.poll() is None:
+            kids = _children(p.pid)
+            time.sleep(0.05)
+        assert kids, "the runner started no emulator"
+        p.kill()
+        p.wait(10)
+        deadline = time.monotonic() + 15
+        while time.monotonic() < deadline and any(Path(f"/proc/{k}").exists() for k in kids):
+            time.sleep(0.05)
+        alive = [k for k in kids if Path(f"/proc/{k}").exists()
+                 and Path(f"/proc/{k}/stat").read_text().split()[2] != "Z"]
+        assert not alive, f"emulator(s) {alive} outlived the killed runner"
+    finally:
+        if p.poll() is None:
+            p.kill()
+        for k in kids:
+            try:
+                os.kill(k, signal.SIGKILL)
+            except OSError:
+                pass

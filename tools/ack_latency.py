@@ -51,8 +51,9 @@ def measure(instance: int, n: int, timeout_s: float = 1.0) -> tuple[list[float],
         try:
             while True:
                 data, _ = sock.recvfrom(4096)
-                if len(data) > 10 and data[0] == 0xFD and data[7] == 0 and data[8] == 0 \
-                        and data[9] == 0 and data[5] == sysid:
+                # telemetry datagrams pack several frames: parse them all
+                if any(m.get_type() == "HEARTBEAT" and m.get_srcSystem() == sysid
+                       for m in rx.parse_buffer(data) or []):
                     seen = True
                     break
         except socket.timeout:

@@ -151,11 +151,17 @@ class Drain(threading.Thread):
         while not self.stop.is_set():
             try:
                 data = sock.recv(65536)
-                if data[:1] == b"\xfd" and data[7:10] == b"\x02\x00\x00":
-                    # MAVLink 2 drops trailing zero bytes of the payload: pad it back
-                    payload = data[10:10 + data[1]] + bytes(12)
-                    self.points.append((time.monotonic(),
-                                        int.from_bytes(payload[8:12], "little") / 1e3))
+                # A datagram may carry several frames (the emulator packs each poll's
+                # telemetry, as PX4 does): walk them by their length bytes.
+                i, n = 0, len(data)
+                while i + 12 <= n and data[i] == 0xFD:
+                    plen = data[i + 1]
+                    if data[i + 7:i + 10] == b"\x02\x00\x00":
+                        # MAVLink 2 drops trailing zero bytes of the payload: pad it back
+                        payload = data[i + 10:i + 10 + plen] + bytes(12)
+                        self.points.append((time.monotonic(),
+                                            int.from_bytes(payload[8:12], "little") / 1e3))
+                    i += 12 + plen + (13 if data[i + 2] & 1 else 0)
             except (socket.timeout, BlockingIOError):
                 pass
             except OSError:

@@ -128,9 +128,12 @@ class ForkedEmulator:
 
 
 def spawn_emulator(argv: list[str], stdout, stderr) -> subprocess.Popen:
-    """``python -m sitl run ...`` as a child process."""
+    """``python -m sitl run ...`` as a child process; it gets SIGTERM if this process dies
+    (a killed `sitl test` leaves no emulator behind)."""
+    from sitl.scenario.executors import set_pdeathsig
     return subprocess.Popen([sys.executable, "-m", "sitl", *argv], cwd=REPO, stdout=stdout,
-                            stderr=stderr, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+                            stderr=stderr, env={**os.environ, "PYTHONUNBUFFERED": "1"},
+                            preexec_fn=set_pdeathsig if sys.platform == "linux" else None)
 
 
 def stop_emulator(proc) -> None:
