@@ -130,6 +130,9 @@ class MavlinkNode:
         self.streams.poll(self.vehicle.t_us, self._send_links)
 
     def _send_links(self, data: bytes, links: list) -> None:
+        # One frame per datagram, on purpose. PX4 packs several, but pymavlink's
+        # mavutil reads a datagram per message parsed: at --speed max its buffer then grows
+        # without bound and its view of sim time falls behind (tried: campaigns hung).
         for link in links:
             link.broadcast(data)
 
