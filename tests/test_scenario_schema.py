@@ -144,3 +144,39 @@ def test_campaign_spec_validation(tmp_path):
                            f"params: {{NOPE: [1]}}}}", "b3.yaml")
     with pytest.raises(ScenarioError, match=r"sweep\.params\.NOPE: unknown MAVLink parameter"):
         load_campaign(bad3)
+
+
+def test_transient_faults_in_scenarios_and_campaigns(tmp_path):
+    """`lambda: {m: x, duration: s}` and the campaign's `duration` axis: transient faults the
+    vehicle ends itself (INJECT_FAILURE WRONG, param4 = lambda, param5 = duration)."""
+    from sitl.scenario.campaign import build_scenario, load_campaign
+    sc = load_scenario(write(tmp_path, "timeline: [{lambda: {2: 0.3, duration: 0.2}}]"))
+    assert sc.timeline[0].args == {"values": {2: 0.3}, "duration": 0.2}
+    assert load_scenario(write(tmp_path, "timeline: [{lambda: {2: 0.3}}]", "p.yaml")
+                         ).timeline[0].args == {"values": {2: 0.3}, "duration": 0.0}
+    with pytest.raises(ScenarioError, match=r"timeline\[0\]\.lambda: expected at least one"):
+        load_scenario(write(tmp_path, "timeline: [{lambda: {duration: 1}}]", "q.yaml"))
+    base = write(tmp_path, "timeline: [{arm: true}]", "base.yaml")
+    spec = write(tmp_path, f"""
+        base: {base.name}
+        sweep: {{motors: [1], lambda: [0.0], onset: [3], duration: [0.1, 0.5]}}
+        heatmaps: [{{x: duration, y: lambda, value: max_alt_err}}]
+        """, "c.yaml")
+    runs = load_campaign(spec).runs()
+    assert [r["run_id"] for r in runs] == ["m1_l0_t3_d0.1", "m1_l0_t3_d0.5"]
+    step = build_scenario(runs[1]).schedule[-1]
+    assert step.at == 3.0 and step.args == {"values": {1: 0.0}, "duration": 0.5}
+    bad = write(tmp_path, f"base: {base.name}\nsweep: {{lambda: [1], onset: [3]}}\n"
+                          "heatmaps: [{x: duration, y: lambda, value: max_alt_err}]", "b.yaml")
+    with pytest.raises(ScenarioError, match=r"heatmaps\[0\]\.x: 'duration' is not a sweep axis"):
+        load_campaign(bad)
+
+
+@pytest.mark.parametrize("path", sorted((REPO / "configs" / "campaigns").glob("*.yaml")),
+                         ids=lambda p: p.name)
+def test_shipped_campaigns_are_valid(path):
+    from sitl.scenario.campaign import load_campaign
+    import yaml
+    if "sweep" not in yaml.safe_load(path.read_text()):
+        pytest.skip("a base scenario")
+    assert load_campaign(path).runs()

@@ -8,11 +8,14 @@ Spec (YAML)::
       motors: [1, 2, [1, 2]]          # a motor, or a list of motors faulted together
       lambda: [1.0, 0.8, 0.6]
       onset: [12.0]                   # [s sim from the scenario start] when the lambdas are set
+      duration: [0.1, 0.3]            # optional [s sim]: a transient fault, restored by the
+                                      # vehicle after this long (default: permanent)
       params: {MPC_Z_VEL_MAX_UP: [2.0, 3.0]}   # optional: any MAVLink parameter (boot value)
     heatmaps: [{x: lambda, y: motors, value: max_alt_err}]   # optional
     recover_threshold: 0.5            # [m]
 
-Each run is the base scenario plus a scheduled step ``{at: onset, lambda: {m: lambda}}``,
+Each run is the base scenario plus a scheduled step ``{at: onset, lambda: {m: lambda}}``
+(with ``duration`` in it when the sweep has durations),
 run against its own emulator. Results: one CSV row per run, appended and flushed as each
 finishes (so Ctrl-C leaves a valid file and ``--resume`` skips what is there).
 """
@@ -32,7 +35,7 @@ from pathlib import Path
 from sitl.config import read_yaml
 from sitl.scenario.schema import Scenario, ScenarioError, _V, validate_scenario
 
-FIELDS = ("run_id", "motors", "lambda", "onset", "fault_t", "params", "outcome", "passed",
+FIELDS = ("run_id", "motors", "lambda", "onset", "duration", "fault_t", "params", "outcome", "passed",
           "max_alt_err", "max_pos_err", "t_recover", "max_tilt", "crashed", "crash_t",
           "touchdown_speed", "final_dist_home", "sim_time", "wall_time", "startup_time", "emulator_cpu", "client_cpu",
           "instance", "worker", "failures")
@@ -53,18 +56,21 @@ class CampaignSpec:
     params: dict[str, list]
     heatmaps: list[dict]
     recover_threshold: float
+    durations: list[float] | None = None   # [s sim] transient faults; None: permanent
 
     def runs(self) -> list[dict]:
         """The cross product, each run a picklable dict with a stable id."""
         pnames = sorted(self.params)
         out = []
-        for motors, lam, onset, *pv in itertools.product(
-                self.motors, self.lambdas, self.onsets, *(self.params[p] for p in pnames)):
+        for motors, lam, onset, dur, *pv in itertools.product(
+                self.motors, self.lambdas, self.onsets, self.durations or [0.0],
+                *(self.params[p] for p in pnames)):
             pvals = dict(zip(pnames, pv))
-            rid = "m{}_l{:g}_t{:g}".format("+".join(map(str, motors)), lam, onset) + "".join(
+            rid = "m{}_l{:g}_t{:g}".format("+".join(map(str, motors)), lam, onset) + (
+                f"_d{dur:g}" if self.durations else "") + "".join(
                 f"_{k}={v:g}" for k, v in pvals.items())
             out.append({"run_id": rid, "motors": list(motors), "lambda": lam, "onset": onset,
-                        "params": pvals, "base": self.base, "base_path": self.base_path,
+                        "duration": dur, "params": pvals, "base": self.base, "base_path": self.base_path,
                         "recover_threshold": self.recover_threshold})
         return out
 
@@ -86,8 +92,8 @@ def load_campaign(path: str | Path) -> CampaignSpec:
     if base is None:
         raise v.err("base", f"file not found: {base_path}")
     validate_scenario(base, base_path)  # the base must be valid on its own
-    sw = v.mapping("sweep", data["sweep"], ("motors", "motor", "lambda", "onset", "params"),
-                   ("lambda", "onset"))
+    sw = v.mapping("sweep", data["sweep"], ("motors", "motor", "lambda", "onset", "duration",
+                                            "params"), ("lambda", "onset"))
     mk = "motors" if "motors" in sw else "motor"
     raw_m = sw.get(mk, [1])
     if not isinstance(raw_m, list) or not raw_m:
@@ -101,6 +107,7 @@ def load_campaign(path: str | Path) -> CampaignSpec:
 
     lambdas = axis("sweep.lambda", sw["lambda"], 0.0, 1.0)
     onsets = axis("sweep.onset", sw["onset"], 0.0, 86400.0)
+    durations = axis("sweep.duration", sw["duration"], 0.0, 3600.0) if "duration" in sw else None
     params = {}
     if "params" in sw:
         if not isinstance(sw["params"], dict):
@@ -124,7 +131,7 @@ def load_campaign(path: str | Path) -> CampaignSpec:
                {"x": "lambda", "y": "motors", "value": "outcome_code"}]
     if not isinstance(hms, list):
         raise v.err("heatmaps", "expected a list of {x, y, value}")
-    axes = ("motors", "lambda", "onset", *params)
+    axes = ("motors", "lambda", "onset", *(("duration",) if durations else ()), *params)
     for i, h in enumerate(hms):
         v.mapping(f"heatmaps[{i}]", h, ("x", "y", "value"), ("x", "y", "value"))
         for k in ("x", "y"):
@@ -136,7 +143,7 @@ def load_campaign(path: str | Path) -> CampaignSpec:
     rt = v.num("recover_threshold", data.get("recover_threshold", 0.5), 0.0, open_lo=True)
     name = data.get("name", path.stem)
     spec = CampaignSpec(str(name), str(path), base, str(base_path), motors, lambdas, onsets,
-                        params, hms, rt)
+                        params, hms, rt, durations)
     build_scenario(spec.runs()[0])  # the derived scenario must be valid too
     return spec
 
@@ -146,8 +153,10 @@ def build_scenario(run: dict) -> Scenario:
     raw = copy.deepcopy(run["base"])
     raw["name"] = f"{raw.get('name', Path(run['base_path']).stem)}-{run['run_id']}"
     # Also for lambda = 1.0: the healthy reference run, judged over the same window.
-    raw["schedule"] = list(raw.get("schedule") or []) + [
-        {"at": run["onset"], "lambda": {m: run["lambda"] for m in run["motors"]}}]
+    fault = {m: run["lambda"] for m in run["motors"]}
+    if run.get("duration"):
+        fault["duration"] = run["duration"]
+    raw["schedule"] = list(raw.get("schedule") or []) + [{"at": run["onset"], "lambda": fault}]
     if run["params"]:
         veh = raw.setdefault("vehicle", {}) or {}
         raw["vehicle"] = veh
@@ -181,7 +190,8 @@ def execute_run(run: dict) -> dict:
         return _execute_run(run)
     except Exception as e:  # noqa: BLE001
         return {"run_id": run["run_id"], "motors": "+".join(map(str, run["motors"])),
-                "lambda": run["lambda"], "onset": run["onset"], "outcome": "error",
+                "lambda": run["lambda"], "onset": run["onset"],
+                "duration": run.get("duration", 0.0), "outcome": "error",
                 "passed": 0, "crashed": 0, "failures": f"{type(e).__name__}: {e}"[:500]}
 
 
@@ -200,7 +210,7 @@ def _execute_run(run: dict) -> dict:
     outcome = ("crash" if met.crashed else "error" if res.error else
                "pass" if res.passed else "fail")
     row = {"run_id": run["run_id"], "motors": "+".join(map(str, run["motors"])),
-           "lambda": run["lambda"], "onset": run["onset"],
+           "lambda": run["lambda"], "onset": run["onset"], "duration": run.get("duration", 0.0),
            # actual onset, counted like `onset` from the scenario start
            "fault_t": (res.record.fault_t - res.record.start_t
                        if res.record and res.record.fault_t is not None else math.nan),
@@ -237,19 +247,23 @@ def read_rows(path: Path) -> list[dict]:
                 and row.get("failures") is not None]
 
 
-def _row_key(r: dict, onsets: int) -> str:
+def _row_key(r: dict, onsets: int, durations: int = 1) -> str:
     key = r["motors"]
     if r.get("params"):
         key += " " + r["params"]
     if onsets > 1:
         key += f" t={r['onset']}"
+    if durations > 1:
+        key += f" d={r.get('duration', '')}"
     return key
 
 
 def summary_table(rows: list[dict]) -> str:
-    """(motors, params, onset) x lambda: worst max altitude error [m], or CRASH / ERR."""
+    """(motors, params, onset, duration) x lambda: worst max altitude error [m], or
+    CRASH / ERR."""
     n_on = len({r["onset"] for r in rows})
-    rows = [{**r, "motors": _row_key(r, n_on)} for r in rows]
+    n_dur = len({r.get("duration") for r in rows})
+    rows = [{**r, "motors": _row_key(r, n_on, n_dur)} for r in rows]
     ms = sorted({r["motors"] for r in rows})
     width = max([16] + [len(m) + 2 for m in ms])
     ls = sorted({float(r["lambda"]) for r in rows}, reverse=True)

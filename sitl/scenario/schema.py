@@ -277,10 +277,16 @@ def _action_args(v: _V, key: str, action: str, val: Any) -> dict:
         if not isinstance(val, dict) or not val:
             raise v.err(k, "expected a mapping {motor: lambda}, e.g. {1: 0.7}")
         out = {}
+        duration = 0.0
         for m, lam in val.items():
+            if m == "duration":   # [s sim] the vehicle restores the motors after this
+                duration = v.num(f"{k}.duration", lam, 0.0, 3600.0)
+                continue
             mi = v.int_(f"{k}.{m}", int(m) if isinstance(m, str) and m.isdigit() else m, 1, 4)
             out[mi] = v.num(f"{k}.{m}", lam, 0.0, 1.0)
-        return {"values": out}
+        if not out:
+            raise v.err(k, "expected at least one {motor: lambda}, e.g. {1: 0.7}")
+        return {"values": out, "duration": duration}
     if action == "fail_motor" and isinstance(val, dict):
         v.mapping(k, val, ("motors", "duration"), ("motors",))
         return {"motors": v.motors(f"{k}.motors", val["motors"]),

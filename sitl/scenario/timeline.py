@@ -16,7 +16,7 @@ from sitl.scenario.schema import EventSpec, Scenario, Step, Waypoint
 MAV_FRAME_GLOBAL_RELATIVE_ALT_INT = 6
 MAV_FRAME_MISSION = 2
 FAILURE_UNIT_SYSTEM_MOTOR = 101
-FAILURE_TYPE_OK, FAILURE_TYPE_OFF = 0, 1
+FAILURE_TYPE_OK, FAILURE_TYPE_OFF, FAILURE_TYPE_WRONG = 0, 1, 4
 ARRIVED_SPEED = 0.5     # [m/s] "arrived" also needs the vehicle nearly stopped
 TAKEOFF_TOL = 0.5       # [m] takeoff_complete: within this of the target height
 
@@ -226,9 +226,18 @@ class Timeline:
                 # healthy reference run is judged over the same window); the runner refines
                 # it from the truth log's lambda columns when they show the change.
                 self._fault()
-                c.set_params_float({f"SIM_MOT{m}_LAMBDA": lam
-                                    for m, lam in args["values"].items()})
+                if args["duration"]:
+                    # A transient fault: INJECT_FAILURE WRONG (param4 = lambda) with param5 =
+                    # duration, so the vehicle ends it in its own sim time.
+                    for m, lam in args["values"].items():
+                        c.command(mavlink.MAV_CMD_INJECT_FAILURE, FAILURE_UNIT_SYSTEM_MOTOR,
+                                  FAILURE_TYPE_WRONG, m, lam, args["duration"])
+                else:
+                    c.set_params_float({f"SIM_MOT{m}_LAMBDA": lam
+                                        for m, lam in args["values"].items()})
                 detail = ", ".join(f"lambda{m}={v:g}" for m, v in args["values"].items())
+                if args["duration"]:
+                    detail += f" for {args['duration']:g} s"
             elif a in ("fail_motor", "clear_motor"):
                 ftype = FAILURE_TYPE_OFF if a == "fail_motor" else FAILURE_TYPE_OK
                 if a == "fail_motor":
