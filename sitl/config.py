@@ -19,7 +19,11 @@ from sitl import paramdefs
 from sitl.params import Param
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
+# The repo's configs/default.yaml (source checkout, editable install); an installed wheel
+# carries the same file as sitl/data/default.yaml (a link to it in the repo).
 DEFAULT_CONFIG = REPO_ROOT / "configs" / "default.yaml"
+if not DEFAULT_CONFIG.is_file():
+    DEFAULT_CONFIG = Path(__file__).resolve().parent / "data" / "default.yaml"
 
 
 class ConfigError(Exception):
