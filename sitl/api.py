@@ -10,6 +10,13 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, field
 
+# MAV_FRAME values, in one table for the core (missions) and the MAVLink layer (commands,
+# offboard, the mission protocol).
+FRAME_GLOBAL_AMSL = (0, 5)       # GLOBAL, GLOBAL_INT: altitude AMSL [m]
+FRAME_GLOBAL_REL = (3, 6)        # GLOBAL_RELATIVE_ALT(_INT): altitude above home [m]
+FRAME_GLOBAL_TERRAIN = (10, 11)  # GLOBAL_TERRAIN_ALT(_INT): flat ground, so above home too
+FRAME_LOCAL_NED, FRAME_LOCAL_OFFSET_NED, FRAME_BODY_NED, FRAME_BODY_OFFSET_NED = 1, 7, 8, 9
+
 
 class Mode(enum.Enum):
     """PX4 flight modes. value = PX4 custom_mode = (main << 16) | (sub << 24)."""

@@ -10,14 +10,15 @@ from __future__ import annotations
 
 import math
 
-from sitl.api import MissionItem, Severity
+from sitl.api import FRAME_GLOBAL_AMSL, FRAME_GLOBAL_REL, MissionItem, Severity
 from sitl.control.tasks import GotoTask, LandTask, RtlTask
 
 NAV_WAYPOINT, NAV_RTL, NAV_LAND, NAV_TAKEOFF, DO_CHANGE_SPEED = 16, 20, 21, 22, 178
 NAV_CMDS = (NAV_WAYPOINT, NAV_RTL, NAV_LAND, NAV_TAKEOFF)
 SUPPORTED = {NAV_WAYPOINT: "NAV_WAYPOINT", NAV_RTL: "NAV_RETURN_TO_LAUNCH",
              NAV_LAND: "NAV_LAND", NAV_TAKEOFF: "NAV_TAKEOFF", DO_CHANGE_SPEED: "DO_CHANGE_SPEED"}
-FRAMES_AMSL, FRAMES_REL = (0, 5), (3, 6)
+# Missions take no terrain frames (PX4 refuses them with MAV_MISSION_UNSUPPORTED_FRAME).
+FRAMES_AMSL, FRAMES_REL = FRAME_GLOBAL_AMSL, FRAME_GLOBAL_REL
 
 NO_MISSION, NOT_STARTED, ACTIVE, PAUSED, COMPLETE = 1, 2, 3, 4, 5
 

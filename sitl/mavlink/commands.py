@@ -16,7 +16,7 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mav
 
-from sitl.api import Mode, Result, Severity
+from sitl.api import FRAME_GLOBAL_AMSL, FRAME_GLOBAL_REL, FRAME_GLOBAL_TERRAIN, Mode, Result, Severity
 
 ACCEPTED = mav.MAV_RESULT_ACCEPTED
 TEMP_REJECTED = mav.MAV_RESULT_TEMPORARILY_REJECTED
@@ -30,8 +30,8 @@ FAILURE_OK, FAILURE_OFF, FAILURE_WRONG = 0, 1, 4
 N_MOTORS = 4
 MAX_FAILURE_S = 3600.0      # [s sim] longest timed failure (INJECT_FAILURE param5)
 INT32_MAX = (1 << 31) - 1
-AMSL_FRAMES = (0, 5)         # MAV_FRAME_GLOBAL(_INT)
-REL_FRAMES = (3, 6, 10, 11)  # relative alt, terrain (no terrain model: relative to home)
+AMSL_FRAMES = FRAME_GLOBAL_AMSL
+REL_FRAMES = FRAME_GLOBAL_REL + FRAME_GLOBAL_TERRAIN  # no terrain model: above home
 
 
 def _f32(v: float) -> float:

@@ -19,14 +19,15 @@ import time
 
 from pymavlink.dialects.v20 import common as mav
 
-from sitl.api import MissionItem, Severity
+from sitl.api import FRAME_GLOBAL_AMSL, FRAME_GLOBAL_REL, FRAME_GLOBAL_TERRAIN, MissionItem, Severity
 
 MISSION_TYPE_MISSION = 0
 REQUEST_RETRY_S = 0.5      # [s] wall time (clients time out and retry in wall time)
 MAX_RETRIES = 5
 MAX_ITEMS = 1000
 INT32_MIN, INT32_MAX = -(1 << 31), (1 << 31) - 1
-GLOBAL_FRAMES = (0, 3, 5, 6, 10, 11)    # x/y are lat/lon (float deg in MISSION_ITEM)
+# x/y are lat/lon (degE7 in MISSION_ITEM_INT, float deg in MISSION_ITEM)
+GLOBAL_FRAMES = FRAME_GLOBAL_AMSL + FRAME_GLOBAL_REL + FRAME_GLOBAL_TERRAIN
 _PARAM_RE = re.compile(r"param\s*([1-7])")
 
 
