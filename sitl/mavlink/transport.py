@@ -137,12 +137,6 @@ class Link:
             lambda: _Protocol(self), sock=sock)
         self._sock = sock
 
-    @property
-    def local_addr(self) -> Addr | None:
-        if self.transport is None:
-            return None
-        return self.transport.get_extra_info("sockname")
-
     def _received(self, data: bytes, addr: Addr) -> None:
         if not self.allow_remote and not is_loopback(addr[0]):
             self.dropped += 1
