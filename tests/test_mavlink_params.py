@@ -33,9 +33,25 @@ def test_list_sends_every_param_with_stable_indices(rig):
     assert float_to_int_bytewise(f.param_value) == 1          # bytewise, default 1
     lam = by_name["SIM_MOT1_LAMBDA"]
     assert lam.param_type == REAL32 and lam.param_value == 1.0
-    # a second listing has the same indices
+    # a second listing (after the per-peer interval) has the same indices
+    rig.node.param_list_sent.clear()
     again = _pv(rig.send(mav.MAVLink_param_request_list_message(rig.sysid, 1)))
     assert [(m.param_id, m.param_index) for m in again] == [(m.param_id, m.param_index) for m in out]
+
+
+def test_list_flood_is_answered_once_per_peer_and_interval(rig, monkeypatch):
+    from sitl.mavlink import params_proto
+    n = len(rig.vehicle.params)
+    req = mav.MAVLink_param_request_list_message(rig.sysid, 1)
+    flood = [m for _ in range(50) for m in _pv(rig.send(req))]
+    assert len(flood) == n                       # 50 requests, one list
+    other = _pv(rig.send(req, addr=("127.0.0.1", 40999)))
+    assert len(other) == n                       # another peer has its own interval
+    monkeypatch.setattr(params_proto, "LIST_MIN_INTERVAL_S", 0.0)
+    assert len(_pv(rig.send(req))) == n          # the interval over: listed again
+    i = rig.vehicle.params.index("SIM_MOT2_LAMBDA")
+    read = mav.MAVLink_param_request_read_message(rig.sysid, 1, b"", i)
+    assert all(len(_pv(rig.send(read))) == 1 for _ in range(20))  # reads are never limited
 
 
 def test_read_by_index_and_by_name(rig):

@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 from pymavlink.dialects.v20 import common as mav
 
@@ -18,6 +19,8 @@ from sitl.api import Severity
 from sitl.mavlink.codec import float_to_int_bytewise, int_to_float_bytewise
 from sitl.params import MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32, ParamStore
 
+LIST_MIN_INTERVAL_S = 1.0   # [s wall] per peer, between two full PARAM_REQUEST_LIST answers
+LIST_PEERS_KEPT = 64
 TYPE_NAMES = {MAV_PARAM_TYPE_INT32: "INT32", MAV_PARAM_TYPE_REAL32: "REAL32"}
 
 
@@ -40,8 +43,20 @@ def param_value(store: ParamStore, name: str) -> mav.MAVLink_param_value_message
 
 
 def handle_request_list(node, msg, ctx) -> None:
+    """The whole list to the requester, at most once per LIST_MIN_INTERVAL_S (wall) per
+    peer: one request is ~110 replies, so a flood of requests must not turn into a flood
+    of replies that starves the vehicle. A client missing a few values asks for them with
+    PARAM_REQUEST_READ (QGC, MAVSDK), which is never limited."""
     if not node.for_us(msg, ctx):
         return
+    now = time.monotonic()
+    last = node.param_list_sent
+    key = (ctx.link.name, ctx.addr)
+    if now - last.get(key, -math.inf) < LIST_MIN_INTERVAL_S:
+        return
+    if len(last) >= LIST_PEERS_KEPT:
+        last.clear()   # bounded: forgetting only allows one more list
+    last[key] = now
     store = node.vehicle.params
     for p in store.decls:
         node.reply(ctx, param_value(store, p.name))
