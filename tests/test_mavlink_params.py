@@ -39,16 +39,19 @@ def test_list_sends_every_param_with_stable_indices(rig):
     assert [(m.param_id, m.param_index) for m in again] == [(m.param_id, m.param_index) for m in out]
 
 
-def test_list_flood_is_answered_once_per_peer_and_interval(rig, monkeypatch):
+def test_list_flood_is_answered_a_few_times_per_peer_and_second(rig):
     from sitl.mavlink import params_proto
     n = len(rig.vehicle.params)
     req = mav.MAVLink_param_request_list_message(rig.sysid, 1)
+    rig.node.param_list_sent.clear()
     flood = [m for _ in range(50) for m in _pv(rig.send(req))]
-    assert len(flood) == n                       # 50 requests, one list
+    assert len(flood) == params_proto.LIST_MAX_PER_S * n    # 50 requests, 5 lists
     other = _pv(rig.send(req, addr=("127.0.0.1", 40999)))
-    assert len(other) == n                       # another peer has its own interval
-    monkeypatch.setattr(params_proto, "LIST_MIN_INTERVAL_S", 0.0)
-    assert len(_pv(rig.send(req))) == n          # the interval over: listed again
+    assert len(other) == n                       # another peer has its own budget
+    key = next(k for k in rig.node.param_list_sent if k[1] != ("127.0.0.1", 40999))
+    t0, k = rig.node.param_list_sent[key]
+    rig.node.param_list_sent[key] = (t0 - 1.0, k)  # a second later
+    assert len(_pv(rig.send(req))) == n          # listed again
     i = rig.vehicle.params.index("SIM_MOT2_LAMBDA")
     read = mav.MAVLink_param_request_read_message(rig.sysid, 1, b"", i)
     assert all(len(_pv(rig.send(read))) == 1 for _ in range(20))  # reads are never limited

@@ -78,7 +78,7 @@ class MavlinkNode:
         # broadcast as PARAM_VALUE at the next poll, as PX4 does, so a GCS's parameter list
         # stays true. PARAM_SET echoes its own at once (params_proto.handle_set).
         self.params_changed: dict[str, None] = {}
-        self.param_list_sent: dict[tuple, float] = {}   # (link, addr) -> wall time [s]
+        self.param_list_sent: dict[tuple, tuple] = {}  # (link, addr) -> (window start [s], n)
         vehicle.params.subscribe(lambda name, _v: self.params_changed.setdefault(name))
 
     # --- lifecycle --------------------------------------------------------------------

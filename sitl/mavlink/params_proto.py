@@ -19,7 +19,7 @@ from sitl.api import Severity
 from sitl.mavlink.codec import float_to_int_bytewise, int_to_float_bytewise
 from sitl.params import MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32, ParamStore
 
-LIST_MIN_INTERVAL_S = 1.0   # [s wall] per peer, between two full PARAM_REQUEST_LIST answers
+LIST_MAX_PER_S = 5          # full PARAM_REQUEST_LIST answers per peer per wall second
 LIST_PEERS_KEPT = 64
 TYPE_NAMES = {MAV_PARAM_TYPE_INT32: "INT32", MAV_PARAM_TYPE_REAL32: "REAL32"}
 
@@ -43,20 +43,23 @@ def param_value(store: ParamStore, name: str) -> mav.MAVLink_param_value_message
 
 
 def handle_request_list(node, msg, ctx) -> None:
-    """The whole list to the requester, at most once per LIST_MIN_INTERVAL_S (wall) per
+    """The whole list to the requester, at most LIST_MAX_PER_S times per wall second per
     peer: one request is ~110 replies, so a flood of requests must not turn into a flood
-    of replies that starves the vehicle. A client missing a few values asks for them with
-    PARAM_REQUEST_READ (QGC, MAVSDK), which is never limited."""
+    of replies that starves the vehicle, while a script calling MAVSDK's get_all_params
+    a few times in a row is always answered at once."""
     if not node.for_us(msg, ctx):
         return
     now = time.monotonic()
-    last = node.param_list_sent
+    sent = node.param_list_sent
     key = (ctx.link.name, ctx.addr)
-    if now - last.get(key, -math.inf) < LIST_MIN_INTERVAL_S:
+    t0, n = sent.get(key, (-math.inf, 0))
+    if now - t0 >= 1.0:
+        t0, n = now, 0
+    if n >= LIST_MAX_PER_S:
         return
-    if len(last) >= LIST_PEERS_KEPT:
-        last.clear()   # bounded: forgetting only allows one more list
-    last[key] = now
+    if len(sent) >= LIST_PEERS_KEPT and key not in sent:
+        sent.clear()   # bounded: forgetting only allows a few more lists
+    sent[key] = (t0, n + 1)
     store = node.vehicle.params
     for p in store.decls:
         node.reply(ctx, param_value(store, p.name))
