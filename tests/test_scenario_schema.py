@@ -172,11 +172,17 @@ def test_transient_faults_in_scenarios_and_campaigns(tmp_path):
         load_campaign(bad)
 
 
-@pytest.mark.parametrize("path", sorted((REPO / "configs" / "campaigns").glob("*.yaml")),
-                         ids=lambda p: p.name)
+def _campaign_specs() -> list[Path]:
+    import yaml
+    return [p for p in sorted((REPO / "configs" / "campaigns").glob("*.yaml"))
+            if "sweep" in (yaml.safe_load(p.read_text()) or {})]   # not the base scenarios
+
+
+def test_campaigns_are_shipped():
+    assert len(_campaign_specs()) >= 4
+
+
+@pytest.mark.parametrize("path", _campaign_specs(), ids=lambda p: p.name)
 def test_shipped_campaigns_are_valid(path):
     from sitl.scenario.campaign import load_campaign
-    import yaml
-    if "sweep" not in yaml.safe_load(path.read_text()):
-        pytest.skip("a base scenario")
     assert load_campaign(path).runs()
