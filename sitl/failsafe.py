@@ -263,6 +263,14 @@ class FailsafeMonitor:
             act = Action.NONE
         out.append(Failsafe(kind, act, sev, f"{what} {pct:.0f}%: failsafe {_ACT_TEXT[act]}"))
 
+    def geofence_status(self) -> tuple[bool, bool]:
+        """(enabled, breached): a geofence action and limit are set; the vehicle is outside
+        it now (for SYS_STATUS' MAV_SYS_STATUS_GEOFENCE bits)."""
+        p = self.p
+        on = _GF_ACT.get(p["GF_ACTION"]) is not None and (p["GF_MAX_HOR_DIST"] > 0.0
+                                                         or p["GF_MAX_VER_DIST"] > 0.0)
+        return on, on and self._gf_fired
+
     def _check_geofence(self, state: VehicleState, armed: bool,
                         home_ned: tuple[float, float, float], out: list[Failsafe]) -> None:
         p = self.p

@@ -373,3 +373,24 @@ def test_gcs_heartbeat_and_setpoints_reach_the_failsafe(rig):
         0, rig.sysid, 1, 6, 0b110111111000, round(lat * 1e7), round(lon * 1e7), 5.0,
         0, 0, 0, 0, 0, 0, 0, 0))
     assert rig.vehicle.commander.offboard.position_ned == pytest.approx((4.0, -2.0, -5.0), abs=0.02)
+
+
+def test_ftp_is_answered_at_once(rig):
+    """No file system: MAVProxy's FTP parameter download (OpenFileRO @PARAM/param.pck) is
+    NAKed FileNotFound at once, so it falls back to PARAM_REQUEST_LIST without a timeout."""
+    import struct
+    hdr = struct.Struct("<HBBBBBBI")
+    name = b"@PARAM/param.pck"
+    req = hdr.pack(7, 3, 4, len(name), 0, 0, 0, 0) + name          # seq 7, session 3, OpenFileRO
+    r = rig.send(mav.MAVLink_file_transfer_protocol_message(0, rig.sysid, 1,
+                                                            list(req.ljust(251, b"\0"))))
+    (m,) = of_type(r, "FILE_TRANSFER_PROTOCOL")
+    seq, session, opcode, size, req_op, *_ = hdr.unpack_from(bytes(m.payload))
+    assert (seq, session, opcode, size, req_op, m.payload[12]) == (8, 3, 129, 1, 4, 10)
+    assert (m.target_system, m.target_component) == (rig.tx.srcSystem, rig.tx.srcComponent)
+    term = hdr.pack(9, 3, 1, 0, 0, 0, 0, 0)                        # TerminateSession: ACK
+    (m,) = of_type(rig.send(mav.MAVLink_file_transfer_protocol_message(
+        0, rig.sysid, 1, list(term.ljust(251, b"\0")))), "FILE_TRANSFER_PROTOCOL")
+    assert hdr.unpack_from(bytes(m.payload))[2] == 128
+    assert of_type(rig.send(mav.MAVLink_file_transfer_protocol_message(       # not for us
+        0, rig.sysid + 1, 1, list(term.ljust(251, b"\0")))), "FILE_TRANSFER_PROTOCOL") == []

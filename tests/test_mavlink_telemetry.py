@@ -210,3 +210,26 @@ def test_sys_status_and_battery_status_round_the_charge_alike(monkeypatch):
     ss, bs = of_type(msgs, "SYS_STATUS"), of_type(msgs, "BATTERY_STATUS")
     assert ss and bs
     assert ss[-1].battery_remaining == bs[-1].battery_remaining == 100
+
+
+def test_sys_status_geofence_bits():
+    """No fence: GEOFENCE not present but healthy (MAVProxy says "fence breach" whenever
+    the health bit is clear). A fence: present and enabled; outside it: unhealthy."""
+    G = mav.MAV_SYS_STATUS_GEOFENCE
+    rig = Rig(instance=1)
+    v = rig.vehicle
+    v.params.set("GF_MAX_HOR_DIST", 0.0)
+    v.params.set("GF_MAX_VER_DIST", 0.0)
+    m = rig.node.streams.build("SYS_STATUS")
+    assert not m.onboard_control_sensors_present & G and m.onboard_control_sensors_health & G
+    v.params.set("GF_MAX_HOR_DIST", 5.0)
+    v.params.set("GF_ACTION", 1)                 # warning only
+    m = rig.node.streams.build("SYS_STATUS")
+    assert m.onboard_control_sensors_present & G and m.onboard_control_sensors_enabled & G
+    assert m.onboard_control_sensors_health & G
+    assert v.commander.arm(force=True).ok
+    v.model.set_state((10.0, 0.0, 5.0), (1.0, 0.0, 0.0, 0.0), (0.0,) * 3, (0.0,) * 3)  # NWU
+    v.state.refresh(v.t_us)
+    rig.run(0.05)
+    m = rig.node.streams.build("SYS_STATUS")
+    assert m.onboard_control_sensors_present & G and not m.onboard_control_sensors_health & G

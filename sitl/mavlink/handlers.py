@@ -6,6 +6,7 @@ stops the receive path.
 """
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import common as mav
@@ -138,6 +139,35 @@ def handle_attitude_target(node, msg, ctx: Ctx) -> None:
     _setpoint(node, msg, ctx, lambda: offboard.attitude(msg, v.t_us))
 
 
+# MAVLink FTP: this vehicle has no file system. Every request is answered at once (session
+# ends ACKed, the rest NAKed) so that a client trying FTP first, as MAVProxy does for its
+# parameter download, falls back to PARAM_REQUEST_LIST now instead of after its timeout.
+# FTP is not in AUTOPILOT_VERSION's capabilities.
+FTP_TERMINATE, FTP_RESET, FTP_LIST, FTP_OPEN_RO = 1, 2, 3, 4
+FTP_ACK, FTP_NAK = 128, 129
+FTP_ERR_UNKNOWN_COMMAND, FTP_ERR_FILE_NOT_FOUND = 7, 10
+_FTP_HDR = struct.Struct("<HBBBBBBI")   # seq, session, opcode, size, req_opcode, burst, pad, offset
+
+
+def handle_ftp(node, msg, ctx: Ctx) -> None:
+    if msg.target_system != node.sysid:   # FTP has no broadcast (MAVProxy targets us)
+        return
+    raw = bytes(msg.payload)
+    if len(raw) < _FTP_HDR.size:
+        return
+    seq, session, opcode, _size, _req, _burst, _pad, _off = _FTP_HDR.unpack_from(raw)
+    if opcode in (FTP_TERMINATE, FTP_RESET):
+        op, data = FTP_ACK, b""
+    elif opcode in (FTP_LIST, FTP_OPEN_RO):
+        op, data = FTP_NAK, bytes([FTP_ERR_FILE_NOT_FOUND])
+    else:
+        op, data = FTP_NAK, bytes([FTP_ERR_UNKNOWN_COMMAND])
+    hdr = _FTP_HDR.pack((seq + 1) & 0xFFFF, session, op, len(data), opcode, 0, 0, 0)
+    payload = list((hdr + data).ljust(251, b"\0"))
+    node.reply(ctx, mav.MAVLink_file_transfer_protocol_message(0, ctx.sysid, ctx.compid,
+                                                                payload))
+
+
 def handle_ignore(node, msg, ctx: Ctx) -> None:
     """Messages we hear but do not act on (PX4 ignores REQUEST_DATA_STREAM too)."""
 
@@ -154,6 +184,7 @@ def table(mission) -> dict:
         "SET_POSITION_TARGET_LOCAL_NED": handle_local_ned,
         "SET_POSITION_TARGET_GLOBAL_INT": handle_global_int,
         "SET_ATTITUDE_TARGET": handle_attitude_target,
+        "FILE_TRANSFER_PROTOCOL": handle_ftp,
         "REQUEST_DATA_STREAM": handle_ignore,
         "SYSTEM_TIME": handle_ignore,
         "COMMAND_ACK": handle_ignore,

@@ -82,10 +82,19 @@ def sys_status(n):
         health &= ~S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
     if not n.prearm_ok():
         health &= ~S.MAV_SYS_STATUS_PREARM_CHECK
+    present = SENSORS
+    fs = getattr(v, "failsafe", None)
+    fence_on, breached = fs.geofence_status() if fs is not None else (False, False)
+    if fence_on:
+        present |= S.MAV_SYS_STATUS_GEOFENCE
+    # Healthy unless breached, also when no fence is set: MAVProxy announces "fence breach"
+    # whenever the health bit is clear, present or not.
+    if not breached:
+        health |= S.MAV_SYS_STATUS_GEOFENCE
     volt, cur, rem = n.battery_now()[:3]
     # a 16-cell pack (BAT1_N_CELLS allows it) is over the 65.5 V a uint16 mV can carry
     return S.MAVLink_sys_status_message(
-        SENSORS, SENSORS, health, 200,
+        present, present, health, 200,
         min(int(volt * 1000), UINT16_MAX - 1) if volt >= 0 else UINT16_MAX,
         min(int(cur * 100), INT16_MAX) if cur >= 0 else -1, int(round(rem * 100)) if rem >= 0 else -1,
         0, 0, 0, 0, 0, 0)
