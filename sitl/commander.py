@@ -71,6 +71,7 @@ class Commander:
         # a live stream is sparse in sim time; the vehicle plugs in the failsafe monitor's
         # wall-time view (the same rule as offboard-loss detection). No clock is read here.
         self.setpoints_wall_alive: Callable[[], bool] = lambda: False
+        self.sticks_wall_alive: Callable[[], bool] = lambda: False   # likewise for sticks
         # Home [m, local NED]: the spawn point (the local frame's origin) until the first
         # arming; then, as PX4, wherever the vehicle is armed on the ground. RTL, the
         # geofence and HOME_POSITION use it; the local frame itself never moves.
@@ -115,7 +116,7 @@ class Commander:
         elif self.detector.update(st.v_ned, thrust_cmd, sp.landing, dt):
             self._on_landed(st)
         if self.mode in (Mode.POSCTL, Mode.ALTCTL, Mode.MANUAL, Mode.STABILIZED) and \
-                t_us - self.sticks.t_us > STICKS_FRESH_US:
+                t_us - self.sticks.t_us > STICKS_FRESH_US and not self.sticks_wall_alive():
             self.emit(Severity.WARNING, "Manual control lost: switching to Hold", "failsafe")
             self._enter(Mode.HOLD)
         sp.landing = False
@@ -223,7 +224,8 @@ class Commander:
 
     # guards
     def _g_sticks(self, mode) -> str | None:
-        fresh = self.sticks.t_us >= 0 and self.t_us - self.sticks.t_us <= STICKS_FRESH_US
+        fresh = self.sticks.t_us >= 0 and (self.t_us - self.sticks.t_us <= STICKS_FRESH_US
+                                           or self.sticks_wall_alive())
         return None if fresh else "no manual control input"
 
     def _g_throttle_low(self, mode) -> str | None:

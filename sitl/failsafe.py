@@ -60,6 +60,7 @@ _PARAMS = ("COM_DL_LOSS_T", "NAV_DLL_ACT", "COM_OF_LOSS_T", "COM_OBL_RC_ACT", "B
 _BAT_HYST = 0.02  # [1] a battery level re-arms only when charge rises this far above it
 GCS_WALL_GRACE_S = 3.0       # [s wall] MAVSDK's own link timeout; 3 GCS heartbeat periods
 SETPOINT_WALL_GRACE_S = 0.5  # [s wall] PX4 wants offboard setpoints at > 2 Hz
+STICKS_WALL_GRACE_S = 1.0    # [s wall] MANUAL_CONTROL (QGC's joystick sends at ~25 Hz)
 
 
 @dataclass(frozen=True)
@@ -93,8 +94,10 @@ class FailsafeMonitor:
         self.last_setpoint_us: int | None = None
         self._gcs_wall: float | None = None      # [s] wall time of the last GCS heartbeat
         self._sp_wall: float | None = None
+        self._sticks_wall: float | None = None
         self.gcs_wall_alive = False       # a GCS heartbeat within GCS_WALL_GRACE_S (wall)
         self.setpoint_wall_alive = False  # a setpoint within SETPOINT_WALL_GRACE_S (wall)
+        self.sticks_wall_alive = False    # MANUAL_CONTROL within STICKS_WALL_GRACE_S (wall)
         self.link_lost = False
         self._dll_acted = False
         self._obl_fired = False
@@ -124,11 +127,19 @@ class FailsafeMonitor:
             self._sp_wall = wall_s
             self.setpoint_wall_alive = True
 
+    def manual_control(self, wall_s: float) -> None:
+        """A MANUAL_CONTROL message at wall time wall_s [s] (the sim-time side is the
+        commander's own stick time stamp)."""
+        self._sticks_wall = wall_s
+        self.sticks_wall_alive = True
+
     def wall_now(self, wall_s: float) -> None:
         """Wall time [s] now (the I/O layer calls this after each chunk of ticks)."""
         g, sp = self._gcs_wall, self._sp_wall
         self.gcs_wall_alive = g is not None and wall_s - g < GCS_WALL_GRACE_S
         self.setpoint_wall_alive = sp is not None and wall_s - sp < SETPOINT_WALL_GRACE_S
+        k = self._sticks_wall
+        self.sticks_wall_alive = k is not None and wall_s - k < STICKS_WALL_GRACE_S
 
     # --- the checks ---------------------------------------------------------------------
     def step(self, t_us: int, state: VehicleState, armed: bool, mode: Mode,

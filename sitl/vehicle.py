@@ -63,6 +63,7 @@ class Vehicle:
         self.battery = Battery.from_config(cfg, self.params)
         self.failsafe = FailsafeMonitor(self.params)
         self.commander.setpoints_wall_alive = lambda: self.failsafe.setpoint_wall_alive
+        self.commander.sticks_wall_alive = lambda: self.failsafe.sticks_wall_alive
         self._dt_outer = dt_outer
         self._pending_lambda: dict[int, float] = {}
         # Timed faults: motor -> (t_us when it ends, lambda to restore). Kept here, in sim

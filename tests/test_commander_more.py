@@ -176,3 +176,20 @@ def test_offboard_entry_accepts_a_stream_live_in_wall_time():
     v.failsafe.wall_now(101.0)                       # the stream stopped (wall and sim)
     r = c.set_mode(Mode.OFFBOARD)
     assert not r.ok and "no offboard setpoint stream" in r.reason
+
+
+def test_stick_loss_allows_for_wall_time():
+    """At --speed 20 a joystick at 20 Hz (wall) is 1 Hz in sim time: POSCTL is entered and
+    kept while sticks arrive within the wall-time grace, and left once they stop."""
+    v = hover_at(3.0, settle=0.2)
+    c = v.commander
+    c.manual_control(0.0, 0.0, 0.0, 0.0)
+    v.failsafe.manual_control(wall_s=100.0)
+    run_for(v, 1.5)                                  # 1.5 s sim, 0.075 s wall
+    v.failsafe.wall_now(100.075)
+    assert c.set_mode(Mode.POSCTL).ok
+    run_for(v, 1.5)
+    assert c.mode == Mode.POSCTL                     # sim-stale, wall-fresh: kept
+    v.failsafe.wall_now(102.0)                       # the joystick stopped
+    run_for(v, 0.1)
+    assert c.mode == Mode.HOLD and kinds(v, "failsafe")

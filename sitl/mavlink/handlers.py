@@ -110,7 +110,7 @@ def handle_manual_control(node, msg, ctx: Ctx) -> None:
     except offboard.Invalid:
         node.count_bad("MANUAL_CONTROL")
         return
-    node.vehicle.commander.manual_control(roll, pitch, yaw, thr)
+    node.manual_control(roll, pitch, yaw, thr)
 
 
 def _setpoint(node, msg, ctx: Ctx, build) -> None:

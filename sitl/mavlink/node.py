@@ -266,6 +266,12 @@ class MavlinkNode:
         if fs is not None:
             fs.offboard_setpoint(self.vehicle.t_us, time.monotonic())
 
+    def manual_control(self, roll: float, pitch: float, yaw: float, throttle: float) -> None:
+        self.vehicle.commander.manual_control(roll, pitch, yaw, throttle)
+        fs = getattr(self.vehicle, "failsafe", None)
+        if fs is not None:
+            fs.manual_control(time.monotonic())
+
     def prearm_ok(self) -> bool:
         cm = self.vehicle.commander
         f = getattr(cm, "prearm_ok", None)
