@@ -1,6 +1,7 @@
 """Judging a run: the trajectory (`Trace`, from the emulator's ground-truth CSV when there
 is one, else from the telemetry heard over MAVLink), what the runner did (`RunRecord`),
-the metrics campaigns tabulate, and the scenario's expectations (measured vs limit).
+the metrics campaigns tabulate, and the scenario's expectations: which exist (`KEYS`), how
+the ``expect`` mapping is read (`parse_expect`) and judged (`evaluate`, measured vs limit).
 
 Frames and units: local NED from home [m], [m/s], angles in degrees in the results,
 sim time [s] since vehicle boot.
@@ -11,6 +12,7 @@ import csv
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 CRASH_TOUCHDOWN_SPEED = 3.0  # [m/s] default (= SIM_CRASH_SPD's); RunRecord.crash_speed rules
 CRASH_GROUND_TILT = 60.0     # [deg] tilt while on the ground counted as a crash
@@ -236,6 +238,60 @@ class Check:
 
 def _wrap180(a: float) -> float:
     return (a + 180.0) % 360.0 - 180.0
+
+
+KEYS = ("mission_complete_within", "waypoints_reached", "lands_within",
+        "alt_error_after_fault", "recovers_within", "max_position_error", "no_crash",
+        "crash", "heading", "max_tilt", "ends_disarmed", "max_touchdown_speed")
+
+
+def parse_expect(v, raw: Any, labels: set[str]) -> dict[str, dict]:
+    """The scenario's ``expect`` mapping, validated (``v``: the schema's validator, whose
+    errors name the file, the key and the reason) into {name: limits}.
+    ``labels``: the timeline labels a check may refer to."""
+    if raw is None:
+        return {}
+    v.mapping("expect", raw, KEYS)
+    out: dict[str, dict] = {}
+    for name, val in raw.items():
+        k = f"expect.{name}"
+        if name in ("mission_complete_within", "waypoints_reached", "lands_within",
+                    "max_position_error", "max_touchdown_speed"):
+            out[name] = {"max": v.num(k, val, 0.0, open_lo=True)}
+        elif name == "max_tilt":
+            out[name] = {"max": v.num(k, val, 0.0, 180.0, open_lo=True)}
+        elif name == "alt_error_after_fault":
+            val = val if isinstance(val, dict) else {"max": val}
+            v.mapping(k, val, ("max", "settle", "window"), ("max",))
+            out[name] = {"max": v.num(f"{k}.max", val["max"], 0.0, open_lo=True),
+                         "settle": v.num(f"{k}.settle", val.get("settle", 0.0), 0.0),
+                         "window": (v.num(f"{k}.window", val["window"], 0.0, open_lo=True)
+                                    if "window" in val else None)}
+        elif name == "recovers_within":
+            val = val if isinstance(val, dict) else {"time": val}
+            v.mapping(k, val, ("time", "threshold"), ("time",))
+            out[name] = {"max": v.num(f"{k}.time", val["time"], 0.0, open_lo=True),
+                         "threshold": v.num(f"{k}.threshold", val.get("threshold", 0.5), 0.0,
+                                            open_lo=True)}
+        elif name in ("no_crash", "ends_disarmed"):
+            if val is not True:
+                raise v.err(k, "write `true` (omit the key to not check it)")
+            out[name] = {}
+        elif name == "crash":
+            val = {"within": val} if not isinstance(val, dict) else val
+            v.mapping(k, val, ("within",), ("within",))
+            out[name] = {"max": v.num(f"{k}.within", val["within"], 0.0, open_lo=True)}
+        elif name == "heading":
+            v.mapping(k, val, ("target", "tol", "at"), ("target", "tol"))
+            at = val.get("at", "end")
+            if at != "end" and at not in labels:
+                raise v.err(f"{k}.at", f"{at!r} is not a timeline label (labels: "
+                                       f"{', '.join(sorted(labels)) or 'none'}; or 'end')")
+            out[name] = {"target": v.num(f"{k}.target", val["target"], -360.0, 360.0),
+                         "max": v.num(f"{k}.tol", val["tol"], 0.0, 180.0, open_lo=True),
+                         "at": at}
+    return out
+
 
 
 def evaluate(expect: dict, rec: RunRecord, tr: Trace, met: Metrics) -> list[Check]:

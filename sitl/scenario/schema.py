@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from sitl.config import DEFAULT_CONFIG, ConfigError, load_config, read_yaml, validate
+from sitl.scenario.expect import parse_expect
 
 
 class ScenarioError(ConfigError):
@@ -48,9 +49,6 @@ ACTIONS = ("arm", "disarm", "takeoff", "land", "rtl", "hold", "mode", "mission",
            "start_mission", "goto", "yaw", "speed", "param", "lambda", "fail_motor",
            "clear_motor", "wait")
 TIMING = ("at", "after", "on", "timeout", "label")
-EXPECTS = ("mission_complete_within", "waypoints_reached", "lands_within",
-           "alt_error_after_fault", "recovers_within", "max_position_error", "no_crash",
-           "crash", "heading", "max_tilt", "ends_disarmed", "max_touchdown_speed")
 DEFAULT_WAIT_TIMEOUT = 60.0  # [s sim]
 
 
@@ -341,51 +339,6 @@ def _step(v: _V, key: str, index: int, raw: Any, labels: set[str]) -> Step:
     return st
 
 
-def _expect(v: _V, raw: Any, labels: set[str]) -> dict[str, dict]:
-    if raw is None:
-        return {}
-    v.mapping("expect", raw, EXPECTS)
-    out: dict[str, dict] = {}
-    for name, val in raw.items():
-        k = f"expect.{name}"
-        if name in ("mission_complete_within", "waypoints_reached", "lands_within",
-                    "max_position_error", "max_touchdown_speed"):
-            out[name] = {"max": v.num(k, val, 0.0, open_lo=True)}
-        elif name == "max_tilt":
-            out[name] = {"max": v.num(k, val, 0.0, 180.0, open_lo=True)}
-        elif name == "alt_error_after_fault":
-            val = val if isinstance(val, dict) else {"max": val}
-            v.mapping(k, val, ("max", "settle", "window"), ("max",))
-            out[name] = {"max": v.num(f"{k}.max", val["max"], 0.0, open_lo=True),
-                         "settle": v.num(f"{k}.settle", val.get("settle", 0.0), 0.0),
-                         "window": (v.num(f"{k}.window", val["window"], 0.0, open_lo=True)
-                                    if "window" in val else None)}
-        elif name == "recovers_within":
-            val = val if isinstance(val, dict) else {"time": val}
-            v.mapping(k, val, ("time", "threshold"), ("time",))
-            out[name] = {"max": v.num(f"{k}.time", val["time"], 0.0, open_lo=True),
-                         "threshold": v.num(f"{k}.threshold", val.get("threshold", 0.5), 0.0,
-                                            open_lo=True)}
-        elif name in ("no_crash", "ends_disarmed"):
-            if val is not True:
-                raise v.err(k, "write `true` (omit the key to not check it)")
-            out[name] = {}
-        elif name == "crash":
-            val = {"within": val} if not isinstance(val, dict) else val
-            v.mapping(k, val, ("within",), ("within",))
-            out[name] = {"max": v.num(f"{k}.within", val["within"], 0.0, open_lo=True)}
-        elif name == "heading":
-            v.mapping(k, val, ("target", "tol", "at"), ("target", "tol"))
-            at = val.get("at", "end")
-            if at != "end" and at not in labels:
-                raise v.err(f"{k}.at", f"{at!r} is not a timeline label (labels: "
-                                       f"{', '.join(sorted(labels)) or 'none'}; or 'end')")
-            out[name] = {"target": v.num(f"{k}.target", val["target"], -360.0, 360.0),
-                         "max": v.num(f"{k}.tol", val["tol"], 0.0, 180.0, open_lo=True),
-                         "at": at}
-    return out
-
-
 TOP = ("name", "description", "config", "vehicle", "timeout", "telemetry_hz", "max_speed",
        "timeline", "schedule", "expect")
 
@@ -442,7 +395,7 @@ def validate_scenario(data: Any, path: str | Path, base_dir: Path | None = None)
             raise v.err(st.key, "a scheduled step needs `at` or `on`")
         if st.action in (None, "wait"):
             raise v.err(st.key, "a scheduled step needs an action other than wait")
-    expect = _expect(v, data.get("expect"), labels)
+    expect = parse_expect(v, data.get("expect"), labels)
     return Scenario(name=name.strip(), path=path, description=desc, config_path=cfg_path,
                     overrides=copy.deepcopy(overrides), timeout=timeout, telemetry_hz=hz,
                     timeline=timeline, schedule=schedule, expect=expect,
