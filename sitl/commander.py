@@ -72,6 +72,9 @@ class Commander:
         # wall-time view (the same rule as offboard-loss detection). No clock is read here.
         self.setpoints_wall_alive: Callable[[], bool] = lambda: False
         self.sticks_wall_alive: Callable[[], bool] = lambda: False   # likewise for sticks
+        # Manual-control loss as the failsafe monitor judges it (COM_RC_LOSS_T, wall time);
+        # the monitor also takes the action (NAV_RCL_ACT), the commander centres the sticks.
+        self.sticks_lost: Callable[[], bool] = lambda: False
         # Home [m, local NED]: the spawn point (the local frame's origin) until the first
         # arming; then, as PX4, wherever the vehicle is armed on the ground. RTL, the
         # geofence and HOME_POSITION use it; the local frame itself never moves.
@@ -115,10 +118,9 @@ class Commander:
                 self.emit(Severity.INFO, "Takeoff detected", "takeoff")
         elif self.detector.update(st.v_ned, thrust_cmd, sp.landing, dt):
             self._on_landed(st)
-        if self.mode in (Mode.POSCTL, Mode.ALTCTL, Mode.MANUAL, Mode.STABILIZED) and \
-                t_us - self.sticks.t_us > STICKS_FRESH_US and not self.sticks_wall_alive():
-            self.emit(Severity.WARNING, "Manual control lost: switching to Hold", "failsafe")
-            self._enter(Mode.HOLD)
+        if self.sticks_lost():   # stale sticks never keep steering: centred
+            k = self.sticks
+            k.roll = k.pitch = k.yaw = k.throttle = 0.0
         sp.landing = False
         self._landed_t = self._landed_t + dt if self.landed else 0.0
         if self.landed and not self._runs_on_ground():

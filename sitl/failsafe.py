@@ -9,6 +9,8 @@ Regaining the data link is reported, but the action taken is never undone.
 Checks and their PX4 parameters (sitl/paramdefs/failsafe.py):
 - data-link loss: no GCS HEARTBEAT for COM_DL_LOSS_T while armed -> NAV_DLL_ACT;
 - offboard loss: no setpoint for COM_OF_LOSS_T in OFFBOARD -> COM_OBL_RC_ACT;
+- manual-control loss: no MANUAL_CONTROL for COM_RC_LOSS_T in a stick-driven mode ->
+  NAV_RCL_ACT (0: the commander takes the sticks as centred);
 - battery: remaining < BAT_LOW_THR -> COM_LOW_BAT_ACT; < BAT_CRIT_THR or
   < BAT_EMERGEN_THR -> Land;
 - geofence: distance from home > GF_MAX_HOR_DIST or height > GF_MAX_VER_DIST -> GF_ACTION;
@@ -17,8 +19,9 @@ Checks and their PX4 parameters (sitl/paramdefs/failsafe.py):
 
 Real clients send at wall-clock rates (a GCS HEARTBEAT at 1 Hz, MAVSDK setpoints at
 20 Hz), so at speed factors above 1 a sim-time gap alone would flag a live link: a loss
-also needs GCS_WALL_GRACE_S (SETPOINT_WALL_GRACE_S) of wall time without a message. The
-I/O layer passes the wall times in (`gcs_heartbeat`, `offboard_setpoint`, `wall_now`);
+also needs GCS_WALL_GRACE_S (SETPOINT_WALL_GRACE_S, STICKS_WALL_GRACE_S) of wall time
+without a message. The I/O layer passes the wall times in (`gcs_heartbeat`,
+`offboard_setpoint`, `manual_control`, `wall_now`);
 this module reads no clock. Without wall information the sim-time rule applies alone.
 
 `apply` turns a Failsafe into commander calls (falling back to Land, then to a kill, if
@@ -48,12 +51,16 @@ _DLL_ACT = {0: None, 1: Action.HOLD, 2: Action.RTL, 3: Action.LAND, 5: Action.TE
 _OBL_ACT = {0: Action.HOLD, 1: Action.HOLD, 2: Action.HOLD, 3: Action.RTL, 4: Action.LAND,
             5: Action.HOLD, 6: Action.TERMINATE, 7: Action.DISARM}
 _BAT_ACT = {0: Action.NONE, 2: Action.LAND, 3: Action.RTL}
+_RCL_ACT = {0: Action.NONE, 1: Action.HOLD, 2: Action.RTL, 3: Action.LAND, 5: Action.TERMINATE,
+            6: Action.DISARM}
+STICK_MODES = (Mode.MANUAL, Mode.STABILIZED, Mode.ALTCTL, Mode.POSCTL)
 _GF_ACT = {0: None, 1: Action.NONE, 2: Action.HOLD, 3: Action.RTL, 4: Action.TERMINATE,
            5: Action.LAND}
 _ACT_TEXT = {Action.NONE: "warning", Action.HOLD: "Hold", Action.RTL: "Return",
              Action.LAND: "Land", Action.DISARM: "disarming", Action.TERMINATE: "terminate"}
 
-_PARAMS = ("COM_DL_LOSS_T", "NAV_DLL_ACT", "COM_OF_LOSS_T", "COM_OBL_RC_ACT", "BAT_LOW_THR",
+_PARAMS = ("COM_DL_LOSS_T", "NAV_DLL_ACT", "COM_OF_LOSS_T", "COM_OBL_RC_ACT", "COM_RC_LOSS_T",
+           "NAV_RCL_ACT", "BAT_LOW_THR",
            "BAT_CRIT_THR", "BAT_EMERGEN_THR", "COM_LOW_BAT_ACT", "GF_ACTION",
            "GF_MAX_HOR_DIST", "GF_MAX_VER_DIST", "FD_FAIL_R", "FD_FAIL_P", "FD_FAIL_R_TTRI",
            "FD_FAIL_P_TTRI", "SIM_CRASH_SPD")
@@ -66,7 +73,8 @@ STICKS_WALL_GRACE_S = 1.0    # [s wall] MANUAL_CONTROL (QGC's joystick sends at 
 @dataclass(frozen=True)
 class Failsafe:
     """One failsafe decision. kind: "datalink_lost", "datalink_regained", "offboard_lost",
-    "battery_low", "battery_critical", "battery_emergency", "geofence", "flip", "crash"."""
+    "manual_lost", "battery_low", "battery_critical", "battery_emergency", "geofence",
+    "flip", "crash"."""
 
     kind: str
     action: Action
@@ -101,6 +109,7 @@ class FailsafeMonitor:
         self.link_lost = False
         self._dll_acted = False
         self._obl_fired = False
+        self._rcl_fired = False
         self._bat_level = 0  # 0 ok, 1 low, 2 critical, 3 emergency (highest reported)
         self._gf_fired = False
         self._roll_since: int | None = None
@@ -145,7 +154,8 @@ class FailsafeMonitor:
     def step(self, t_us: int, state: VehicleState, armed: bool, mode: Mode,
              landed_state: LandedState | int, battery_remaining: float | None = None,
              touchdown_speed: float = 0.0, home_ned: tuple[float, float, float] = (0.0, 0.0, 0.0),
-             last_setpoint_us: int | None = None) -> list[Failsafe]:
+             last_setpoint_us: int | None = None,
+             last_sticks_us: int | None = None) -> list[Failsafe]:
         """Return the failsafes that fire now (usually none).
 
         state: ground truth (pos_ned [m], euler [rad], on_ground); landed_state: the
@@ -153,7 +163,8 @@ class FailsafeMonitor:
         touchdown_speed [m/s]: highest touchdown speed since the previous step (0 if
         none; `Quadrotor.take_touchdown_peak`), so a bounce cannot hide a hard landing; home_ned [m]: home in the same local frame;
         last_setpoint_us: the commander's latest offboard setpoint time, if it keeps one
-        (else the times given to `offboard_setpoint` are used)."""
+        (else the times given to `offboard_setpoint` are used); last_sticks_us: the sim
+        time of the latest MANUAL_CONTROL (None: never)."""
         out: list[Failsafe] = []
         if armed and not self._was_armed:  # re-armed: a crash no longer holds the vehicle
             self.crashed = False
@@ -167,6 +178,7 @@ class FailsafeMonitor:
             return out
         self._check_datalink(t_us, armed, in_air, mode, out)
         self._check_offboard(t_us, armed, mode, last_setpoint_us, out)
+        self._check_manual(t_us, armed, in_air, mode, last_sticks_us, out)
         if battery_remaining is not None:
             self._check_battery(battery_remaining, in_air, out)
         self._check_geofence(state, armed, home_ned, out)
@@ -250,6 +262,27 @@ class FailsafeMonitor:
         act = _OBL_ACT[self.p["COM_OBL_RC_ACT"]]
         out.append(Failsafe("offboard_lost", act, Severity.CRITICAL,
                             f"Offboard signal lost: failsafe {_ACT_TEXT[act]}"))
+
+    def manual_lost(self, t_us: int, last_sticks_us: int | None) -> bool:
+        """No MANUAL_CONTROL for COM_RC_LOSS_T of sim time nor STICKS_WALL_GRACE_S of wall
+        time (the commander then takes the sticks as centred)."""
+        return ((last_sticks_us is None or last_sticks_us < 0
+                 or t_us - last_sticks_us > self.p["COM_RC_LOSS_T"] * 1_000_000)
+                and not self.sticks_wall_alive)
+
+    def _check_manual(self, t_us: int, armed: bool, in_air: bool, mode: Mode,
+                      last_sticks_us: int | None, out: list[Failsafe]) -> None:
+        if mode not in STICK_MODES or not self.manual_lost(t_us, last_sticks_us):
+            self._rcl_fired = False
+            return
+        if self._rcl_fired or not armed:
+            return
+        self._rcl_fired = True
+        act = _RCL_ACT[self.p["NAV_RCL_ACT"]]
+        if not in_air and act in (Action.HOLD, Action.RTL, Action.LAND):
+            act = Action.DISARM  # armed on the ground: disarm rather than fly off
+        out.append(Failsafe("manual_lost", act, Severity.CRITICAL,
+                            f"Manual control lost: failsafe {_ACT_TEXT[act]}"))
 
     def _check_battery(self, remaining: float, in_air: bool, out: list[Failsafe]) -> None:
         p = self.p

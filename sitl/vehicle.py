@@ -64,6 +64,8 @@ class Vehicle:
         self.failsafe = FailsafeMonitor(self.params)
         self.commander.setpoints_wall_alive = lambda: self.failsafe.setpoint_wall_alive
         self.commander.sticks_wall_alive = lambda: self.failsafe.sticks_wall_alive
+        self.commander.sticks_lost = lambda: self.failsafe.manual_lost(self.t_us,
+                                                                     self.commander.sticks.t_us)
         self._dt_outer = dt_outer
         self._pending_lambda: dict[int, float] = {}
         # Timed faults: motor -> (t_us when it ends, lambda to restore). Kept here, in sim
@@ -166,7 +168,7 @@ class Vehicle:
                                      battery_remaining=self.battery.remaining,
                                      touchdown_speed=self.model.take_touchdown_peak(),
                                      last_setpoint_us=c.last_setpoint_us,
-                                     home_ned=c.home_ned):
+                                     home_ned=c.home_ned, last_sticks_us=c.sticks.t_us):
             self.emit(fs.severity, fs.text, fs.event_kind, failsafe=fs.kind)
             apply_failsafe(fs, c)
         ftc = self.controller.ftc_engaged_motor

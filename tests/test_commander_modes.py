@@ -108,7 +108,7 @@ def test_offboard_position_velocity_attitude_and_loss():
 
 
 def test_posctl_holds_with_centred_sticks_and_flies_with_stick():
-    v = hover_at(5.0, settle=1.0)
+    v = hover_at(5.0, {"NAV_RCL_ACT": 1}, settle=1.0)   # manual-control loss -> Hold
     c = v.commander
 
     def sticks(roll, pitch, yaw, thr, seconds):
@@ -129,7 +129,7 @@ def test_posctl_holds_with_centred_sticks_and_flies_with_stick():
     assert abs(v.state.pos_ned[0] - n1) < 0.1 and abs(v.state.v_ned[0]) < 0.1
     sticks(0.0, 0.0, 0.0, 1.0, 2.0)                  # climb
     assert v.state.v_ned[2] < -2.0
-    # sticks lost -> Hold
+    # sticks lost -> NAV_RCL_ACT (1: Hold)
     wait_until(v, lambda v: c.mode == Mode.HOLD, 2.0)
 
 

@@ -192,4 +192,22 @@ def test_stick_loss_allows_for_wall_time():
     assert c.mode == Mode.POSCTL                     # sim-stale, wall-fresh: kept
     v.failsafe.wall_now(102.0)                       # the joystick stopped
     run_for(v, 0.1)
-    assert c.mode == Mode.HOLD and kinds(v, "failsafe")
+    assert c.mode == Mode.RTL                        # NAV_RCL_ACT default 2, as PX4
+    assert [e.text for e in kinds(v, "failsafe")] == ["Manual control lost: failsafe Return"]
+
+
+def test_manual_control_loss_with_action_none_centres_the_sticks():
+    """NAV_RCL_ACT 0: the mode stays, and stale sticks never keep steering."""
+    v = hover_at(5.0, {"NAV_RCL_ACT": 0}, settle=0.2)
+    c = v.commander
+    for _ in range(10):
+        c.manual_control(0.0, 0.0, 0.0, 0.0)
+        run_for(v, 0.05)
+    assert c.set_mode(Mode.POSCTL).ok
+    for _ in range(10):
+        c.manual_control(0.0, 1.0, 0.0, 0.0)        # full forward ...
+        run_for(v, 0.05)
+    run_for(v, 6.0)                                  # ... then the stream stops
+    assert c.mode == Mode.POSCTL and kinds(v, "failsafe")
+    assert (c.sticks.pitch, c.sticks.roll) == (0.0, 0.0)
+    assert math.hypot(*v.state.v_ned[:2]) < 0.3       # stopped, not still flying forward

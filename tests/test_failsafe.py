@@ -257,3 +257,29 @@ def test_hard_touchdown_followed_by_a_bounce_is_still_a_crash():
     _, mon = make(SIM_CRASH_SPD=3.0)
     got = mon.step(1, flying(), True, Mode.HOLD, AIR, touchdown_speed=peak)
     assert [fs.kind for fs in got] == ["crash"]
+
+
+@pytest.mark.parametrize("act,want", [(0, Action.NONE), (1, Action.HOLD), (2, Action.RTL),
+                                      (3, Action.LAND), (5, Action.TERMINATE), (6, Action.DISARM)])
+def test_manual_control_loss_action(act, want):
+    _, mon = make(NAV_RCL_ACT=act, COM_RC_LOSS_T=0.5)
+    assert run(mon, 0, 0.5, mode=Mode.POSCTL, last_sticks_us=0) == []
+    got = run(mon, 0.5, 3, mode=Mode.POSCTL, last_sticks_us=0)
+    assert [(fs.kind, fs.action) for _, fs in got] == [("manual_lost", want)]
+    assert got[0][0] == pytest.approx(0.51)
+    assert mon.manual_lost(3 * S, 0)
+
+
+def test_manual_control_loss_only_in_stick_modes_and_on_ground_disarms():
+    _, mon = make(NAV_RCL_ACT=2, COM_RC_LOSS_T=0.5)
+    for mode in (Mode.HOLD, Mode.MISSION, Mode.OFFBOARD, Mode.RTL):   # sticks never needed
+        assert [fs.kind for _, fs in run(mon, 0, 2, mode=mode, last_sticks_us=0,
+                                         last_setpoint_us=0)
+                if fs.kind == "manual_lost"] == []
+    st = VehicleState(on_ground=True)
+    got = run(mon, 2, 3, state=st, mode=Mode.POSCTL, landed=LandedState.ON_GROUND,
+              last_sticks_us=0)
+    assert [fs.action for _, fs in got] == [Action.DISARM]
+    # sticks resume, then stop again: a new episode
+    assert run(mon, 3, 3.4, mode=Mode.POSCTL, last_sticks_us=3 * S) == []
+    assert len(run(mon, 3.4, 4, mode=Mode.POSCTL, last_sticks_us=3 * S)) == 1

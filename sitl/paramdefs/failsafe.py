@@ -18,6 +18,7 @@ from sitl.params import Param
 NAV_DLL_ACT_CHOICES = (0, 1, 2, 3, 5, 6)      # Disabled, Hold, Return, Land, Terminate, Disarm
 COM_OBL_RC_ACT_CHOICES = (0, 1, 2, 3, 4, 5, 6, 7)  # Pos, Alt, Stab, Return, Land, Hold, Term, Disarm
 COM_LOW_BAT_ACT_CHOICES = (0, 2, 3)           # Warning, Land, Return
+NAV_RCL_ACT_CHOICES = (0, 1, 2, 3, 5, 6)      # none (sticks centred), Hold, Return, Land, Term, Disarm
 GF_ACTION_CHOICES = (0, 1, 2, 3, 4, 5)        # None, Warning, Hold, Return, Terminate, Land
 
 PARAMS: list[Param] = [
@@ -35,6 +36,31 @@ PARAMS: list[Param] = [
           "Offboard loss action: 0 Position, 1 Altitude, 2 Stabilized (all three: Hold, no RC "
           "here), 3 Return, 4 Land, 5 Hold, 6 terminate, 7 disarm.",
           kind="int", choices=COM_OBL_RC_ACT_CHOICES),
+    # --- manual-control loss (no RC here: MANUAL_CONTROL is the stick input) ---------------
+    Param("COM_RC_LOSS_T", 0.5, "s", 0.0, 35.0,
+          "Manual control loss: seconds without MANUAL_CONTROL in a stick-driven mode (MANUAL, "
+          "STABILIZED, ALTCTL, POSCTL) before NAV_RCL_ACT triggers (also 1 s of wall time)."),
+    Param("NAV_RCL_ACT", 2, "", 0, 6,
+          "Manual control loss action: 0 none (sticks taken as centred), 1 Hold, 2 Return, "
+          "3 Land, 5 terminate, 6 disarm.", kind="int", choices=NAV_RCL_ACT_CHOICES),
+    Param("COM_RCL_EXCEPT", 0, "", 0, 7,
+          "PX4's modes exempt from RC loss (bitmask: 1 Mission, 2 Hold, 4 Offboard). Accepted "
+          "for PX4 scripts; no effect here: the loss is only judged in the stick-driven modes.",
+          kind="int"),
+    Param("COM_RC_IN_MODE", 3, "", 0, 4,
+          "PX4's RC/joystick input selection. Accepted for PX4 scripts; no effect here: "
+          "MANUAL_CONTROL is always the stick input (there is no RC).", kind="int"),
+    # --- pre-arm checks this emulator does not have (accepted so PX4 scripts run) -----------
+    Param("COM_ARM_WO_GPS", 1, "", 0, 2,
+          "PX4: allow arming without GPS. No effect here (GPS is always valid).", kind="int"),
+    Param("CBRK_SUPPLY_CHK", 0, "", 0, 894281,
+          "PX4 circuit breaker of the power-supply check. No effect here.", kind="int"),
+    Param("CBRK_USB_CHK", 197848, "", 0, 197848,
+          "PX4 circuit breaker of the USB-link check (197848: off, as in PX4 SITL). No effect "
+          "here.", kind="int"),
+    Param("SYS_HAS_MAG", 1, "", 0, 2,
+          "PX4: number of magnetometers expected. No effect here (the mag is simulated).",
+          kind="int"),
     # --- battery -------------------------------------------------------------------------
     Param("BAT_LOW_THR", 0.15, "norm", 0.12, 0.5,
           "Remaining charge below which the battery is low (COM_LOW_BAT_ACT triggers)."),
