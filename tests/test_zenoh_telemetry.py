@@ -94,7 +94,13 @@ def test_zenoh_keys_rates_and_payloads():
             assert all(ip == "127.0.0.1" for _, ip, _, _ in socks), socks
             with lock:
                 got.clear()
-            time.sleep(3.0)
+            pose_key = f"sitl/{SYSID}/pose"
+
+            def sim_span() -> float:   # [s] of sim time the pose samples cover
+                with lock:
+                    ps = got.get(pose_key) or []
+                    return ps[-1][1]["t"] - ps[0][1]["t"] if len(ps) > 1 else 0.0
+            assert _wait(lambda: sim_span() >= 3.0, 15), output(proc)   # a 3 s window
             with lock:
                 snap = {k: list(v) for k, v in got.items()}
             assert m.wait_heartbeat(timeout=5) is not None
