@@ -130,10 +130,23 @@ class ForkedEmulator:
 def spawn_emulator(argv: list[str], stdout, stderr) -> subprocess.Popen:
     """``python -m sitl run ...`` as a child process; it gets SIGTERM if this process dies
     (a killed `sitl test` leaves no emulator behind)."""
-    from sitl.scenario.executors import set_pdeathsig
     return subprocess.Popen([sys.executable, "-m", "sitl", *argv], cwd=REPO, stdout=stdout,
                             stderr=stderr, env={**os.environ, "PYTHONUNBUFFERED": "1"},
-                            preexec_fn=set_pdeathsig if sys.platform == "linux" else None)
+                            preexec_fn=_pdeathsig_fn())
+
+
+def _pdeathsig_fn():
+    """A preexec_fn asking for SIGTERM when the parent dies (Linux), or None. prctl is
+    looked up here, in the parent: the child between fork and exec must not import (a
+    Dask worker has threads, and one may hold the import lock at the fork)."""
+    if sys.platform != "linux":
+        return None
+    try:
+        import ctypes
+        prctl = ctypes.CDLL(None).prctl
+    except (OSError, AttributeError):
+        return None
+    return lambda: prctl(1, int(signal.SIGTERM))   # PR_SET_PDEATHSIG
 
 
 def stop_emulator(proc) -> None:
