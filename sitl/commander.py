@@ -314,13 +314,20 @@ class Commander:
         self.landed = st.on_ground if st is not None else True
         self.detector.reset(self.landed)
         if st is not None and self.landed:
-            n, e, d = st.pos_ned
-            self.home_ned = (float(n), float(e), float(d))
-            self.emit(Severity.DEBUG, "Home position set", "home_set", n=n, e=e, d=d)
+            self.set_home(st.pos_ned)
         self.emit(Severity.INFO, "Armed" + (" (forced)" if force else ""), "arm")
         if st is not None:
             self._reset_shaper(st)
             self._enter(self.mode)
+        return Result.accept()
+
+    def set_home(self, ned) -> Result:
+        """Home at ned (n, e, d) [m, local NED]: at arming, or MAV_CMD_DO_SET_HOME."""
+        n, e, d = (float(x) for x in ned)
+        if not all(math.isfinite(x) for x in (n, e, d)):
+            return self._refuse("Home not set: position not finite")
+        self.home_ned = (n, e, d)
+        self.emit(Severity.DEBUG, "Home position set", "home_set", n=n, e=e, d=d)
         return Result.accept()
 
     def disarm(self, force: bool = False) -> Result:

@@ -394,3 +394,28 @@ def test_ftp_is_answered_at_once(rig):
     assert hdr.unpack_from(bytes(m.payload))[2] == 128
     assert of_type(rig.send(mav.MAVLink_file_transfer_protocol_message(       # not for us
         0, rig.sysid + 1, 1, list(term.ljust(251, b"\0")))), "FILE_TRANSFER_PROTOCOL") == []
+
+
+def test_do_set_home_here_or_at_a_position(rig):
+    v = rig.vehicle
+    v.model.set_state((4.0, -3.0, 0.0), (1.0, 0.0, 0.0, 0.0), (0.0,) * 3, (0.0,) * 3)  # NWU
+    v.state.refresh(v.t_us)
+    r = rig.cmd(mav.MAV_CMD_DO_SET_HOME, 1)                       # here
+    assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED
+    assert v.commander.home_ned == pytest.approx((4.0, 3.0, 0.0), abs=1e-6)
+    rig.drain()
+    rig.run(0.01)
+    (h,) = of_type(rig.replies(), "HOME_POSITION")                # sent at once
+    assert (h.x, h.y) == pytest.approx((4.0, 3.0), abs=1e-3)
+    lat, lon, alt = v.home.ned_to_lla(-10.0, 20.0, 0.0)
+    r = rig.cmd(mav.MAV_CMD_DO_SET_HOME, 0, 0, 0, 0, lat, lon, alt)  # COMMAND_LONG: AMSL
+    assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED   # float32 lat/lon: ~0.4 m steps
+    assert v.commander.home_ned == pytest.approx((-10.0, 20.0, 0.0), abs=0.5)
+    r = rig.cmd_int(mav.MAV_CMD_DO_SET_HOME, 6, x=round(lat * 1e7), y=round(lon * 1e7), z=2.0)
+    assert acks(r)[0].result == mav.MAV_RESULT_ACCEPTED                # relative: 2 m up
+    assert v.commander.home_ned == pytest.approx((-10.0, 20.0, -2.0), abs=0.02)
+    for p in ((0, 0, 0, 0, NAN, lon, alt), (0, 0, 0, 0, 91.0, lon, alt),
+              (0, 0, 0, 0, lat, lon, math.inf)):
+        r = rig.cmd(mav.MAV_CMD_DO_SET_HOME, *p)
+        assert [a.result for a in acks(r)] == [mav.MAV_RESULT_DENIED], p
+    assert v.commander.home_ned == pytest.approx((-10.0, 20.0, -2.0), abs=0.02)

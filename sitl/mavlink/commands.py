@@ -179,6 +179,25 @@ def cmd_reposition(node, c: Cmd) -> int:
     return from_result(node, cm.goto(n, e, d, yaw))
 
 
+def cmd_set_home(node, c: Cmd) -> int:
+    """DO_SET_HOME: param1 1 = here; else lat/lon (p5/p6 or x/y) and altitude (p7/z)."""
+    v = node.vehicle
+    if c.opt(1, "use current", zero_is_default=False) == 1.0:
+        return from_result(node, v.commander.set_home(v.state.pos_ned))
+    if c.is_int:
+        lat_i, lon_i, z = int(c.p[5]), int(c.p[6]), float(c.p[7])
+        if lat_i == 0 and lon_i == 0 or abs(lat_i) > 900000000 or abs(lon_i) > 1800000000:
+            raise Denied(f"x/y (lat/lon) {lat_i}/{lon_i} are not a position")
+    else:
+        lat, lon, z = (float(c.p[i]) for i in (5, 6, 7))
+        if not (math.isfinite(lat) and math.isfinite(lon)) or abs(lat) > 90 or abs(lon) > 180:
+            raise Denied(f"param5/6 (lat/lon) {lat:g}/{lon:g} are not a position")
+    if not math.isfinite(z):
+        raise Denied(f"altitude {z:g} must be finite")
+    return from_result(node, v.commander.set_home(_target_ned(node, c, int(c.p[5]),
+                                                              int(c.p[6]), z)))
+
+
 def cmd_change_speed(node, c: Cmd) -> int:
     kind = c.opt(1, "speed type", zero_is_default=False)
     speed = c.finite(2, "speed")
@@ -320,6 +339,7 @@ TABLE: dict[int, Handler] = {
     mav.MAV_CMD_DO_SET_MODE: cmd_do_set_mode,
     mav.MAV_CMD_DO_REPOSITION: cmd_reposition,
     mav.MAV_CMD_DO_CHANGE_SPEED: cmd_change_speed,
+    mav.MAV_CMD_DO_SET_HOME: cmd_set_home,
     mav.MAV_CMD_MISSION_START: cmd_mission_start,
     mav.MAV_CMD_DO_SET_MISSION_CURRENT: cmd_set_mission_current,
     mav.MAV_CMD_DO_PAUSE_CONTINUE: cmd_pause_continue,
