@@ -67,17 +67,14 @@ class Commander:
         self.sticks = Sticks()
         self.offboard = OffboardSetpoint(t_us=-1)
         self.last_setpoint_us: int | None = None
-        # Clients stream setpoints at wall-clock rates (MAVSDK: 20 Hz wall), so at --speed 20
-        # a live stream is sparse in sim time; the vehicle plugs in the failsafe monitor's
-        # wall-time view (the same rule as offboard-loss detection). No clock is read here.
+        # The failsafe monitor's view, plugged in by the vehicle (no clock is read here):
+        # streams live in wall time (clients send at wall rates, sparse in sim time at
+        # --speed 20), and manual-control loss (its action is the monitor's; we centre).
         self.setpoints_wall_alive: Callable[[], bool] = lambda: False
-        self.sticks_wall_alive: Callable[[], bool] = lambda: False   # likewise for sticks
-        # Manual-control loss as the failsafe monitor judges it (COM_RC_LOSS_T, wall time);
-        # the monitor also takes the action (NAV_RCL_ACT), the commander centres the sticks.
+        self.sticks_wall_alive: Callable[[], bool] = lambda: False
         self.sticks_lost: Callable[[], bool] = lambda: False
-        # Home [m, local NED]: the spawn point (the local frame's origin) until the first
-        # arming; then, as PX4, wherever the vehicle is armed on the ground. RTL, the
-        # geofence and HOME_POSITION use it; the local frame itself never moves.
+        # Home [m, local NED]: the spawn point until the first arming, then (as PX4) where
+        # the vehicle is armed on the ground, or DO_SET_HOME. The local frame never moves.
         self.home_ned: tuple[float, float, float] = (0.0, 0.0, 0.0)
         self.mission_items: list[MissionItem] = []
         self.mission_current = 0
