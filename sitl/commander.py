@@ -26,7 +26,6 @@ MODE_NAMES = {Mode.MANUAL: "Manual", Mode.ALTCTL: "Altitude", Mode.POSCTL: "Posi
               Mode.STABILIZED: "Stabilized", Mode.TAKEOFF: "Takeoff", Mode.HOLD: "Hold",
               Mode.MISSION: "Mission", Mode.RTL: "Return", Mode.LAND: "Land",
               Mode.OFFBOARD: "Offboard"}
-STICKS_FRESH_US = 1_000_000     # manual control counts as present for this long
 OFFBOARD_FRESH_US = 500_000     # a setpoint stream (> 2 Hz) must be running to enter OFFBOARD
 MAX_ARM_TILT = math.radians(30.0)
 MAX_ARM_RATE = 0.5              # [rad/s]
@@ -71,7 +70,6 @@ class Commander:
         # streams live in wall time (clients send at wall rates, sparse in sim time at
         # --speed 20), and manual-control loss (its action is the monitor's; we centre).
         self.setpoints_wall_alive: Callable[[], bool] = lambda: False
-        self.sticks_wall_alive: Callable[[], bool] = lambda: False
         self.sticks_lost: Callable[[], bool] = lambda: False
         # Home [m, local NED]: the spawn point until the first arming, then (as PX4) where
         # the vehicle is armed on the ground, or DO_SET_HOME. The local frame never moves.
@@ -223,9 +221,8 @@ class Commander:
 
     # guards
     def _g_sticks(self, mode) -> str | None:
-        fresh = self.sticks.t_us >= 0 and (self.t_us - self.sticks.t_us <= STICKS_FRESH_US
-                                           or self.sticks_wall_alive())
-        return None if fresh else "no manual control input"
+        # the same rule as the loss failsafe (COM_RC_LOSS_T, or live in wall time)
+        return "no manual control input" if self.sticks_lost() else None
 
     def _g_throttle_low(self, mode) -> str | None:
         return self._g_sticks(mode) or (None if self.sticks.throttle < -0.8 or not self.landed

@@ -63,7 +63,6 @@ class Vehicle:
         self.battery = Battery.from_config(cfg, self.params)
         self.failsafe = FailsafeMonitor(self.params)
         self.commander.setpoints_wall_alive = lambda: self.failsafe.setpoint_wall_alive
-        self.commander.sticks_wall_alive = lambda: self.failsafe.sticks_wall_alive
         self.commander.sticks_lost = lambda: self.failsafe.manual_lost(self.t_us,
                                                                      self.commander.sticks.t_us)
         self._dt_outer = dt_outer
