@@ -51,7 +51,7 @@ class Vehicle:
         self._outer_cnt = 0
         dt_outer = self.dt * self._outer_div
         self.mixer = Mixer(self.model.l, self.model.d)
-        self.controller = Controller(self.model, self.mixer, self.params, self.dt, dt_outer,
+        self.controller = Controller(self.model.af, self.mixer, self.params, self.dt, dt_outer,
                                      _div(rate, cfg["control.att_rate_hz"]),
                                      _div(rate, cfg["control.rate_rate_hz"]))
         self.state = LiveState().bind(self.model, self.home)

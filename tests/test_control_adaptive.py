@@ -1,9 +1,13 @@
 """The paper's adaptive backstepping altitude law (MODEL.md item 11): theta1_hat converges
 to the true collective effectiveness and the altitude error goes to zero; projection
 keeps theta1_hat inside [theta_min, theta_max]."""
+import dataclasses
 import math
 
+from sitl import paramdefs
 from sitl.control.adaptive import AdaptiveAltitude
+from sitl.control.controller import adaptive_gains
+from sitl.params import ParamStore
 from tests.flight_helpers import hover_at, run_for
 
 
@@ -37,8 +41,8 @@ def test_cascade_mode_does_not_adapt():
 def _plant_run(theta_true, steps=20000, dt=0.002, rho=0.05):
     """The law on its own against the ideal altitude plant hddot = -g + cos/m theta u1."""
     m, g = 0.5, 9.81
-    law = AdaptiveAltitude(m, g)
-    law.rho = rho
+    gains = dataclasses.replace(adaptive_gains(ParamStore(paramdefs.ALL)), rho=rho)
+    law = AdaptiveAltitude(m, g, 0.0, gains)
     h, hd = 0.0, 0.0
     for _ in range(steps):
         u1 = law.update(h, hd, 1.0, 0.0, 0.0, 1.0, 0.1, 100.0, dt, True)

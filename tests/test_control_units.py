@@ -1,18 +1,27 @@
 """Unit tests of the control pieces: allocation (B^-1 and priority saturation), attitude
 error and thrust -> attitude, rate PID anti-windup, and the import rule."""
+import dataclasses
 import math
 import pathlib
 import random
 
+import pytest
+
+from sitl import paramdefs
 from sitl.control.allocation import SAT_YAW_NEG, SAT_YAW_POS, Allocator
 from sitl.control.attitude import (AttitudeController, quat_from_euler, thrust_to_attitude,
                                    yaw_of)
+from sitl.control.controller import Controller, attitude_gains, rate_gains
+from sitl.control.position import PositionController
 from sitl.control.rate import RateController
+from sitl.model.airframe import Airframe
 from sitl.model.frames import torque_frd_to_flu
 from sitl.model.mixer import Mixer
+from sitl.params import ParamStore
 from tests.import_rules import imported_modules
 
 L, D, FMAX = 0.255, 2.4e-3, 2.4525
+PARAMS = ParamStore(paramdefs.ALL)     # the declared defaults: the gains a vehicle flies with
 
 
 def _alloc():
@@ -74,7 +83,8 @@ def test_thrust_to_attitude():
 
 
 def test_attitude_error_signs_and_zero():
-    a = AttitudeController()
+    a = AttitudeController(attitude_gains(PARAMS))
+    assert a.kp_yaw == PARAMS["MC_YAW_P"]
     q = quat_from_euler(0.0, 0.0, 0.3)
     assert all(abs(r) < 1e-12 for r in a.update(*q, *q))
     p, qq, r = a.update(*quat_from_euler(0, 0, 0), *quat_from_euler(0.1, 0, 0))
@@ -87,10 +97,8 @@ def test_attitude_error_signs_and_zero():
 
 
 def test_rate_pid_integrates_and_stops_when_saturated():
-    rc = RateController()
-    rc.ki = [1.0, 1.0, 1.0]
-    rc.ilim = [0.3, 0.3, 0.3]
-    rc._unpack()
+    rc = RateController(dataclasses.replace(rate_gains(PARAMS), ki=(1.0, 1.0, 1.0),
+                                            ilim=(0.3, 0.3, 0.3)))
     for _ in range(100):
         rc.update(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.001, 0, True)
     assert abs(rc.i0 - 0.1 * (1 - 1 / math.radians(400) ** 2)) < 1e-9   # PX4 fade at large errors
@@ -102,6 +110,36 @@ def test_rate_pid_integrates_and_stops_when_saturated():
     assert rc.i0 == 0.3                                          # integrator limit
     rc.update(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.001, 0, False)    # landed: no integration
     assert rc.i0 == 0.3
+
+
+def test_gains_come_from_the_declarations_only():
+    """Every gain and limit a part holds is its parameter's declared value; a part built
+    without gains refuses (no numbers of its own)."""
+    p = ParamStore(paramdefs.ALL)
+    af = Airframe()
+    ctl = Controller(af, Mixer(af.l, af.d), p, 0.001, 0.02, 4, 1)
+    assert ctl.att.kp_yaw == p["MC_YAW_P"] == 3.0
+    assert ctl.att.rate_max == tuple(math.radians(p[f"MC_{a}RATE_MAX"])
+                                     for a in ("ROLL", "PITCH", "YAW"))
+    assert ctl.rate.gains.ilim == (p["MC_RR_INT_LIM"], p["MC_PR_INT_LIM"], p["MC_YR_INT_LIM"])
+    assert ctl.rate.gains.kp == tuple(p[f"MC_{a}RATE_P"] for a in ("ROLL", "PITCH", "YAW"))
+    pos = ctl.pos
+    assert (pos.kp_xy, pos.kp_z, pos.kv_xy, pos.kv_z) == (
+        p["MPC_XY_P"], p["MPC_Z_P"],
+        (p["MPC_XY_VEL_P_ACC"], p["MPC_XY_VEL_I_ACC"], p["MPC_XY_VEL_D_ACC"]),
+        (p["MPC_Z_VEL_P_ACC"], p["MPC_Z_VEL_I_ACC"], p["MPC_Z_VEL_D_ACC"]))
+    assert (pos.vmax_xy, pos.vmax_up, pos.vmax_dn) == (
+        p["MPC_XY_VEL_MAX"], p["MPC_Z_VEL_MAX_UP"], p["MPC_Z_VEL_MAX_DN"])
+    assert pos.thr_min == p["MPC_THR_MIN"] * 4.0 * af.f_max
+    assert pos.adaptive.c1 == p["CTL_ALT_C1"] and pos.adaptive.theta_max == p["CTL_ALT_TH_MAX"]
+    # a change reaches the part through the Controller, the one reader of parameters
+    assert p.set("MC_YAW_P", 2.5) is None and ctl.att.kp_yaw == 2.5
+    assert p.set("MC_YR_INT_LIM", 0.2) is None and ctl.rate.gains.ilim[2] == 0.2
+    for part in (RateController, AttitudeController):
+        with pytest.raises(TypeError):
+            part()
+    with pytest.raises(TypeError):
+        PositionController(af.m, af.g, 4.0 * af.f_max, af.k_t)
 
 
 def test_core_modules_import_no_io_libraries():

@@ -14,7 +14,7 @@ from tests.flight_helpers import FlightWatch, hover_at, kinds, make_vehicle, run
 @pytest.mark.parametrize("motor", [1, 2])
 def test_lost_rotor_is_named_within_milliseconds(motor):
     v = hover_at(20.0, {"CTL_FTC_MODE": 2})
-    ftc = v.controller._ftc
+    ftc = v.controller.ftc
     v.params.set(f"SIM_MOT{motor}_LAMBDA", 0.0)
     t0 = v.t_us
     wait_until(v, lambda v: ftc.detected is not None, 0.05)
@@ -39,7 +39,7 @@ def _flight(mode: int):
     v.params.set("SIM_MOT1_LAMBDA", 1.0)
     assert v.commander.land().ok
     wait_until(v, lambda v: not v.commander.armed, 40.0)
-    ftc = v.controller._ftc
+    ftc = v.controller.ftc
     return v.model._s, (ftc.detected if ftc is not None else None)
 
 
@@ -58,7 +58,7 @@ def test_detected_motor_loss_at_20m_is_survived():
     touchdowns = watch.touchdowns
 
     run_for(v, 8.0, watch)
-    assert v.controller._ftc.engaged is not None and not kinds(v, "crash")
+    assert v.controller.ftc.engaged is not None and not kinds(v, "crash")
     assert watch.tilt < math.radians(45.0), math.degrees(watch.tilt)   # measured ~35 deg
     assert watch.sink < 6.0, watch.sink                                # measured ~4.1 m
     assert watch.xy < 2.0, watch.xy                                    # measured ~1.0 m

@@ -16,7 +16,7 @@ from tests.flight_helpers import FlightWatch, hover_at, kinds, make_vehicle, run
 @pytest.fixture(scope="module")
 def plant():
     v = make_vehicle()
-    return v, fd.airframe_from(v.model, v.mixer)
+    return v, fd.airframe_from(v.model.af, v.mixer)
 
 
 @pytest.mark.parametrize("lost", [1, 2, 3, 4])
@@ -58,12 +58,12 @@ def test_riccati_solution_and_stable_closed_loop(plant):
 
 def test_mode_off_leaves_the_cascade_untouched():
     v = make_vehicle()
-    healthy = type(v.controller).update
-    assert v.controller.update.__func__ is healthy and v.controller._ftc is None
+    assert v.controller.ftc is None                  # the healthy tick never consults it
+    assert "update" not in vars(v.controller)        # nothing patched onto the instance
     v.params.set("CTL_FTC_MODE", 1)
-    assert v.controller.update == v.controller._ftc.update
+    assert v.controller.ftc is not None and v.controller.ftc.mode == 1
     v.params.set("CTL_FTC_MODE", 0)
-    assert v.controller.update.__func__ is healthy
+    assert v.controller.ftc is None and "update" not in vars(v.controller)
 
 
 def test_motor_loss_at_20m_spins_holds_and_lands():

@@ -13,21 +13,34 @@ which gives Vdot = -c1 e1^2 - c2 e2^2 <= 0 for V = (e1^2 + e2^2)/2 + theta_tilde
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class AdaptiveGains:
+    """Gains and projection bounds of the law (CTL_ALT_*), built from the parameters by
+    `sitl.control.controller`."""
+    c1: float          # [1/s] gain on e1
+    c2: float          # [1/s] gain on e2
+    rho: float         # [s/m^2] adaptation rate of theta1_hat
+    theta_min: float   # [1] projection bounds of theta1_hat
+    theta_max: float
 
 
 class AdaptiveAltitude:
-    def __init__(self, m: float, g: float, k_t: float = 0.0) -> None:
-        self.m, self.g, self.k_t = m, g, k_t
-        self.c1, self.c2, self.rho = 2.0, 3.0, 0.05
-        self.theta_min, self.theta_max = 0.3, 1.5
-        self.reset()
+    """The law for mass m [kg], gravity g [m/s^2] and translational drag k_t [N s/m];
+    gains are a required `AdaptiveGains` (no built-in numbers)."""
 
-    def configure(self, params) -> None:
-        self.c1 = params["CTL_ALT_C1"]
-        self.c2 = params["CTL_ALT_C2"]
-        self.rho = params["CTL_ALT_RHO"]
-        self.theta_min = params["CTL_ALT_TH_MIN"]
-        self.theta_max = params["CTL_ALT_TH_MAX"]
+    def __init__(self, m: float, g: float, k_t: float, gains: AdaptiveGains) -> None:
+        self.m, self.g, self.k_t = m, g, k_t
+        self.reset()
+        self.set_gains(gains)
+
+    def set_gains(self, gains: AdaptiveGains) -> None:
+        """New gains; theta1_hat is kept, moved inside the new bounds."""
+        self.gains = gains
+        self.c1, self.c2, self.rho = gains.c1, gains.c2, gains.rho
+        self.theta_min, self.theta_max = gains.theta_min, gains.theta_max
         self.theta_hat = min(max(self.theta_hat, self.theta_min), self.theta_max)
 
     def reset(self) -> None:

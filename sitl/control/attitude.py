@@ -8,6 +8,7 @@ Quaternions are (w, x, y, z), rotating body FRD into local NED. Plain floats thr
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from sitl.model.frames import euler_to_quat as quat_from_euler  # noqa: F401 (re-export: ZYX Euler -> quaternion)
 
@@ -45,8 +46,6 @@ def yaw_of(qw, qx, qy, qz) -> float:
     return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
 
 
-
-
 def thrust_to_attitude(tn, te, td, yaw):
     """Thrust vector (NED, pointing where the thrust pushes, i.e. up: td < 0) [N] and yaw
     [rad] -> (qw, qx, qy, qz, collective [N]). Body z (FRD, down) is opposite to thrust;
@@ -76,21 +75,25 @@ def thrust_to_attitude(tn, te, td, yaw):
     return w, x, y, z, n
 
 
+@dataclass(frozen=True)
+class AttitudeGains:
+    """Attitude P gains and rate-setpoint limits, FRD axes (roll, pitch, yaw). Built from
+    the parameters by `sitl.control.controller`."""
+    kp: tuple[float, float, float]         # [1/s] rate setpoint per rad of error
+    rate_max: tuple[float, float, float]   # [rad/s] rate setpoint limits
+
+
 class AttitudeController:
-    """q, q_sp -> body-rate setpoint FRD [rad/s]."""
+    """q, q_sp -> body-rate setpoint FRD [rad/s]. The gains are a required
+    `AttitudeGains` (no built-in numbers); `set_gains` replaces them."""
 
-    def __init__(self) -> None:
-        self.kp_roll = self.kp_pitch = 6.5
-        self.kp_yaw = 2.8
-        self.rate_max = (3.8, 3.8, 3.5)
+    def __init__(self, gains: AttitudeGains) -> None:
+        self.set_gains(gains)
 
-    def configure(self, params) -> None:
-        self.kp_roll = params["MC_ROLL_P"]
-        self.kp_pitch = params["MC_PITCH_P"]
-        self.kp_yaw = params["MC_YAW_P"]
-        self.rate_max = (math.radians(params["MC_ROLLRATE_MAX"]),
-                         math.radians(params["MC_PITCHRATE_MAX"]),
-                         math.radians(params["MC_YAWRATE_MAX"]))
+    def set_gains(self, gains: AttitudeGains) -> None:
+        self.gains = gains
+        self.kp_roll, self.kp_pitch, self.kp_yaw = gains.kp
+        self.rate_max = gains.rate_max
 
     def update(self, qw, qx, qy, qz, dw, dx, dy, dz, yawspeed_ff: float = 0.0):
         """Current q and setpoint qd (FRD->NED); yawspeed_ff [rad/s] about NED down.

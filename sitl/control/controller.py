@@ -9,34 +9,83 @@ from __future__ import annotations
 
 import math
 
-from sitl.control import ftc, setpoint as spk
+from sitl.control.adaptive import AdaptiveGains
 from sitl.control.allocation import SAT_YAW_NEG, SAT_YAW_POS, Allocator
-from sitl.control.attitude import AttitudeController, thrust_to_attitude, yaw_of
-from sitl.control.position import PositionController
-from sitl.control.rate import RateController
+from sitl.control.attitude import AttitudeController, AttitudeGains, thrust_to_attitude, yaw_of
+from sitl.control.ftc import RotorLossFTC
+from sitl.control.position import PositionController, PositionGains
+from sitl.control.rate import RateController, RateGains
+from sitl.control.setpoint import ATTITUDE, IDLE, OFF, RATES, TRAJECTORY
+from sitl.model.airframe import Airframe
+from sitl.model.mixer import Mixer
 
 _YAW_LOST_T = 1.0     # [s] yaw saturated with a motor at f_max this long: authority lost
 _YAW_BACK_T = 1.0     # [s] unsaturated this long: regained
+_RATE_AXES = ("ROLL", "PITCH", "YAW")     # FRD x, y, z in parameter names
+
+
+# --- parameters -> gain records (the only place the control parts meet parameter names) --
+def rate_gains(p) -> RateGains:
+    """MC_*RATE_* and MC_*_INT_LIM of a ParamStore-like mapping -> `RateGains`."""
+    def scaled(term: str) -> tuple:      # PX4: MC_*RATE_K multiplies P, I and D
+        return tuple(p[f"MC_{ax}RATE_K"] * p[f"MC_{ax}RATE_{term}"] for ax in _RATE_AXES)
+    return RateGains(kp=scaled("P"), ki=scaled("I"), kd=scaled("D"),
+                     kff=tuple(p[f"MC_{ax}RATE_FF"] for ax in _RATE_AXES),
+                     ilim=tuple(p[f"MC_{s}_INT_LIM"] for s in ("RR", "PR", "YR")))
+
+
+def attitude_gains(p) -> AttitudeGains:
+    """MC_{ROLL,PITCH,YAW}_P and MC_*RATE_MAX [deg/s] -> `AttitudeGains` (rad/s)."""
+    return AttitudeGains(
+        kp=(p["MC_ROLL_P"], p["MC_PITCH_P"], p["MC_YAW_P"]),
+        rate_max=(math.radians(p["MC_ROLLRATE_MAX"]), math.radians(p["MC_PITCHRATE_MAX"]),
+                  math.radians(p["MC_YAWRATE_MAX"])))
+
+
+def position_gains(p) -> PositionGains:
+    """MPC_* position/velocity gains and limits, CTL_ALT_MODE -> `PositionGains`."""
+    return PositionGains(
+        kp_xy=p["MPC_XY_P"], kp_z=p["MPC_Z_P"],
+        kv_xy=(p["MPC_XY_VEL_P_ACC"], p["MPC_XY_VEL_I_ACC"], p["MPC_XY_VEL_D_ACC"]),
+        kv_z=(p["MPC_Z_VEL_P_ACC"], p["MPC_Z_VEL_I_ACC"], p["MPC_Z_VEL_D_ACC"]),
+        vmax_xy=p["MPC_XY_VEL_MAX"], vmax_up=p["MPC_Z_VEL_MAX_UP"],
+        vmax_dn=p["MPC_Z_VEL_MAX_DN"], tilt_max=math.radians(p["MPC_TILTMAX_AIR"]),
+        thr_min=p["MPC_THR_MIN"], thr_max=p["MPC_THR_MAX"],
+        thr_xy_margin=p["MPC_THR_XY_MARG"], adaptive=p["CTL_ALT_MODE"] == 1)
+
+
+def adaptive_gains(p) -> AdaptiveGains:
+    """CTL_ALT_* -> `AdaptiveGains`."""
+    return AdaptiveGains(c1=p["CTL_ALT_C1"], c2=p["CTL_ALT_C2"], rho=p["CTL_ALT_RHO"],
+                         theta_min=p["CTL_ALT_TH_MIN"], theta_max=p["CTL_ALT_TH_MAX"])
 
 
 class Controller:
-    """Cascade + allocation for one vehicle. ``dt`` is the physics step [s];
-    ``att_div``: physics steps per attitude update; ``outer`` calls come from the caller
-    at the position-loop rate (dt_outer [s])."""
+    """Cascade + allocation for one vehicle.
 
-    def __init__(self, model, mixer, params, dt: float, dt_outer: float, att_div: int,
-                 rate_div: int = 1) -> None:
+    af: the plant description (`Airframe`: m, g, l, d, k_t, f_max, inertia, rotor lag);
+    mixer: its `Mixer`; params: the vehicle's ParamStore (read here only, on change);
+    dt: physics step [s]; dt_outer: position-loop period [s] (the caller passes
+    ``outer=True`` at that rate); att_div, rate_div: physics steps per attitude and per
+    rate-loop update."""
+
+    def __init__(self, af: Airframe, mixer: Mixer, params, dt: float, dt_outer: float,
+                 att_div: int, rate_div: int) -> None:
+        self.af, self.mixer = af, mixer
         self.dt, self.dt_outer = dt, dt_outer
         self.att_div, self.rate_div = att_div, rate_div
-        self._dt_rate = dt * rate_div     # [s] rate-loop period
-        self.m, self.g, self.f_max = model.m, model.g, model.f_max
-        self.alloc = Allocator(mixer, model.f_max, model.l, model.d)
-        self.rate = RateController()
-        self.att = AttitudeController()
-        self.pos = PositionController(model.m, model.g, 4.0 * model.f_max,
-                                      getattr(model.af, "k_t", 0.0) if hasattr(model, "af") else 0.0)
+        self.dt_rate = dt * rate_div      # [s] rate-loop period
+        self.m, self.g, self.f_max = af.m, af.g, af.f_max
+        self.alloc = Allocator(mixer, af.f_max, af.l, af.d)
+        self.rate = RateController(rate_gains(params))
+        self.att = AttitudeController(attitude_gains(params))
+        self.pos = PositionController(af.m, af.g, 4.0 * af.f_max, af.k_t,
+                                      position_gains(params), adaptive_gains(params))
+        # rotor-loss mode (CTL_FTC_MODE 1, 2): the RotorLossFTC the tick consults, or None;
+        # built once (its design takes a while) and kept while the mode is off
+        self.ftc: RotorLossFTC | None = None
+        self._ftc_built: RotorLossFTC | None = None
         self.params = params
-        self._ftc, self._plant = None, (model, mixer)   # rotor-loss mode (CTL_FTC_MODE)
         self.configure()
         params.subscribe(self._on_param)
         self._att_cnt = 0
@@ -53,22 +102,32 @@ class Controller:
         self.yaw_lost_motor = 0           # 0 none, else the motor pinned at f_max
         self._yaw_bad_t = 0.0
         self._yaw_good_t = 0.0
-        self._last_kind = spk.OFF
+        self._last_kind = OFF
 
     # --- parameters ---------------------------------------------------------------------
     @property
     def ftc_engaged_motor(self) -> int:
         """0, or the motor (1..4) the rotor-loss mode (CTL_FTC_MODE) is flying without."""
-        ftc = self._ftc
+        ftc = self.ftc
         return ftc.engaged.lost if ftc is not None and ftc.engaged is not None else 0
 
     def configure(self) -> None:
+        """Read every gain, limit and mode from the parameters into the parts' setters."""
         p = self.params
-        self.rate.configure(p)
-        self.att.configure(p)
-        self.pos.configure(p)
-        self.thr_min = p["MPC_THR_MIN"] * 4.0 * self.f_max
-        ftc.configure(self, p)
+        self.rate.set_gains(rate_gains(p))
+        self.att.set_gains(attitude_gains(p))
+        self.pos.set_gains(position_gains(p), adaptive_gains(p))
+        self.thr_min = p["MPC_THR_MIN"] * 4.0 * self.f_max     # [N] armed ground idle
+        mode = p["CTL_FTC_MODE"]
+        if mode in (1, 2):
+            if self._ftc_built is None:
+                self._ftc_built = RotorLossFTC(self.af, self.mixer, self.dt, self.dt_rate,
+                                               self.dt_outer, mode)
+            self._ftc_built.set_mode(mode)
+            self.ftc = self._ftc_built
+        elif self.ftc is not None:
+            self.ftc.disengage()
+            self.ftc = None
 
     def _on_param(self, name: str, value) -> None:
         if name.startswith(("MC_", "MPC_", "CTL_")):
@@ -83,17 +142,19 @@ class Controller:
     def update(self, st, sp, outer: bool):
         """One physics step. st: VehicleState (NED/FRD); sp: Setpoint; outer: True on the
         steps where the position loop runs. Returns (f1, f2, f3, f4) [N]."""
+        if self.ftc is not None and self._ftc_tick(st, sp, outer):
+            return self.f
         kind = sp.kind
         if kind != self._last_kind:
-            if self._last_kind <= spk.IDLE:
+            if self._last_kind <= IDLE:
                 self.reset()
                 self._att_cnt = 0
             self._last_kind = kind
-        if kind == spk.OFF:
+        if kind == OFF:
             self.f = (0.0, 0.0, 0.0, 0.0)
             self._yaw_valid = False
             return self.f
-        if kind == spk.IDLE:
+        if kind == IDLE:
             self.reset()
             self._yaw_valid = False
             self.f = self.alloc.allocate(self.thr_min, 0.0, 0.0, 0.0)
@@ -103,7 +164,7 @@ class Controller:
             self.yaw_sp = yaw_of(qw, qx, qy, qz)
             self._yaw_valid = True
         if outer:
-            if kind == spk.TRAJECTORY:
+            if kind == TRAJECTORY:
                 x, y, z = st.pos_ned
                 vx, vy, vz = st.v_ned
                 r33 = 1.0 - 2.0 * (qx * qx + qy * qy)
@@ -117,7 +178,7 @@ class Controller:
                 w, a, b, c, n = thrust_to_attitude(tn, te, td, self.yaw_sp)
                 self.q_sp = (w, a, b, c)
                 self.thrust = n
-            elif kind == spk.ATTITUDE:
+            elif kind == ATTITUDE:
                 self.q_sp = (sp.qw, sp.qx, sp.qy, sp.qz)
                 self.thrust = sp.thrust
             else:
@@ -126,7 +187,7 @@ class Controller:
         self._att_cnt -= 1
         if self._att_cnt <= 0:
             self._att_cnt = self.att_div
-            if kind == spk.RATES:
+            if kind == RATES:
                 self.rate_sp = (sp.p, sp.q, sp.r)
             else:
                 dw, dx, dy, dz = self.q_sp
@@ -138,7 +199,7 @@ class Controller:
         p0, p1, p2 = self.rate_sp
         w0, w1, w2 = st.omega_frd
         a = self.alloc
-        u0, u1, u2 = self.rate.update(p0, p1, p2, w0, w1, w2, self._dt_rate, a.sat,
+        u0, u1, u2 = self.rate.update(p0, p1, p2, w0, w1, w2, self.dt_rate, a.sat,
                                       sp.in_air)
         u0 = 1.0 if u0 > 1.0 else (-1.0 if u0 < -1.0 else u0)
         u1 = 1.0 if u1 > 1.0 else (-1.0 if u1 < -1.0 else u1)
@@ -146,6 +207,29 @@ class Controller:
         self.f = a.allocate(self.thrust, u0 * a.tau_max_roll, u1 * a.tau_max_pitch,
                             u2 * a.tau_max_yaw)
         return self.f
+
+    def _ftc_tick(self, st, sp, outer: bool) -> bool:
+        """The rotor-loss mode's part of the tick (CTL_FTC_MODE 1, 2): True when it flew
+        this step (self.f, self.thrust set), False to let the cascade fly it."""
+        ftc = self.ftc
+        if ftc.engaged is None:
+            lost = ftc.detect(st, sp)
+            if not lost:
+                return False
+            ftc.engage(lost, st)
+            outer = True
+        elif sp.kind <= IDLE:
+            ftc.disengage()
+            self._last_kind = OFF     # the cascade resets its integrators
+            return False
+        if outer:
+            ftc.outer(st, sp)
+        self._rate_cnt -= 1
+        if self._rate_cnt > 0:
+            return True
+        self._rate_cnt = self.rate_div
+        self.f, self.thrust = ftc.inner(st)
+        return True
 
     def _monitor_yaw(self) -> None:
         """Yaw authority lost: yaw demand cut by saturation while a motor is pinned at

@@ -9,6 +9,9 @@ allows. With CTL_FTC_MODE = 2 `sitl.control.ftc_detect` decides from the rate re
 (a moment residual; tens of milliseconds on noise-free rates). Once engaged the mode stays
 engaged until the setpoint is OFF or IDLE (disarmed or landed).
 
+The `Controller` owns the mode: it builds a `RotorLossFTC` while CTL_FTC_MODE is 1 or 2
+and calls it from its tick; with CTL_FTC_MODE = 0 the healthy tick never touches it.
+
 Loops (frames NED / FRD, plain floats per tick):
 - outer (position-loop rate): position P -> velocity PI -> acceleration -> desired
   thrust direction t (NED unit vector) and magnitude |F| [N]; yaw setpoints are ignored.
@@ -31,69 +34,54 @@ _KP_Z, _KV_Z, _KI_Z, _V_UP_MAX, _V_DN_MAX = 1.0, 3.0, 1.0, 1.5, 1.5
 _I_XY_MAX, _I_Z_MAX = 1.0, 3.0       # [m/s^2] integrator limits
 
 
-def configure(ctl, params) -> None:
-    """Install or remove the mode on a `Controller` (its ``update`` is shadowed by an
-    instance attribute, so with CTL_FTC_MODE = 0 the healthy tick is untouched)."""
-    mode = params["CTL_FTC_MODE"]
-    if mode in (1, 2):
-        if ctl._ftc is None:
-            ctl._ftc = RotorLossFTC(ctl, *ctl._plant)
-        if ctl._ftc.mode != mode:
-            ctl._ftc.mode = mode
-            ctl._ftc.detector.reset()
-        ctl.update = ctl._ftc.update
-    elif ctl._ftc is not None:
-        # (never touch ctl.__dict__ otherwise: materialising it slows every attribute
-        # read of the healthy tick)
-        ctl._ftc.engaged = None
-        if getattr(ctl, "update", None) == ctl._ftc.update:
-            del ctl.update
-
-
 class RotorLossFTC:
-    def __init__(self, ctl, model, mixer) -> None:
-        self.ctl = ctl
-        self._base = type(ctl).update.__get__(ctl)     # the healthy cascade
+    """The rotor-loss law for one airframe. `sitl.control.controller.Controller` owns it
+    (while CTL_FTC_MODE is 1 or 2) and calls it explicitly each tick: `detect`, then once
+    engaged `outer` at the position-loop rate and `inner` at the rate-loop rate.
+
+    af: `sitl.model.airframe.Airframe`; mixer: its `Mixer` (FLU rows); dt, dt_rate,
+    dt_outer: physics step, rate-loop and position-loop periods [s]; mode 1 or 2."""
+
+    def __init__(self, af, mixer, dt: float, dt_rate: float, dt_outer: float,
+                 mode: int) -> None:
         # numpy only here: the vehicle does not import it unless the mode is on
         from sitl.control import ftc_design as fd
-        self._sched = (fd.SCHEDULE_LO, fd.SCHEDULE_HI, fd.SCHEDULE_N)
-        a = fd.airframe_from(model, mixer)
-        self.m, self.g, self.f_max = a.m, a.g, a.f_max
-        self.dt_in = ctl._dt_rate
-        self.dt_out = ctl.dt_outer
-        self.tau_m = a.tau_m
-        self.designs = {i: fd.design(a, i, self.dt_in) for i in (1, 2, 3, 4)}
         from sitl.control.ftc_detect import RotorLossDetector
-        self.detector = RotorLossDetector(a, ctl.dt)
-        self.mode = 0             # 1: the applied Lambda is read, 2: the detector decides
+        self._sched = (fd.SCHEDULE_LO, fd.SCHEDULE_HI, fd.SCHEDULE_N)
+        a = fd.airframe_from(af, mixer)
+        self.m, self.g, self.f_max = a.m, a.g, a.f_max
+        self.dt_in = dt_rate
+        self.dt_out = dt_outer
+        self.tau_m = a.tau_m
+        self._B = mixer.B         # FLU rows: realised torques for the rotor-lag states
+        self.designs = {i: fd.design(a, i, self.dt_in) for i in (1, 2, 3, 4)}
+        self.detector = RotorLossDetector(a, dt)
+        self.mode = mode          # 1: the applied Lambda is read, 2: the detector decides
         self.engaged = None       # the Design in use, None when not engaged
         self.spin = 0.0           # [rad/s] last measured spin rate (FRD z)
         self.detected = None      # (motor, t_us) of the last engagement
 
-    # --- the tick -----------------------------------------------------------------------
-    def update(self, st, sp, outer: bool):
-        """`Controller.update` with the rotor-loss mode: (f1, f2, f3, f4) [N]."""
-        D = self.engaged
-        if D is None:
-            if self.mode == 2:
-                lost = self.detector.update(st.omega_frd, st.f_cmd) if sp.kind else 0
-            else:
-                lam = st.lam
-                lost = lam.index(0.0) + 1 if 0.0 in lam else 0
-            if lost and sp.kind == spk.TRAJECTORY and sp.in_air:
-                self.detected = (lost, st.t_us)
-                self._engage(self.designs[lost], st)
-                return self._tick(st, sp, True)
-            return self._base(st, sp, outer)
-        if sp.kind <= spk.IDLE:
-            self.engaged = None
+    def set_mode(self, mode: int) -> None:
+        """CTL_FTC_MODE 1 or 2; a change restarts the detector."""
+        if mode != self.mode:
+            self.mode = mode
             self.detector.reset()
-            self.ctl._last_kind = spk.OFF      # the cascade resets its integrators
-            return self._base(st, sp, outer)
-        return self._tick(st, sp, outer)
 
-    def _engage(self, D, st) -> None:
-        self.engaged = D
+    # --- the tick -----------------------------------------------------------------------
+    def detect(self, st, sp) -> int:
+        """Not engaged, every step: the motor (1..4) to fly without from this step, or 0.
+        A loss is acted on only while flying a TRAJECTORY setpoint in the air."""
+        if self.mode == 2:
+            lost = self.detector.update(st.omega_frd, st.f_cmd) if sp.kind else 0
+        else:
+            lam = st.lam
+            lost = lam.index(0.0) + 1 if 0.0 in lam else 0
+        return lost if lost and sp.kind == spk.TRAJECTORY and sp.in_air else 0
+
+    def engage(self, lost: int, st) -> None:
+        """Fly without motor ``lost`` (1..4) from this step."""
+        self.detected = (lost, st.t_us)
+        D = self.engaged = self.designs[lost]
         self._rows = D.rows
         lo, hi, n = self._sched
         self._n = n
@@ -102,7 +90,7 @@ class RotorLossFTC:
         (self._m00, self._m01, self._m02), (self._m10, self._m11, self._m12), \
             (self._m20, self._m21, self._m22) = D.M_inv
         # realised torques (FRD) feed the rotor-lag states of the LQR
-        B = self.ctl._plant[1].B      # FLU rows of the mixer
+        B = self._B
         self._bx = tuple(B[1][i] for i in D.motors)
         self._by = tuple(-B[2][i] for i in D.motors)
         self._ta = self._torque(*(st.f_actual[i] for i in D.motors))
@@ -111,12 +99,18 @@ class RotorLossFTC:
         self._fmag = self.m * self.g
         self._s_clamped = 0
 
+    def disengage(self) -> None:
+        """Back to the cascade (landed, disarmed, or the mode switched off)."""
+        self.engaged = None
+        self.detector.reset()
+
     def _torque(self, f0, f1, f2):
         bx, by = self._bx, self._by
         return (bx[0] * f0 + bx[1] * f1 + bx[2] * f2, by[0] * f0 + by[1] * f1 + by[2] * f2)
 
-    def _outer(self, st, sp) -> None:
-        """Position/velocity loop: desired thrust direction self._t (NED) and |F| [N]."""
+    def outer(self, st, sp) -> None:
+        """Position/velocity loop (engaged, at the position-loop rate): desired thrust
+        direction self._t (NED) and |F| [N]."""
         x, y, z = st.pos_ned
         vx, vy, vz = st.v_ned
         dt = self.dt_out
@@ -155,14 +149,9 @@ class RotorLossFTC:
             v += kp * (pos_sp - pos)
         return v
 
-    def _tick(self, st, sp, outer: bool):
-        ctl = self.ctl
-        if outer:
-            self._outer(st, sp)
-        ctl._rate_cnt -= 1
-        if ctl._rate_cnt > 0:
-            return ctl.f
-        ctl._rate_cnt = ctl.rate_div
+    def inner(self, st):
+        """Attitude and allocation (engaged, at the rate-loop rate): the motor thrusts
+        (f1, f2, f3, f4) [N] and the collective [N] the vehicle is flying with."""
         D = self.engaged
         p, q, r = st.omega_frd
         self.spin = r
@@ -192,9 +181,7 @@ class RotorLossFTC:
         f = [0.0, 0.0, 0.0, 0.0]
         i0, i1, i2 = D.motors
         f[i0], f[i1], f[i2] = f0, f1, f2
-        ctl.f = out = (f[0], f[1], f[2], f[3])
-        ctl.thrust = S if self._s_clamped <= 0 else min(S, f0 + f1 + f2)
-        return out
+        return (f[0], f[1], f[2], f[3]), (S if self._s_clamped <= 0 else min(S, f0 + f1 + f2))
 
     def _allocate(self, S, tx, ty):
         """Thrusts of the remaining rotors [N] for collective S [N] and FRD torques [N m]:

@@ -63,13 +63,12 @@ class Design:
     pqS_bar: tuple                  # relaxed hover: p, q [rad/s] FRD, collective S [N]
 
 
-def airframe_from(model, mixer) -> Airframe3:
-    af = getattr(model, "af", None)
-    J = (af.ixx, af.iyy, af.izz) if af is not None else (5.9e-3, 5.9e-3, 1.16e-3)
-    k_r = af.k_r if af is not None else 1e-3
-    tau = (af.tau_motor if af.rotor_model else 0.0) if af is not None else 0.0
+def airframe_from(af, mixer) -> Airframe3:
+    """The design's view of a `sitl.model.airframe.Airframe` and its `Mixer` (FLU rows)."""
+    J = (af.inertia[0][0], af.inertia[1][1], af.inertia[2][2])
+    tau = af.tau_motor if af.rotor_model else 0.0
     B = np.diag([1.0, 1.0, -1.0, -1.0]) @ np.array(mixer.B, dtype=float)  # FLU -> FRD
-    return Airframe3(model.m, model.g, model.f_max, J, k_r, tau, B)
+    return Airframe3(af.m, af.g, af.f_max, J, af.k_r, tau, B)
 
 
 def _split(a: Airframe3, lost: int):

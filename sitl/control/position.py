@@ -10,8 +10,9 @@ Optionally the vertical axis uses the paper's adaptive backstepping law (adaptiv
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
-from sitl.control.adaptive import AdaptiveAltitude
+from sitl.control.adaptive import AdaptiveAltitude, AdaptiveGains
 
 _isnan = math.isnan
 
@@ -32,38 +33,51 @@ def _limit_xy(v0x, v0y, v1x, v1y, vmax):
     return v1x + s * v0x, v1y + s * v0y
 
 
-class PositionController:
-    """(pos, vel, setpoint) -> thrust vector NED [N] (pointing up: td < 0)."""
+@dataclass(frozen=True)
+class PositionGains:
+    """Gains and limits of the position/velocity loops (MPC_*, CTL_ALT_MODE), built from
+    the parameters by `sitl.control.controller`."""
+    kp_xy: float                          # [1/s] velocity per m of position error
+    kp_z: float                           # [1/s]
+    kv_xy: tuple[float, float, float]     # velocity P [1/s], I [1/s^2], D [1]
+    kv_z: tuple[float, float, float]      # same, vertical
+    vmax_xy: float                        # [m/s]
+    vmax_up: float                        # [m/s]
+    vmax_dn: float                        # [m/s]
+    tilt_max: float                       # [rad]
+    thr_min: float                        # [1] collective limits, fractions of 4 f_max
+    thr_max: float
+    thr_xy_margin: float                  # [1] horizontal margin kept, fraction of 4 f_max
+    adaptive: bool                        # vertical axis by the adaptive law (adaptive.py)
 
-    def __init__(self, m: float, g: float, thrust_max_total: float, k_t: float = 0.0) -> None:
+
+class PositionController:
+    """(pos, vel, setpoint) -> thrust vector NED [N] (pointing up: td < 0).
+
+    m [kg], g [m/s^2], thrust_max_total (4 f_max) [N] and k_t [N s/m] describe the plant;
+    the gains are a required `PositionGains` and `AdaptiveGains` (no built-in numbers)."""
+
+    def __init__(self, m: float, g: float, thrust_max_total: float, k_t: float,
+                 gains: PositionGains, alt_gains: AdaptiveGains) -> None:
         self.m, self.g = m, g
         self.thrust_max_total = thrust_max_total      # 4 f_max [N]
-        self.adaptive = AdaptiveAltitude(m, g, k_t)
-        self.use_adaptive = False
-        self.kp_xy, self.kp_z = 0.95, 1.0
-        self.kv_xy = (1.8, 0.4, 0.2)
-        self.kv_z = (4.0, 2.0, 0.0)
-        self.vmax_xy, self.vmax_up, self.vmax_dn = 12.0, 3.0, 1.5
-        self.tilt_max = math.radians(45.0)
-        self.thr_min = 0.12 * thrust_max_total
-        self.thr_max = thrust_max_total
-        self.thr_xy_margin = 0.3 * thrust_max_total
+        self.adaptive = AdaptiveAltitude(m, g, k_t, alt_gains)
+        self.set_gains(gains, alt_gains)
         self.reset()
 
-    def configure(self, params) -> None:
-        self.kp_xy, self.kp_z = params["MPC_XY_P"], params["MPC_Z_P"]
-        self.kv_xy = (params["MPC_XY_VEL_P_ACC"], params["MPC_XY_VEL_I_ACC"], params["MPC_XY_VEL_D_ACC"])
-        self.kv_z = (params["MPC_Z_VEL_P_ACC"], params["MPC_Z_VEL_I_ACC"], params["MPC_Z_VEL_D_ACC"])
-        self.vmax_xy = params["MPC_XY_VEL_MAX"]
-        self.vmax_up = params["MPC_Z_VEL_MAX_UP"]
-        self.vmax_dn = params["MPC_Z_VEL_MAX_DN"]
-        self.tilt_max = math.radians(params["MPC_TILTMAX_AIR"])
+    def set_gains(self, gains: PositionGains, alt_gains: AdaptiveGains) -> None:
+        """New gains and limits (not on the hot path); integrators are kept."""
+        self.gains = gains
+        self.kp_xy, self.kp_z = gains.kp_xy, gains.kp_z
+        self.kv_xy, self.kv_z = gains.kv_xy, gains.kv_z
+        self.vmax_xy, self.vmax_up, self.vmax_dn = gains.vmax_xy, gains.vmax_up, gains.vmax_dn
+        self.tilt_max = gains.tilt_max
         t = self.thrust_max_total
-        self.thr_min = params["MPC_THR_MIN"] * t
-        self.thr_max = params["MPC_THR_MAX"] * t
-        self.thr_xy_margin = params["MPC_THR_XY_MARG"] * t
-        self.use_adaptive = params["CTL_ALT_MODE"] == 1
-        self.adaptive.configure(params)
+        self.thr_min = gains.thr_min * t                # [N]
+        self.thr_max = gains.thr_max * t                # [N]
+        self.thr_xy_margin = gains.thr_xy_margin * t    # [N]
+        self.use_adaptive = gains.adaptive
+        self.adaptive.set_gains(alt_gains)
 
     def reset(self) -> None:
         """Clear integrators and derivative memory (before takeoff)."""

@@ -7,39 +7,40 @@ airframe can make about that axis), as PX4's rate controller produces them.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 _I_FADE = 1.0 / math.radians(400.0) ** 2   # PX4 fades integration out at large rate errors
 
+_Axes = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class RateGains:
+    """Gains and limits of the three rate PIDs, per FRD axis (roll, pitch, yaw), already
+    multiplied by MC_*RATE_K. Built from the parameters by `sitl.control.controller`."""
+    kp: _Axes      # [1/(rad/s)] normalised torque per rate error
+    ki: _Axes      # [1/rad]
+    kd: _Axes      # [s/rad] on the measured rate
+    kff: _Axes     # [1/(rad/s)] feed-forward of the rate setpoint
+    ilim: _Axes    # [1] integrator limit (normalised torque)
+
 
 class RateController:
-    """Three decoupled PIDs. Gains and limits are plain attributes (set by `configure`)."""
+    """Three decoupled PIDs. The gains are a required `RateGains` (no built-in numbers);
+    `set_gains` replaces them at run time, the integrators are kept."""
 
-    def __init__(self) -> None:
-        self.kp = [0.0, 0.0, 0.0]
-        self.ki = [0.0, 0.0, 0.0]
-        self.kd = [0.0, 0.0, 0.0]
-        self.kff = [0.0, 0.0, 0.0]
-        self.ilim = [0.3, 0.3, 0.3]
-        self._unpack()
+    def __init__(self, gains: RateGains) -> None:
+        self.set_gains(gains)
         self.reset()
 
-    def configure(self, params) -> None:
-        """Read MC_*RATE_* gains from a ParamStore-like mapping (not on the hot path)."""
-        for i, ax, short in ((0, "ROLL", "RR"), (1, "PITCH", "PR"), (2, "YAW", "YR")):
-            k = params[f"MC_{ax}RATE_K"]
-            self.kp[i] = k * params[f"MC_{ax}RATE_P"]
-            self.ki[i] = k * params[f"MC_{ax}RATE_I"]
-            self.kd[i] = k * params[f"MC_{ax}RATE_D"]
-            self.kff[i] = params[f"MC_{ax}RATE_FF"]
-            self.ilim[i] = params[f"MC_{short}_INT_LIM"]
-        self._unpack()
-
-    def _unpack(self) -> None:
-        (self._kp0, self._kp1, self._kp2) = self.kp
-        (self._ki0, self._ki1, self._ki2) = self.ki
-        (self._kd0, self._kd1, self._kd2) = self.kd
-        (self._kf0, self._kf1, self._kf2) = self.kff
-        (self._il0, self._il1, self._il2) = self.ilim
+    def set_gains(self, gains: RateGains) -> None:
+        """New gains and limits (not on the hot path)."""
+        self.gains = gains
+        (self._kp0, self._kp1, self._kp2) = gains.kp
+        (self._ki0, self._ki1, self._ki2) = gains.ki
+        (self._kd0, self._kd1, self._kd2) = gains.kd
+        (self._kf0, self._kf1, self._kf2) = gains.kff
+        (self._il0, self._il1, self._il2) = gains.ilim
         # what `update` reads, in one tuple (one unpack instead of 15 look-ups per step)
         self._k = (self._kp0, self._kp1, self._kp2, self._kd0, self._kd1, self._kd2,
                    self._kf0, self._kf1, self._kf2)
