@@ -18,6 +18,7 @@ from sitl.control.rate import RateController, RateGains
 from sitl.control.setpoint import ATTITUDE, IDLE, OFF, RATES, TRAJECTORY
 from sitl.model.airframe import Airframe
 from sitl.model.mixer import Mixer
+from sitl.params import ParamStore
 
 _YAW_LOST_T = 1.0     # [s] yaw saturated with a motor at f_max this long: authority lost
 _YAW_BACK_T = 1.0     # [s] unsaturated this long: regained
@@ -69,7 +70,7 @@ class Controller:
     ``outer=True`` at that rate); att_div, rate_div: physics steps per attitude and per
     rate-loop update."""
 
-    def __init__(self, af: Airframe, mixer: Mixer, params, dt: float, dt_outer: float,
+    def __init__(self, af: Airframe, mixer: Mixer, params: ParamStore, dt: float, dt_outer: float,
                  att_div: int, rate_div: int) -> None:
         self.af, self.mixer = af, mixer
         self.dt, self.dt_outer = dt, dt_outer
