@@ -70,8 +70,8 @@ class Controller:
     ``outer=True`` at that rate); att_div, rate_div: physics steps per attitude and per
     rate-loop update."""
 
-    def __init__(self, af: Airframe, mixer: Mixer, params: ParamStore, dt: float, dt_outer: float,
-                 att_div: int, rate_div: int) -> None:
+    def __init__(self, af: Airframe, mixer: Mixer, params: ParamStore, dt: float,
+                 dt_outer: float, att_div: int, rate_div: int) -> None:
         self.af, self.mixer = af, mixer
         self.dt, self.dt_outer = dt, dt_outer
         self.att_div, self.rate_div = att_div, rate_div
