@@ -18,7 +18,7 @@ from sitl.control.controller import Controller
 from sitl.failsafe import FailsafeMonitor, apply as apply_failsafe
 from sitl.model.frames import Home, LiveState
 from sitl.model.mixer import Mixer
-from sitl.model.physics import Quadrotor
+from sitl.model.plant import plant_from_config
 from sitl.params import ParamStore
 
 _LAMBDA = {f"SIM_MOT{i}_LAMBDA": i for i in (1, 2, 3, 4)}
@@ -42,7 +42,7 @@ class Vehicle:
         base = Home.from_config(cfg)
         lat, lon, _ = base.ned_to_lla(float(offset_ne[0]), float(offset_ne[1]), 0.0)
         self.home = Home(lat, lon, base.alt_amsl)
-        self.model = Quadrotor.from_config(cfg)
+        self.model = plant_from_config(cfg)
         rate = cfg["physics.rate_hz"]
         self.dt_us = int(round(1e6 / rate))
         self.dt = self.dt_us * 1e-6

@@ -5,7 +5,7 @@ import pytest
 
 from sitl.config import DEFAULT_CONFIG, ConfigError, load_config, read_yaml
 from sitl.model.frames import Home
-from sitl.model.physics import Quadrotor
+from sitl.model.plant import plant_from_config
 from sitl.paramdefs import model as model_defs
 
 MODEL_KEYS = [p for p in model_defs.PARAMS if p.section is not None]
@@ -48,7 +48,7 @@ def test_default_config_is_table1():
         (0.255, 0.5, 5.9e-3, 5.9e-3, 1.16e-3, 2.4e-3, 9.81)
     assert cfg["motor.f_max"] * 4 / (cfg["vehicle.mass"] * cfg["vehicle.g"]) == pytest.approx(2.0)
     assert cfg["physics.model"] == "full" and cfg["physics.rate_hz"] == 1000
-    quad = Quadrotor.from_config(cfg)
+    quad = plant_from_config(cfg)
     assert quad.on_ground and quad.f_max == pytest.approx(2.4525)
     Home.from_config(cfg)
 
@@ -83,11 +83,11 @@ def test_inconsistent_rotor_coefficients_refused(tmp_path):
     path = write(tmp_path, "vehicle:\n  d: 0.01\n")
     cfg = load_config(path)  # each entry is in range ...
     with pytest.raises(ConfigError) as e:  # ... but C_Q r / C_T no longer equals d
-        Quadrotor.from_config(cfg)
+        plant_from_config(cfg)
     assert e.value.key == "motor.c_q" and e.value.file == str(path)
     assert "vehicle.d" in e.value.reason and "1.25e-03" in e.value.reason.replace("0.00125", "1.25e-03")
     fixed = write(tmp_path, "vehicle:\n  d: 0.01\nmotor:\n  c_q: 0.00125\n")
-    assert Quadrotor.from_config(load_config(fixed)).d == 0.01
+    assert plant_from_config(load_config(fixed)).d == 0.01
 
 
 @pytest.mark.parametrize("text,key", [
@@ -98,13 +98,13 @@ def test_inconsistent_rotor_coefficients_refused(tmp_path):
 ])
 def test_impossible_airframe_refused(tmp_path, text, key):
     with pytest.raises(ConfigError) as e:
-        Quadrotor.from_config(load_config(write(tmp_path, text)))
+        plant_from_config(load_config(write(tmp_path, text)))
     assert e.value.key == key
 
 
 def test_simplified_and_direct_selectable(tmp_path):
     cfg = load_config(write(tmp_path, "physics:\n  model: simplified\nmotor:\n  model: direct\n"))
-    quad = Quadrotor.from_config(cfg)
+    quad = plant_from_config(cfg)
     assert type(quad).__name__ == "SimplifiedQuadrotor" and not quad.rotor_model
 
 

@@ -241,8 +241,8 @@ def test_hard_touchdown_followed_by_a_bounce_is_still_a_crash():
     """Crash detection runs at the outer-loop rate; a hard touchdown that bounces back into
     the air within one outer period must still be caught (the model keeps the peak)."""
     from sitl.config import load_config
-    from sitl.model.physics import Quadrotor
-    q = Quadrotor.from_config(load_config())
+    from sitl.model.plant import plant_from_config
+    q = plant_from_config(load_config())
     q.set_state((0.0, 0.0, 0.5), (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, -6.0), (0.0, 0.0, 0.0))
     for _ in range(200):          # fall onto the ground at ~6 m/s ...
         q.step((0.0,) * 4, 1e-3)

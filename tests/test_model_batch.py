@@ -24,7 +24,7 @@ def test_batch_equals_scalar(rotor):
             q.set_state(pos_nwu=(i, -i, 3.0 + i), quat=euler_to_quat(*rng.uniform(-0.3, 0.3, 3)),
                         v_b=tuple(rng.uniform(-1, 1, 3)), omega_b=tuple(rng.uniform(-1, 1, 3)),
                         f_rotor=(hover,) * 4)
-        batch.s[:, i] = q._s
+        batch.s[:, i] = q.state_vector()
         batch.rotor_speed[:, i] = q.rotor_speed
         batch.on_ground[i] = q.on_ground
     lam = [(1, 1, 1, 1), (0.5, 1, 1, 1), (1, 0, 1, 1), (1, 1, 0.7, 0.9), (1, 1, 1, 1), (1, 1, 1, 0)]
@@ -44,7 +44,7 @@ def test_batch_equals_scalar(rotor):
             q.step(tuple(cmd[:, i]), 1e-3)
         lifted = lifted or not batch.on_ground[5]
     for i, q in enumerate(singles):
-        assert np.allclose(batch.s[:, i], q._s, rtol=1e-9, atol=1e-9), i
+        assert np.allclose(batch.s[:, i], q.state_vector(), rtol=1e-9, atol=1e-9), i
         assert np.allclose(batch.f_actual[:, i], q.f_actual, rtol=1e-12, atol=1e-12)
         assert batch.on_ground[i] == q.on_ground
         assert batch.touchdown_speed[i] == pytest.approx(q.touchdown_speed, abs=1e-9)

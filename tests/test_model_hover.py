@@ -8,19 +8,20 @@ from sitl.config import load_config
 from sitl.model import frames
 from sitl.model.mixer import Mixer
 from sitl.model.physics import Quadrotor
+from sitl.model.plant import plant_from_config
 from sitl.model.simplified import SimplifiedQuadrotor
 
 
 @pytest.fixture(params=["full", "simplified"])
 def quad(request):
     cfg = load_config(overrides={"physics": {"model": request.param}})
-    return Quadrotor.from_config(cfg)
+    return plant_from_config(cfg)
 
 
 def test_from_config_picks_the_model(quad):
     cfg = load_config(overrides={"physics": {"model": "simplified"}})
-    assert isinstance(Quadrotor.from_config(cfg), SimplifiedQuadrotor)
-    assert type(Quadrotor.from_config(load_config())) is Quadrotor
+    assert isinstance(plant_from_config(cfg), SimplifiedQuadrotor)
+    assert type(plant_from_config(load_config())) is Quadrotor
     assert quad.m == 0.5 and quad.l == 0.255 and quad.d == 2.4e-3 and quad.g == 9.81
     assert quad.f_max == pytest.approx(2.4525)
 

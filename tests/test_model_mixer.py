@@ -39,7 +39,7 @@ def test_mixer_agrees_with_physics_moments():
     for _ in range(20):
         f = rng.uniform(0, AF.f_max, 4)
         quad.set_state(pos_nwu=(0, 0, 10), f_rotor=tuple(f))
-        assert np.allclose(quad._propulsion(), mix.forward(*f), rtol=0, atol=1e-15)
+        assert np.allclose(quad.propulsion(), mix.forward(*f), rtol=0, atol=1e-15)
     # and with the motor table itself: d_j x f_j plus the spin torques
     for (x, y, s), e in zip(MOTORS, np.eye(4)):
         m = np.cross([x * AF.l, y * AF.l, 0.0], [0.0, 0.0, 1.0]) + [0.0, 0.0, s * AF.d]

@@ -55,7 +55,7 @@ def test_yaw_torque_from_rotor_speeds_is_cq_law():
         quad.step(cmds, 0.001)
     w = quad.rotor_speed
     tau_cq = AF.k_q * (w[0] * abs(w[0]) - w[1] * abs(w[1]) + w[2] * abs(w[2]) - w[3] * abs(w[3]))
-    assert quad._propulsion()[3] == pytest.approx(tau_cq, rel=1e-6)
+    assert quad.propulsion()[3] == pytest.approx(tau_cq, rel=1e-6)
 
 
 @pytest.mark.parametrize("rotor", [True, False])

@@ -36,6 +36,7 @@ from sitl.config import load_config  # noqa: E402
 from sitl.model.batch import QuadrotorBatch  # noqa: E402
 from sitl.model.airframe import Airframe  # noqa: E402
 from sitl.model.physics import Quadrotor  # noqa: E402
+from sitl.model.plant import plant_from_config  # noqa: E402
 
 DT = 0.001  # [s]
 
@@ -63,7 +64,7 @@ def _timed(fn, seconds: float, repeats: int = 3) -> float:
 
 def _airborne(model: str) -> Quadrotor:
     """Default config (rotor model on), in the air, tumbling slowly, motors busy."""
-    q = Quadrotor.from_config(load_config(overrides={"physics": {"model": model}}))
+    q = plant_from_config(load_config(overrides={"physics": {"model": model}}))
     f = q.m * q.g / 4
     q.set_state(pos_nwu=(0.0, 0.0, 1e6), v_b=(1.0, -0.5, 0.2), omega_b=(0.1, 0.2, 0.3),
                 f_rotor=(f,) * 4)

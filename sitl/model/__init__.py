@@ -4,12 +4,13 @@ UAV", with the corrections of MODEL.md. numpy and the standard library only; no 
 - `physics.Quadrotor`: full Newton-Euler model (eq. 46, Fossen form with CG offset and
   full inertia), rotor lag (eq. 39/43) or direct thrust, Lambda faults, ground clamp, RK4;
   `simplified.SimplifiedQuadrotor`: the paper's eq. 52 behind the same API.
-  ``Quadrotor.from_config(cfg)`` picks by ``physics.model``.
+  ``plant.plant_from_config(cfg)`` picks one by ``physics.model``.
 - `frames`: the only conversion N-W-Up/F-L-U <-> NED/FRD and local NED <-> WGS-84.
 - `mixer.Mixer`: u = B f and f = B^-1 u (eq. 53/54).
 - `batch.QuadrotorBatch`: many vehicles at once over numpy arrays.
-- `airframe`: constants and the one motor table; `dynamics`: the derivatives; `rk4`: the
-  straight-line RK4 steps.
+- `airframe`: constants and the one motor table (geometry of the mixer and the physics);
+  `dynamics`: each model's equations, written once as source text, and the reference
+  derivative compiled from it; `rk4`: the fused RK4 step generated from the same text.
 
 Motor numbering, one everywhere: motor i = lambda_i = output channel i (SERVO_OUTPUT_RAW
 servo<i>, ACTUATOR_OUTPUT_STATUS actuator[i-1]) = MAV_CMD_INJECT_FAILURE instance i.

@@ -21,6 +21,44 @@ MOTORS: tuple[tuple[float, float, float], ...] = (
     (0.0, 1.0, -1.0),
 )
 
+# Rows of B (u = B f, eq. 53/54) as (scale, per-motor factors) from the table: thrust,
+# then the moment of a unit thrust d_i x e_z = (y_i, -x_i, 0) l and the drag torque s_i d.
+# "l" and "d" name the arm length and the yaw-torque ratio; None is a unit row.
+B_ROWS: tuple[tuple[str | None, tuple[float, ...]], ...] = (
+    (None, tuple(1.0 for _ in MOTORS)),
+    ("l", tuple(y for _, y, _ in MOTORS)),
+    ("l", tuple(-x for x, _, _ in MOTORS)),
+    ("d", tuple(s for _, _, s in MOTORS)),
+)
+
+
+def b_matrix(l: float, d: float) -> tuple[tuple[float, ...], ...]:
+    """B of the motor table for arm length l [m] and yaw-torque ratio d [m] (rows)."""
+    scale = {None: 1.0, "l": l, "d": d}
+    return tuple(tuple(c * scale[k] for c in row) for k, row in B_ROWS)
+
+
+def propulsion_source(l: float, d: float, f=("f1", "f2", "f3", "f4")) -> tuple[str, ...]:
+    """Python expressions of (u_f [N], tau_p, tau_q, tau_r [N m]) of the thrusts named
+    ``f``, generated from the motor table with l and d as literals. For the "+" table:
+    ``f1 + f2 + f3 + f4, l * (f4 - f2), l * (f3 - f1), d * (f1 - f2 + f3 - f4)``."""
+    scale = {"l": l, "d": d}
+    return tuple(f"({float(scale[k])!r}) * ({_signed_sum(row, f)})" if k else _signed_sum(row, f)
+                 for k, row in B_ROWS)
+
+
+def _signed_sum(coef, names) -> str:
+    """sum c_i n_i as text; +-1 factors as plain + and -, a positive term first."""
+    if any(c not in (-1.0, 0.0, 1.0) for c in coef):
+        return " + ".join(f"({float(c)!r}) * {n}" for c, n in zip(coef, names) if c)
+    terms = [(c, n) for c, n in zip(coef, names) if c]
+    first = next((i for i, (c, _) in enumerate(terms) if c > 0.0), None)
+    if first is None:
+        return "-(" + " + ".join(n for _, n in terms) + ")"
+    terms.insert(0, terms.pop(first))
+    return terms[0][1] + "".join((" + " if c > 0.0 else " - ") + n for c, n in terms[1:])
+
+
 # Relative tolerance of the tie d = C_Q r / C_T between config entries.
 D_TIE_RTOL = 1e-6
 # Largest dt * (decay rate) accepted for a linear mode (RK4's real stability limit is 2.785).

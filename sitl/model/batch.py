@@ -1,6 +1,9 @@
-"""Many vehicles at once: the full model (same derivative code as the single vehicle) over
+"""Many vehicles at once: the full model (same equations as the single vehicle) over
 numpy arrays, one column per vehicle. Same step order as `Quadrotor.step`: Lambda ->
 rotor model -> RK4 -> quaternion renormalise -> kinematic ground clamp.
+
+`reference_step` is plain RK4 of the reference derivative over arrays: the batch steps
+with it, and the fused single-vehicle step is checked bit-identical to it.
 
 Frames: N-W-Up / F-L-U, as `sitl.model.physics`. For campaigns and studies, where numpy's
 per-call cost is spread over N vehicles.
@@ -10,8 +13,35 @@ from __future__ import annotations
 import numpy as np
 
 from sitl.model.airframe import Airframe
-from sitl.model.dynamics import make_full_deriv
+from sitl.model.dynamics import Equations, compile_deriv, compile_post, compile_propulsion
+from sitl.model.dynamics import full_equations
 from sitl.model.rk4 import rotor_rho
+
+
+def reference_step(eq: Equations):
+    """Plain RK4 of `compile_deriv(eq)`: ``step(s, h, props) -> s_new`` with s an array
+    (n,) or (n, N) in ``eq.state`` order, h [s] and props the (fz, tx, ty, tz) of each of
+    the four stages; ``eq.post`` applied at the end."""
+    D, post = compile_deriv(eq), compile_post(eq, sqrt=np.sqrt)
+    lo = len(eq.state) - len(eq.args)
+    assert eq.state[lo:] == eq.args
+
+    def step(s, h, props):
+        hh = 0.5 * h
+        k1 = np.array(D(*s[lo:], *props[0]))
+        k2 = np.array(D(*(s[lo:] + hh * k1[lo:]), *props[1]))
+        k3 = np.array(D(*(s[lo:] + hh * k2[lo:]), *props[2]))
+        k4 = np.array(D(*(s[lo:] + h * k3[lo:]), *props[3]))
+        return np.array(post(*(s + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4))))
+    return step
+
+
+def rotor_stages(x: float, a, w):
+    """Rotor speeds [rad/s] at the four RK4 stages and at the end of a step of x = h / tau
+    (`sitl.model.rk4`), from the speeds a and the commands w (arrays)."""
+    rh2, rh3, rh4, rhn = rotor_rho(x)
+    e = a - w
+    return (a, w + e * rh2, w + e * rh3, w + e * rh4), w + e * rhn
 
 
 class QuadrotorBatch:
@@ -22,7 +52,9 @@ class QuadrotorBatch:
 
     def __init__(self, af: Airframe, n: int):
         self.af, self.n = af, int(n)
-        self._deriv = make_full_deriv(af)
+        eq = full_equations(af)
+        self._rk4 = reference_step(eq)
+        self._prop = compile_propulsion(eq)
         self._k_f = af.k_f
         self._weight = af.m * af.g
         self.s = np.zeros((13, self.n))
@@ -41,12 +73,6 @@ class QuadrotorBatch:
             raise ValueError("motor index must be 1..4 and lambda in [0, 1]")
         self.lam[i - 1] = lam
 
-    def _prop(self, k, a):
-        f = k * a * a
-        l, d = self.af.l, self.af.d
-        return (f[0] + f[1] + f[2] + f[3], l * (f[3] - f[1]), l * (f[2] - f[0]),
-                d * (f[0] - f[1] + f[2] - f[3]))
-
     def step(self, f_cmd, dt: float) -> None:
         """Advance all vehicles by dt [s]; f_cmd (4, N) commanded thrusts [N]."""
         af = self.af
@@ -55,25 +81,14 @@ class QuadrotorBatch:
         self.f_cmd = c
         k = self.lam * self._k_f
         if af.rotor_model:
-            wc = np.sqrt(c / self._k_f)
-            e = self.rotor_speed - wc
-            rh2, rh3, rh4, rhn = rotor_rho(dt / af.tau_motor)
-            stages = (self.rotor_speed, wc + e * rh2, wc + e * rh3, wc + e * rh4)
-            a_new = wc + e * rhn
+            stages, a_new = rotor_stages(dt / af.tau_motor, self.rotor_speed,
+                                         np.sqrt(c / self._k_f))
         else:
             # Direct thrust: f = lambda f_cmd via an equivalent speed (k a^2 = lambda c).
             a_new = np.sqrt(c / self._k_f)
             stages = (a_new,) * 4
-        props = [self._prop(k, a) for a in stages]
         s0 = self.s
-        D = self._deriv
-        h, hh = dt, 0.5 * dt
-        k1 = np.array(D(*s0[3:], *props[0]))
-        k2 = np.array(D(*(s0[3:] + hh * k1[3:]), *props[1]))
-        k3 = np.array(D(*(s0[3:] + hh * k2[3:]), *props[2]))
-        k4 = np.array(D(*(s0[3:] + h * k3[3:]), *props[3]))
-        s = s0 + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-        s[3:7] /= np.sqrt(np.einsum("ij,ij->j", s[3:7], s[3:7]))
+        s = self._rk4(s0, dt, [self._prop(*(k * a * a)) for a in stages])
         f_act = k * a_new * a_new
         if self.on_ground.any():
             held = self.on_ground & (f_act.sum(axis=0) <= self._weight)

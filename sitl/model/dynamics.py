@@ -1,9 +1,15 @@
 """State derivatives of the paper's quadrotor: the full model (eq. 46, Fossen form with a
 CG offset and a full inertia tensor) and the simplified model (eq. 52, completed).
 
-Frames: inertial N-W-Up, body F-L-U. The derivative functions use only + - * / (and the
-sin/cos/tan passed in), so the same code runs on plain floats (single vehicle) and on numpy
-arrays (`sitl.model.batch`, tests).
+Each model's equations are written ONCE, here, as Python source text (`Equations`). From
+that text come the reference derivative (`compile_deriv`, for tests, read-outs and the
+numpy batch) and the fused RK4 step of the single-vehicle hot path (`sitl.model.rk4`),
+so the two cannot drift apart; tests/test_model_fused.py checks them bit for bit. The
+airframe's constants are literals in the text, and the thrust moments come from the one
+motor table (`airframe.propulsion_source`).
+
+Frames: inertial N-W-Up, body F-L-U. The text uses only + - * / (and the sin/cos/tan/sqrt
+it is compiled with), so the same code runs on plain floats and on numpy arrays.
 
 Full model. With M_cg the moment about the CG, the Fossen system
 ``M_RB nu_dot + C_RB(nu) nu = tau`` (I_o = I_g - m S(r_g)^2) is solved block-wise:
@@ -13,174 +19,198 @@ Full model. With M_cg the moment about the CG, the Fossen system
 
 where F is the total force (thrust + gravity + drag) and
 M_cg = sum d_j x f_j + sum q_j - k_r omega - r_g x (thrust + drag); gravity, acting at the
-CG, has no moment about it (its moment about O_B, r_g x F_g, is part of tau_o).
+CG, has no moment about it (its moment about O_B, r_g x F_g, is part of tau_o). Terms of
+a CG offset or a product of inertia that is zero are left out of the text, so the usual
+vehicle (r_g = 0, principal axes) runs Euler's equations with nothing extra.
 """
 from __future__ import annotations
 
+import functools
 import math
+import re
+from dataclasses import dataclass
 
-from sitl.model.airframe import Airframe, inverse3
+from sitl.model.airframe import Airframe, inverse3, propulsion_source
 
 # Order of the rigid-body state of the full model.
 FULL_STATE = ("x", "y", "z", "qw", "qx", "qy", "qz", "u", "v", "w", "p", "q", "r")
 # Order of the state of the simplified model (inertial velocity, Euler angles).
 SIMPLE_STATE = ("x", "y", "z", "xd", "yd", "zd", "phi", "theta", "psi", "p", "q", "r")
+# Inputs of a derivative besides the state: total thrust [N] along +z_B and the
+# propulsion moments about O_B [N m], F-L-U.
+THRUST = ("fz", "tx", "ty", "tz")
+FUNCS = {"sin": math.sin, "cos": math.cos, "tan": math.tan, "sqrt": math.sqrt}
 
 
-def propulsion(af: Airframe, f1, f2, f3, f4):
-    """Total thrust along +z_B [N] and moments about O_B [N m] (F-L-U) of four rotor
-    thrusts: tau_p = l (f4 - f2), tau_q = l (f3 - f1), tau_r = d (f1 - f2 + f3 - f4)
-    (eq. 48/49, from d_j x f_j and the spin directions of the motor table)."""
-    l, d = af.l, af.d
-    return (f1 + f2 + f3 + f4, l * (f4 - f2), l * (f3 - f1), d * (f1 - f2 + f3 - f4))
+@dataclass(frozen=True)
+class Equations:
+    """One model as source text. ``body``: statements reading the state entries ``args``
+    (the tail of ``state``) and fz, tx, ty, tz, assigning the rate of each state entry n
+    to ``d_n``; ``post``: statements applied to the state after each step (renormalise,
+    wrap); ``thrust``: expressions of (fz, tx, ty, tz) of the rotor thrusts f1..f4 [N]."""
+
+    name: str
+    state: tuple[str, ...]
+    args: tuple[str, ...]
+    body: str
+    post: str
+    thrust: tuple[str, ...]
+
+
+def rename(text: str, names: dict[str, str]) -> str:
+    """``text`` with every identifier in ``names`` replaced (whole words only)."""
+    return re.sub(r"\b[A-Za-z_]\w*\b", lambda m: names.get(m.group(0), m.group(0)), text)
+
+
+def identifiers(text: str) -> set[str]:
+    return set(re.findall(r"\b[A-Za-z_]\w*\b", text))
+
+
+def _lit(c: float) -> str:
+    """A constant as a literal (exact: repr round-trips), parenthesised to stay one term."""
+    return f"({float(c)!r})"
+
+
+def full_equations(af: Airframe, general: bool = False) -> Equations:
+    """The full model (eq. 46) for ``af``: quaternion (w, x, y, z) rotating body F-L-U
+    into N-W-Up; u, v, w [m/s] body velocity of O_B; p, q, r [rad/s] body rates; position
+    rates of O_B in N-W-Up. ``general`` keeps the zero CG and product terms (tests)."""
+    def terms(*pairs) -> str:
+        """' + c * ...' for each (constant c, text with {} for c) unless c is zero."""
+        return "".join(t.format(_lit(c)) for c, t in pairs if general or c != 0.0)
+
+    xg, yg, zg = af.r_g
+    (_, j12, j13), (_, _, j23), _ = af.inertia
+    if not general and j12 == j13 == j23 == 0.0:
+        inv = ((1.0 / af.ixx, 0.0, 0.0), (0.0, 1.0 / af.iyy, 0.0), (0.0, 0.0, 1.0 / af.izz))
+    else:
+        inv = inverse3(af.inertia)
+    kt, kr, g, m_inv = _lit(af.k_t), _lit(af.k_r), _lit(af.g), _lit(1.0 / af.m)
+    ktm = _lit(af.k_t * (1.0 / af.m))
+    cg = general or any(c != 0.0 for c in af.r_g)
+    body = [
+        # R = body -> inertial from the unit quaternion; its third row tilts gravity.
+        "xx = qx * qx", "yy = qy * qy", "zz = qz * qz", "xy = qx * qy", "xz = qx * qz",
+        "yz = qy * qz", "wx = qw * qx", "wy = qw * qy", "wz = qw * qz",
+        "r31 = 2.0 * (xz - wy)", "r32 = 2.0 * (yz + wx)", "r33 = 1.0 - 2.0 * (xx + yy)",
+        "d_x = (1.0 - 2.0 * (yy + zz)) * u + 2.0 * ((xy - wz) * v + (xz + wy) * w)",
+        "d_y = 2.0 * ((xy + wz) * u + (yz - wx) * w) + (1.0 - 2.0 * (xx + zz)) * v",
+        "d_z = r31 * u + r32 * v + r33 * w",
+        "d_qw = -0.5 * (qx * p + qy * q + qz * r)",
+        "d_qx = 0.5 * (qw * p + qy * r - qz * q)",
+        "d_qy = 0.5 * (qw * q + qz * p - qx * r)",
+        "d_qz = 0.5 * (qw * r + qx * q - qy * p)",
+    ]
+    if cg:  # non-gravity force in the body frame: thrust along +z_B and linear drag
+        body += [f"fx = -{kt} * u", f"fy = -{kt} * v", f"fzb = fz - {kt} * w"]
+    # M_cg - omega x I_g omega, about x, y, z (the cross-coupling through I_g written out)
+    c = (f"tx - {kr} * p + {_lit(af.iyy - af.izz)} * q * r"
+         + terms((j12, " + {} * p * r"), (j13, " - {} * p * q"), (j23, " + {} * (r * r - q * q)"),
+                 (yg, " - {} * fzb"), (zg, " + {} * fy")),
+         f"ty - {kr} * q + {_lit(af.izz - af.ixx)} * r * p"
+         + terms((j23, " + {} * p * q"), (j12, " - {} * q * r"), (j13, " + {} * (p * p - r * r)"),
+                 (zg, " - {} * fx"), (xg, " + {} * fzb")),
+         f"tz - {kr} * r + {_lit(af.ixx - af.iyy)} * p * q"
+         + terms((j13, " + {} * q * r"), (j23, " - {} * p * r"), (j12, " + {} * (q * q - p * p)"),
+                 (xg, " - {} * fy"), (yg, " + {} * fx")))
+    # omega_dot = I_g^-1 (...): one term per rate in principal axes
+    rows = [[(k, v) for k, v in enumerate(row) if general or v != 0.0] for row in inv]
+    if all(len(row) == 1 for row in rows):
+        body += [f"d_{n} = ({c[k]}) * {_lit(v)}" for n, ((k, v),) in zip("pqr", rows)]
+    else:
+        body += [f"c{k} = {c[k]}" for k in range(3)]
+        body += [f"d_{n} = " + " + ".join(f"{_lit(v)} * c{k}" for k, v in row)
+                 for n, row in zip("pqr", rows)]
+    # velocity of the CG, body frame
+    vc = ("u", "v", "w")
+    if cg:
+        body += ["vcx = u" + terms((zg, " + q * {}"), (yg, " - r * {}")),
+                 "vcy = v" + terms((xg, " + r * {}"), (zg, " - p * {}")),
+                 "vcz = w" + terms((yg, " + p * {}"), (xg, " - q * {}"))]
+        vc = ("vcx", "vcy", "vcz")
+    vx, vy, vz = vc
+    body += [f"d_u = r * {vy} - q * {vz} - {ktm} * u - {g} * r31"
+             + terms((yg, " + {} * d_r"), (zg, " - {} * d_q")),
+             f"d_v = p * {vz} - r * {vx} - {ktm} * v - {g} * r32"
+             + terms((zg, " + {} * d_p"), (xg, " - {} * d_r")),
+             f"d_w = q * {vx} - p * {vy} + (fz * {m_inv} - {ktm} * w) - {g} * r33"
+             + terms((xg, " + {} * d_q"), (yg, " - {} * d_p"))]
+    post = ["n = 1.0 / sqrt(qw * qw + qx * qx + qy * qy + qz * qz)",
+            "qw = qw * n", "qx = qx * n", "qy = qy * n", "qz = qz * n"]
+    return Equations("full" if not general else "full-general", FULL_STATE, FULL_STATE[3:],
+                     "\n".join(body), "\n".join(post), propulsion_source(af.l, af.d))
+
+
+def simplified_equations(af: Airframe) -> Equations:
+    """The paper's eq. 52 with the missing x_ddot and q_dot (MODEL.md correction 8) and
+    the Euler kinematics of eq. 12: inertial N-W-Up position [m] and velocity [m/s],
+    Euler angles (R = Rz Ry Rx) [rad], body rates [rad/s]. Assumes r_g = 0 and a diagonal
+    inertia (those entries are ignored); psi is wrapped to [-pi, pi) after each step."""
+    m, g, kt, kr = _lit(af.m), _lit(af.g), _lit(af.k_t), _lit(af.k_r)
+    ixx, iyy, izz = _lit(af.ixx), _lit(af.iyy), _lit(af.izz)
+    body = [
+        "sf = sin(phi)", "cf = cos(phi)", "st = sin(theta)", "ct = cos(theta)",
+        "sp = sin(psi)", "cp = cos(psi)", "tt = tan(theta)",
+        "d_x = xd", "d_y = yd", "d_z = zd",
+        f"d_xd = ((cf * st * cp + sf * sp) * fz - {kt} * xd) / {m}",
+        f"d_yd = ((cf * st * sp - cp * sf) * fz - {kt} * yd) / {m}",
+        f"d_zd = ((ct * cf) * fz - {m} * {g} - {kt} * zd) / {m}",
+        "d_phi = p + q * sf * tt + r * cf * tt",
+        "d_theta = q * cf - r * sf",
+        "d_psi = (q * sf + r * cf) / ct",
+        f"d_p = (-{kr} * p - q * r * ({izz} - {iyy}) + tx) / {ixx}",
+        f"d_q = (-{kr} * q - p * r * ({ixx} - {izz}) + ty) / {iyy}",
+        f"d_r = (-{kr} * r - p * q * ({iyy} - {ixx}) + tz) / {izz}",
+    ]
+    post = f"psi = (psi + {_lit(math.pi)}) % {_lit(2.0 * math.pi)} - {_lit(math.pi)}"
+    return Equations("simplified", SIMPLE_STATE, SIMPLE_STATE, "\n".join(body), post,
+                     propulsion_source(af.l, af.d))
+
+
+def _indent(text: str) -> str:
+    return "".join(f"    {line}\n" for line in text.splitlines())
+
+
+def build(src: str, name: str, label: str, **funcs):
+    """Compile ``src`` (defining ``name``) with sin/cos/tan/sqrt (or ``funcs``) in scope."""
+    ns = {**FUNCS, **funcs}
+    exec(compile(src, f"<{label}>", "exec"), ns)
+    return ns[name]
+
+
+@functools.lru_cache(maxsize=64)
+def compile_deriv(eq: Equations, **funcs):
+    """``deriv(*args, fz, tx, ty, tz)`` -> the rates of ``eq.state`` (the reference
+    derivative). ``funcs`` replace sin/cos/tan (e.g. numpy's, for arrays)."""
+    src = (f"def deriv({', '.join(eq.args + THRUST)}):\n" + _indent(eq.body)
+           + f"    return ({', '.join('d_' + n for n in eq.state)})\n")
+    return build(src, "deriv", f"{eq.name} derivative", **funcs)
+
+
+@functools.lru_cache(maxsize=64)
+def compile_propulsion(eq: Equations):
+    """``prop(f1, f2, f3, f4)`` -> (fz [N], tx, ty, tz [N m]) from the motor table."""
+    return build(f"def prop(f1, f2, f3, f4):\n    return ({', '.join(eq.thrust)})\n", "prop",
+                 f"{eq.name} propulsion")
+
+
+@functools.lru_cache(maxsize=64)
+def compile_post(eq: Equations, **funcs):
+    """``post(*state)`` -> the state after the end-of-step statements."""
+    names = ", ".join(eq.state)
+    return build(f"def post({names}):\n" + _indent(eq.post) + f"    return ({names})\n",
+                 "post", f"{eq.name} post-step", **funcs)
 
 
 def make_full_deriv(af: Airframe, general: bool = False):
     """Return ``deriv(qw, qx, qy, qz, u, v, w, p, q, r, fz, tx, ty, tz)`` giving
-    (xd, yd, zd, qwd, qxd, qyd, qzd, ud, vd, wd, pd, qd, rd) of the full model.
-
-    quaternion (w, x, y, z) rotates body F-L-U into inertial N-W-Up; u, v, w [m/s] body
-    velocity of O_B; p, q, r [rad/s] body rates; fz [N] total thrust; tx, ty, tz [N m]
-    propulsion moments about O_B. Position rates are of O_B in N-W-Up.
-
-    With r_g = 0 and a diagonal inertia the same equations lose their zero terms; that
-    specialisation is used unless ``general`` (tests compare the two).
-    """
-    if not general and af.r_g == (0.0, 0.0, 0.0) and af.ixy == af.ixz == af.iyz == 0.0:
-        return _make_principal_deriv(af)
-    m_inv = 1.0 / af.m
-    g = af.g
-    kt = af.k_t
-    kr = af.k_r
-    kt_m = kt * m_inv
-    xg, yg, zg = af.r_g
-    (j11, j12, j13), (j21, j22, j23), (j31, j32, j33) = af.inertia
-    (i11, i12, i13), (i21, i22, i23), (i31, i32, i33) = inverse3(af.inertia)
-
-    def deriv(qw, qx, qy, qz, u, v, w, p, q, r, fz, tx, ty, tz):
-        # R = body -> inertial, from the unit quaternion.
-        xx = qx * qx
-        yy = qy * qy
-        zz = qz * qz
-        xy = qx * qy
-        xz = qx * qz
-        yz = qy * qz
-        wx = qw * qx
-        wy = qw * qy
-        wz = qw * qz
-        r11 = 1.0 - 2.0 * (yy + zz)
-        r12 = 2.0 * (xy - wz)
-        r13 = 2.0 * (xz + wy)
-        r21 = 2.0 * (xy + wz)
-        r22 = 1.0 - 2.0 * (xx + zz)
-        r23 = 2.0 * (yz - wx)
-        r31 = 2.0 * (xz - wy)
-        r32 = 2.0 * (yz + wx)
-        r33 = 1.0 - 2.0 * (xx + yy)
-        # Non-gravity force in the body frame: thrust along +z_B and linear drag.
-        fx = -kt * u
-        fy = -kt * v
-        fzb = fz - kt * w
-        # Moment about the CG.
-        mx = tx - kr * p - (yg * fzb - zg * fy)
-        my = ty - kr * q - (zg * fx - xg * fzb)
-        mz = tz - kr * r - (xg * fy - yg * fx)
-        hx = j11 * p + j12 * q + j13 * r
-        hy = j21 * p + j22 * q + j23 * r
-        hz = j31 * p + j32 * q + j33 * r
-        cx = mx - (q * hz - r * hy)
-        cy = my - (r * hx - p * hz)
-        cz = mz - (p * hy - q * hx)
-        pd = i11 * cx + i12 * cy + i13 * cz
-        qd = i21 * cx + i22 * cy + i23 * cz
-        rd = i31 * cx + i32 * cy + i33 * cz
-        # Velocity of the CG, body frame.
-        vcx = u + q * zg - r * yg
-        vcy = v + r * xg - p * zg
-        vcz = w + p * yg - q * xg
-        ud = -kt_m * u - g * r31 - (q * vcz - r * vcy) + (yg * rd - zg * qd)
-        vd = -kt_m * v - g * r32 - (r * vcx - p * vcz) + (zg * pd - xg * rd)
-        wd = fzb * m_inv - g * r33 - (p * vcy - q * vcx) + (xg * qd - yg * pd)
-        return (r11 * u + r12 * v + r13 * w,
-                r21 * u + r22 * v + r23 * w,
-                r31 * u + r32 * v + r33 * w,
-                -0.5 * (qx * p + qy * q + qz * r),
-                0.5 * (qw * p + qy * r - qz * q),
-                0.5 * (qw * q + qz * p - qx * r),
-                0.5 * (qw * r + qx * q - qy * p),
-                ud, vd, wd, pd, qd, rd)
-
-    return deriv
-
-
-def _make_principal_deriv(af: Airframe):
-    """`make_full_deriv` for r_g = 0 and I = diag(Ixx, Iyy, Izz): the CG is O_B and
-    Euler's equations are in principal axes."""
-    m_inv = 1.0 / af.m
-    g = af.g
-    kt_m = af.k_t * m_inv
-    kr = af.k_r
-    ax, ay, az = 1.0 / af.ixx, 1.0 / af.iyy, 1.0 / af.izz
-    cx, cy, cz = af.iyy - af.izz, af.izz - af.ixx, af.ixx - af.iyy
-
-    def deriv(qw, qx, qy, qz, u, v, w, p, q, r, fz, tx, ty, tz):
-        xx = qx * qx
-        yy = qy * qy
-        zz = qz * qz
-        xy = qx * qy
-        xz = qx * qz
-        yz = qy * qz
-        wx = qw * qx
-        wy = qw * qy
-        wz = qw * qz
-        r31 = 2.0 * (xz - wy)
-        r32 = 2.0 * (yz + wx)
-        r33 = 1.0 - 2.0 * (xx + yy)
-        return ((1.0 - 2.0 * (yy + zz)) * u + 2.0 * ((xy - wz) * v + (xz + wy) * w),
-                2.0 * ((xy + wz) * u + (yz - wx) * w) + (1.0 - 2.0 * (xx + zz)) * v,
-                r31 * u + r32 * v + r33 * w,
-                -0.5 * (qx * p + qy * q + qz * r),
-                0.5 * (qw * p + qy * r - qz * q),
-                0.5 * (qw * q + qz * p - qx * r),
-                0.5 * (qw * r + qx * q - qy * p),
-                r * v - q * w - kt_m * u - g * r31,
-                p * w - r * u - kt_m * v - g * r32,
-                q * u - p * v + (fz * m_inv - kt_m * w) - g * r33,
-                (tx - kr * p + cx * q * r) * ax,
-                (ty - kr * q + cy * r * p) * ay,
-                (tz - kr * r + cz * p * q) * az)
-
-    return deriv
+    (xd, yd, zd, qwd, qxd, qyd, qzd, ud, vd, wd, pd, qd, rd) of the full model (units and
+    frames: `full_equations`). Zero CG and product terms are dropped unless ``general``
+    (tests compare the two)."""
+    return compile_deriv(full_equations(af, general))
 
 
 def make_simplified_deriv(af: Airframe, sin=math.sin, cos=math.cos, tan=math.tan):
     """Return ``deriv(x, y, z, xd, yd, zd, phi, theta, psi, p, q, r, fz, tx, ty, tz)``
-    giving the rates of SIMPLE_STATE: the paper's eq. 52 with the missing x_ddot and q_dot
-    (MODEL.md correction 8) and the Euler kinematics of eq. 12.
-
-    Inertial N-W-Up position [m] and velocity [m/s]; Euler angles (R = Rz Ry Rx) [rad];
-    body rates [rad/s]. Assumes r_g = 0 and a diagonal inertia (those entries are ignored).
-    """
-    m = af.m
-    g = af.g
-    kt = af.k_t
-    kr = af.k_r
-    ixx, iyy, izz = af.ixx, af.iyy, af.izz
-
-    def deriv(x, y, z, xd, yd, zd, phi, theta, psi, p, q, r, fz, tx, ty, tz):
-        sf, cf = sin(phi), cos(phi)
-        st, ct = sin(theta), cos(theta)
-        sp, cp = sin(psi), cos(psi)
-        tt = tan(theta)
-        return (xd, yd, zd,
-                ((cf * st * cp + sf * sp) * fz - kt * xd) / m,
-                ((cf * st * sp - cp * sf) * fz - kt * yd) / m,
-                ((ct * cf) * fz - m * g - kt * zd) / m,
-                p + q * sf * tt + r * cf * tt,
-                q * cf - r * sf,
-                (q * sf + r * cf) / ct,
-                (-kr * p - q * r * (izz - iyy) + tx) / ixx,
-                (-kr * q - p * r * (ixx - izz) + ty) / iyy,
-                (-kr * r - p * q * (iyy - ixx) + tz) / izz)
-
-    return deriv
+    giving the rates of SIMPLE_STATE (`simplified_equations`)."""
+    return compile_deriv(simplified_equations(af), sin=sin, cos=cos, tan=tan)

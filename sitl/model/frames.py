@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 
 from sitl.api import VehicleState
-from sitl.model.physics import Quadrotor, quat_to_rotation
+from sitl.model.physics import quat_to_rotation  # noqa: F401 (re-export: rows of R of a quaternion)
 from sitl.model.physics import euler_to_quat  # noqa: F401 (ZYX Euler -> quaternion, any frame pair)
 
 _PI = math.pi
@@ -188,10 +188,10 @@ class LiveState(VehicleState):
     """The `VehicleState` a `Vehicle` refreshes every physics tick (`refresh`), with the
     same values as `update_state` gives. What the 1 kHz loop needs (t_us, pos_ned,
     q_frd_ned, omega_frd, motors, on_ground) is set at once; v_ned, euler, accel_frd and
-    lat/lon/alt are computed from a snapshot of the model (immutable tuples) on their first
-    read after a refresh: their readers (outer loop, 50 Hz streams, logs) are far slower
-    than the tick. Assigning a field sets it until the next refresh. Full model only:
-    other models refresh through `update_state` (all fields at once)."""
+    lat/lon/alt are computed from a snapshot of the model (its `state_vector()`, an
+    immutable tuple) on their first read after a refresh: their readers (outer loop, 50 Hz
+    streams, logs) are far slower than the tick. Assigning a field sets it until the next
+    refresh. Any model with the read API of `sitl.model.physics.Quadrotor` will do."""
 
     # class defaults: nothing is pending until the first refresh
     _v_stale = _e_stale = _a_stale = _g_stale = False
@@ -201,17 +201,13 @@ class LiveState(VehicleState):
 
     def bind(self, model, home: Home) -> "LiveState":
         self._model, self._home = model, home
-        self._fast = type(model) is Quadrotor   # _s in the FULL_STATE layout
         return self
 
     def refresh(self, t_us: int) -> None:
         """Take the model's state at sim time t_us [us] (NED/FRD as `update_state`)."""
         m = self._model
-        if not self._fast:
-            update_state(m, self._home, self, t_us)
-            return
-        x, y, z, qw, qx, qy, qz, _u, _v, _w, p, q, r = s = m._s
-        self._s = s
+        self._s = s = m.state_vector()
+        (x, y, z), (qw, qx, qy, qz), (p, q, r) = m.pose_of(s)
         self.t_us = t_us
         self.pos_ned = (x, -y, -z)
         self.q_frd_ned = (qw, qx, -qy, -qz)
@@ -229,10 +225,8 @@ class LiveState(VehicleState):
     def v_ned(self):
         if self._v_stale:
             self._v_stale = False
-            _, _, _, qw, qx, qy, qz, u, v, w, _, _, _ = self._s
-            (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = quat_to_rotation(qw, qx, qy, qz)
-            self._v_ned = (r11 * u + r12 * v + r13 * w, -(r21 * u + r22 * v + r23 * w),
-                           -(r31 * u + r32 * v + r33 * w))
+            vx, vy, vz = self._model.v_nwu_of(self._s)
+            self._v_ned = (vx, -vy, -vz)
         return self._v_ned
 
     @v_ned.setter

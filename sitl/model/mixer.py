@@ -5,7 +5,7 @@ z_B); f = (f1, f2, f3, f4) [N], motor i = lambda_i = output channel i.
 """
 from __future__ import annotations
 
-from sitl.model.airframe import MOTORS
+from sitl.model.airframe import Airframe, b_matrix
 
 
 class Mixer:
@@ -17,9 +17,8 @@ class Mixer:
             raise ValueError(f"arm length l={l!r} and d={d!r} must be positive")
         self.l, self.d = float(l), float(d)
         # Column i: thrust, then the moment of a unit thrust of motor i, d_i x e_z
-        # = (y_i, -x_i, 0) * l, plus its drag torque s_i d.
-        self.B = tuple(tuple(row) for row in zip(*(
-            (1.0, y * self.l, -x * self.l, s * self.d) for x, y, s in MOTORS)))
+        # = (y_i, -x_i, 0) * l, plus its drag torque s_i d (the motor table).
+        self.B = b_matrix(self.l, self.d)
         # The rows of B are orthogonal for the "+" frame, so B^-1 = B^T diag(1 / |row|^2).
         norms = [sum(c * c for c in row) for row in self.B]
         for i in range(4):
@@ -30,6 +29,11 @@ class Mixer:
         (self._a1, self._b1, self._c1, self._d1), (self._a2, self._b2, self._c2, self._d2), \
             (self._a3, self._b3, self._c3, self._d3), (self._a4, self._b4, self._c4, self._d4) = \
             self.B_inv
+
+    @classmethod
+    def from_airframe(cls, af: Airframe) -> "Mixer":
+        """The mixer of an airframe's arm length and yaw-torque ratio."""
+        return cls(af.l, af.d)
 
     def allocate(self, u_f: float, tau_p: float, tau_q: float, tau_r: float):
         """Motor thrusts (f1, f2, f3, f4) [N] = B^-1 u, unsaturated (may be < 0 or > f_max)."""

@@ -2,9 +2,14 @@
 kinematic ground clamp. Model frames only (inertial N-W-Up, body F-L-U); the conversion to
 NED/FRD is `sitl.model.frames`.
 
-`Quadrotor` integrates the full model (eq. 46); `SimplifiedQuadrotor` the paper's
-simplified model (eq. 52, completed). `Quadrotor.from_config` picks by ``physics.model``.
-The hot path is plain floats: one straight-line RK4 step per call (DESIGN.md).
+`Quadrotor` integrates the full model (eq. 46); `sitl.model.simplified` the paper's
+simplified model (eq. 52, completed) behind the same API; `sitl.model.plant` picks one by
+``physics.model``. The hot path is plain floats: one straight-line RK4 step per call,
+generated from the model's equations (`sitl.model.dynamics`, `sitl.model.rk4`).
+
+Read API (for `sitl.model.frames.LiveState` and other readers that keep a snapshot):
+`state_vector()` is the state as an immutable tuple in the order of ``STATE``;
+`pose_of`, `v_nwu_of` and `specific_force_of` read such a snapshot later.
 """
 from __future__ import annotations
 
@@ -12,7 +17,7 @@ import math
 
 from sitl.model import rk4
 from sitl.model.airframe import Airframe
-from sitl.model.dynamics import make_full_deriv
+from sitl.model.dynamics import FULL_STATE, compile_deriv, compile_propulsion, full_equations
 
 _sqrt = math.sqrt
 
@@ -22,6 +27,9 @@ class Quadrotor:
 
     Ground: the plane z = 0 (N-W-Up, through home). Motor i = 1..4 as in MODEL.md.
     """
+
+    STATE = FULL_STATE                        # order of `state_vector()`
+    equations = staticmethod(full_equations)  # Airframe -> dynamics.Equations
 
     def __init__(self, af: Airframe | None = None):
         af = af if af is not None else Airframe()
@@ -48,27 +56,16 @@ class Quadrotor:
         self._make_derivs()
         self.place(0.0, 0.0, 0.0)
 
-    # --- construction -------------------------------------------------------------------
-    @classmethod
-    def from_config(cls, cfg) -> "Quadrotor":
-        """Build from a `sitl.config.Config`: the full model, or `SimplifiedQuadrotor` when
-        ``physics.model`` is ``simplified``. Raises ConfigError on inconsistent entries."""
-        af = Airframe.from_config(cfg)
-        if cls is Quadrotor and af.simplified:
-            from sitl.model.simplified import SimplifiedQuadrotor
-            return SimplifiedQuadrotor(af)
-        return cls(af)
-
     def _make_derivs(self) -> None:
-        self._deriv = make_full_deriv(self.af)
-        # One RK4 step in the air with the rotor lag (called straight from `step`):
-        # (s, h, tau, a1..a4, w1..w4, k1..k4) -> (s_new, rotor speeds a1..a4 new).
-        self._step_rotor = rk4.make_fused_step(self.af) or rk4.make_full_step(self.af)
-        self._step_direct = rk4.make_full_step_direct(self.af)
-
-    def _integrate_direct(self, dt, f1, f2, f3, f4) -> None:
-        """One RK4 step in the air with constant rotor thrusts [N]."""
-        self._s = self._step_direct(self._s, dt, f1, f2, f3, f4)
+        eq = self.equations(self.af)
+        self._deriv = compile_deriv(eq)        # (*s[_lo:], fz, tx, ty, tz) -> rates
+        self._lo = len(eq.state) - len(eq.args)
+        self._prop = compile_propulsion(eq)   # (f1..f4) -> (fz, tx, ty, tz)
+        # One RK4 step in the air (called straight from `step`), with the rotor lag:
+        # (s, h, tau, a1..a4, w1..w4, k1..k4) -> (s_new, rotor speeds a1..a4 new);
+        # with constant thrusts: (s, h, f1..f4) -> s_new.
+        self._step_rotor = rk4.make_step(eq, rotor=True)
+        self._step_direct = rk4.make_step(eq, rotor=False)
 
     # --- inputs -------------------------------------------------------------------------
     def set_lambda(self, i: int, lam: float) -> None:
@@ -139,8 +136,7 @@ class Quadrotor:
             ka = self._k_f
             k1, k2, k3, k4 = l1 * ka, l2 * ka, l3 * ka, l4 * ka
             if self.on_ground:
-                x = dt / self._tau
-                rho = 1.0 - x + x * x * (0.5 - x * (1.0 / 6.0 - x / 24.0))
+                rho = rk4.rotor_rho(dt / self._tau)[3]
                 a1 = w1 + (a1 - w1) * rho
                 a2 = w2 + (a2 - w2) * rho
                 a3 = w3 + (a3 - w3) * rho
@@ -161,11 +157,11 @@ class Quadrotor:
                 self._hold(f1, f2, f3, f4, _sqrt(c1 * ik), _sqrt(c2 * ik), _sqrt(c3 * ik),
                            _sqrt(c4 * ik))
                 return
-            self._integrate_direct(dt, f1, f2, f3, f4)
+            self._s = self._step_direct(self._s, dt, f1, f2, f3, f4)
             self.f_actual = [f1, f2, f3, f4]
             ik = self._inv_k_f
             self.rotor_speed = [_sqrt(c1 * ik), _sqrt(c2 * ik), _sqrt(c3 * ik), _sqrt(c4 * ik)]
-        if self._s[2] < 0.0:   # z [m] up (both models' states start with x, y, z)
+        if self._s[2] < 0.0:   # z [m] up (every model's state starts with x, y, z)
             self._ground_contact()
         else:
             self.on_ground = False
@@ -203,6 +199,41 @@ class Quadrotor:
                    0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
     # --- read-outs (model frames) -------------------------------------------------------
+    def state_vector(self) -> tuple[float, ...]:
+        """The state now, an immutable tuple in the order of ``STATE`` (model frames, SI):
+        a snapshot for `pose_of`, `v_nwu_of` and `specific_force_of`."""
+        return self._s
+
+    @staticmethod
+    def pose_of(s):
+        """(pos_nwu [m], quat (w, x, y, z) F-L-U -> N-W-Up, omega_b [rad/s] F-L-U) of a
+        `state_vector()` snapshot."""
+        return s[0:3], s[3:7], s[10:13]
+
+    @staticmethod
+    def v_nwu_of(s) -> tuple[float, float, float]:
+        """Velocity of O_B [m/s], N-W-Up, of a `state_vector()` snapshot."""
+        _, _, _, qw, qx, qy, qz, u, v, w, _, _, _ = s
+        (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = quat_to_rotation(qw, qx, qy, qz)
+        return (r11 * u + r12 * v + r13 * w, r21 * u + r22 * v + r23 * w,
+                r31 * u + r32 * v + r33 * w)
+
+    def specific_force_of(self, s, f_actual, on_ground: bool) -> tuple[float, float, float]:
+        """What an accelerometer at O_B reads [m/s^2], body F-L-U: acceleration minus
+        gravity (at rest on the ground: (0, 0, +g)), of a `state_vector()` snapshot with
+        rotor thrusts ``f_actual`` [N]: a reader computes it later, only when needed."""
+        _, _, _, qw, qx, qy, qz, u, v, w, p, q, r = s
+        r31 = 2.0 * (qx * qz - qw * qy)
+        r32 = 2.0 * (qy * qz + qw * qx)
+        r33 = 1.0 - 2.0 * (qx * qx + qy * qy)
+        g = self.g
+        if on_ground:
+            return (g * r31, g * r32, g * r33)
+        k = self._deriv(qw, qx, qy, qz, u, v, w, p, q, r, *self._prop(*f_actual))
+        # body-frame rate of v plus omega x v: the inertial acceleration in body axes
+        return (k[7] + q * w - r * v + g * r31, k[8] + r * u - p * w + g * r32,
+                k[9] + p * v - q * u + g * r33)
+
     @property
     def pos_nwu(self) -> tuple[float, float, float]:
         """Position of O_B [m], N-W-Up, relative to home."""
@@ -226,10 +257,7 @@ class Quadrotor:
     @property
     def v_nwu(self) -> tuple[float, float, float]:
         """Velocity of O_B [m/s], N-W-Up."""
-        (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = self.rotation
-        u, v, w = self._s[7:10]
-        return (r11 * u + r12 * v + r13 * w, r21 * u + r22 * v + r23 * w,
-                r31 * u + r32 * v + r33 * w)
+        return self.v_nwu_of(self._s)
 
     @property
     def rotation(self) -> tuple[tuple[float, float, float], ...]:
@@ -241,61 +269,28 @@ class Quadrotor:
         """(phi, theta, psi) [rad] of R = Rz(psi) Ry(theta) Rx(phi), model frames."""
         return rotation_to_euler(self.rotation)
 
-    def _accel_inertial_b(self) -> tuple[float, float, float]:
-        """Inertial acceleration of O_B expressed in body axes [m/s^2] (no ground)."""
-        s = self._s
-        fz, tx, ty, tz = self._propulsion()
-        k = self._deriv(*s[3:13], fz, tx, ty, tz)
-        u, v, w, p, q, r = s[7:13]
-        return (k[7] + q * w - r * v, k[8] + r * u - p * w, k[9] + p * v - q * u)
-
-    def _propulsion(self):
-        f1, f2, f3, f4 = self.f_actual
-        l, d = self.l, self.d
-        return (f1 + f2 + f3 + f4, l * (f4 - f2), l * (f3 - f1), d * (f1 - f2 + f3 - f4))
-
     @property
     def specific_force_b(self) -> tuple[float, float, float]:
-        """What an accelerometer at O_B reads [m/s^2], body F-L-U: acceleration minus
-        gravity (at rest on the ground: (0, 0, +g))."""
-        (_, _, _), (_, _, _), (r31, r32, r33) = self.rotation
-        g = self.g
-        if self.on_ground:
-            return (g * r31, g * r32, g * r33)
-        ax, ay, az = self._accel_inertial_b()
-        return (ax + g * r31, ay + g * r32, az + g * r33)
+        """`specific_force_of` the state now [m/s^2], body F-L-U."""
+        return self.specific_force_of(self._s, self.f_actual, self.on_ground)
 
     def readout(self):
-        """(pos_nwu, v_nwu, quat, omega_b, specific_force_b) in one pass: the read-outs
-        above, for the per-tick state update."""
-        x, y, z, qw, qx, qy, qz, u, v, w, p, q, r = s = self._s
-        (r11, r12, r13), (r21, r22, r23), (r31, r32, r33) = quat_to_rotation(qw, qx, qy, qz)
-        return ((x, y, z), (r11 * u + r12 * v + r13 * w, r21 * u + r22 * v + r23 * w,
-                            r31 * u + r32 * v + r33 * w), (qw, qx, qy, qz), (p, q, r),
+        """(pos_nwu, v_nwu, quat, omega_b, specific_force_b) in one pass, for the per-tick
+        state update."""
+        s = self._s
+        pos, quat, omega = self.pose_of(s)
+        return (pos, self.v_nwu_of(s), quat, omega,
                 self.specific_force_of(s, self.f_actual, self.on_ground))
 
-    def specific_force_of(self, s, f_actual, on_ground: bool) -> tuple[float, float, float]:
-        """`specific_force_b` [m/s^2] F-L-U of rigid-body state ``s`` (`FULL_STATE`
-        tuple) with rotor thrusts ``f_actual`` [N]: lets a reader compute it later, from
-        a snapshot, only when it is needed (`sitl.model.frames.LiveState`)."""
-        _, _, _, qw, qx, qy, qz, u, v, w, p, q, r = s
-        r31 = 2.0 * (qx * qz - qw * qy)
-        r32 = 2.0 * (qy * qz + qw * qx)
-        r33 = 1.0 - 2.0 * (qx * qx + qy * qy)
-        g = self.g
-        if on_ground:
-            return (g * r31, g * r32, g * r33)
-        f1, f2, f3, f4 = f_actual
-        l, d = self.l, self.d
-        k = self._deriv(qw, qx, qy, qz, u, v, w, p, q, r, f1 + f2 + f3 + f4, l * (f4 - f2),
-                        l * (f3 - f1), d * (f1 - f2 + f3 - f4))
-        return (k[7] + q * w - r * v + g * r31, k[8] + r * u - p * w + g * r32,
-                k[9] + p * v - q * u + g * r33)
+    def propulsion(self) -> tuple[float, float, float, float]:
+        """(u_f [N], tau_p, tau_q, tau_r [N m] F-L-U about O_B) of the rotor thrusts now,
+        from the motor table (= `Mixer.forward` of f_actual)."""
+        return self._prop(*self.f_actual)
 
     def derivative(self) -> tuple[float, ...]:
         """State derivative at the current state and rotor thrusts (ignoring the ground),
-        in the order of `sitl.model.dynamics.FULL_STATE` (for tests and tools)."""
-        return self._deriv(*self._s[3:13], *self._propulsion())
+        in the order of ``STATE`` (for tests and tools)."""
+        return self._deriv(*self._s[self._lo:], *self.propulsion())
 
 
 def quat_to_rotation(qw, qx, qy, qz):
@@ -318,12 +313,3 @@ def euler_to_quat(phi, theta, psi):
     cp, sp = math.cos(psi / 2.0), math.sin(psi / 2.0)
     return (cp * ct * cf + sp * st * sf, cp * ct * sf - sp * st * cf,
             cp * st * cf + sp * ct * sf, sp * ct * cf - cp * st * sf)
-
-
-def __getattr__(name: str):
-    # SimplifiedQuadrotor subclasses Quadrotor, so it lives in its own module; re-exported
-    # lazily here to avoid an import cycle.
-    if name == "SimplifiedQuadrotor":
-        from sitl.model.simplified import SimplifiedQuadrotor
-        return SimplifiedQuadrotor
-    raise AttributeError(name)
