@@ -14,7 +14,7 @@ import numpy as np
 
 from sitl.model.airframe import Airframe
 from sitl.model.dynamics import Equations, compile_deriv, compile_post, compile_propulsion
-from sitl.model.dynamics import full_equations
+from sitl.model.dynamics import full_equations, post_targets
 from sitl.model.rk4 import rotor_rho
 
 
@@ -24,6 +24,7 @@ def reference_step(eq: Equations):
     the four stages; ``eq.post`` applied at the end."""
     D, post = compile_deriv(eq), compile_post(eq, sqrt=np.sqrt)
     lo = len(eq.state) - len(eq.args)
+    at = [eq.state.index(n) for n in post_targets(eq)]
     assert eq.state[lo:] == eq.args
 
     def step(s, h, props):
@@ -32,7 +33,9 @@ def reference_step(eq: Equations):
         k2 = np.array(D(*(s[lo:] + hh * k1[lo:]), *props[1]))
         k3 = np.array(D(*(s[lo:] + hh * k2[lo:]), *props[2]))
         k4 = np.array(D(*(s[lo:] + h * k3[lo:]), *props[3]))
-        return np.array(post(*(s + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4))))
+        s = s + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        s[at] = post(*s)
+        return s
     return step
 
 

@@ -194,12 +194,19 @@ def compile_propulsion(eq: Equations):
                  f"{eq.name} propulsion")
 
 
+def post_targets(eq: Equations) -> tuple[str, ...]:
+    """The state entries ``eq.post`` assigns, in state order."""
+    assigned = {line.split("=")[0].strip() for line in eq.post.splitlines()}
+    return tuple(n for n in eq.state if n in assigned)
+
+
 @functools.lru_cache(maxsize=64)
 def compile_post(eq: Equations, **funcs):
-    """``post(*state)`` -> the state after the end-of-step statements."""
-    names = ", ".join(eq.state)
-    return build(f"def post({names}):\n" + _indent(eq.post) + f"    return ({names})\n",
-                 "post", f"{eq.name} post-step", **funcs)
+    """``post(*state)`` -> the new values of the `post_targets` entries after the
+    end-of-step statements (the others are unchanged)."""
+    return build(f"def post({', '.join(eq.state)}):\n" + _indent(eq.post)
+                 + f"    return ({', '.join(post_targets(eq))},)\n", "post",
+                 f"{eq.name} post-step", **funcs)
 
 
 def make_full_deriv(af: Airframe, general: bool = False):
