@@ -188,8 +188,8 @@ class LiveState(VehicleState):
     """The `VehicleState` a `Vehicle` refreshes every physics tick (`refresh`), with the
     same values as `update_state` gives. What the 1 kHz loop needs (t_us, pos_ned,
     q_frd_ned, omega_frd, motors, on_ground) is set at once; v_ned, euler, accel_frd and
-    lat/lon/alt are computed from a snapshot of the model (its `state_vector()`, an
-    immutable tuple) on their first read after a refresh: their readers (outer loop, 50 Hz
+    lat/lon/alt are computed from a snapshot of the model (`snapshot()`: its state vector,
+    an immutable tuple, with the pose) on their first read after a refresh: their readers (outer loop, 50 Hz
     streams, logs) are far slower than the tick. Assigning a field sets it until the next
     refresh. Any model with the read API of `sitl.model.physics.Quadrotor` will do."""
 
@@ -206,8 +206,7 @@ class LiveState(VehicleState):
     def refresh(self, t_us: int) -> None:
         """Take the model's state at sim time t_us [us] (NED/FRD as `update_state`)."""
         m = self._model
-        self._s = s = m.state_vector()
-        (x, y, z), (qw, qx, qy, qz), (p, q, r) = m.pose_of(s)
+        self._s, x, y, z, qw, qx, qy, qz, p, q, r = m.snapshot()
         self.t_us = t_us
         self.pos_ned = (x, -y, -z)
         self.q_frd_ned = (qw, qx, -qy, -qz)

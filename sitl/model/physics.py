@@ -9,7 +9,8 @@ generated from the model's equations (`sitl.model.dynamics`, `sitl.model.rk4`).
 
 Read API (for `sitl.model.frames.LiveState` and other readers that keep a snapshot):
 `state_vector()` is the state as an immutable tuple in the order of ``STATE``;
-`pose_of`, `v_nwu_of` and `specific_force_of` read such a snapshot later.
+`snapshot()` gives it with the pose read from it; `v_nwu_of` and `specific_force_of`
+read such a tuple later.
 """
 from __future__ import annotations
 
@@ -201,14 +202,16 @@ class Quadrotor:
     # --- read-outs (model frames) -------------------------------------------------------
     def state_vector(self) -> tuple[float, ...]:
         """The state now, an immutable tuple in the order of ``STATE`` (model frames, SI):
-        a snapshot for `pose_of`, `v_nwu_of` and `specific_force_of`."""
+        a snapshot for `v_nwu_of` and `specific_force_of`."""
         return self._s
 
-    @staticmethod
-    def pose_of(s):
-        """(pos_nwu [m], quat (w, x, y, z) F-L-U -> N-W-Up, omega_b [rad/s] F-L-U) of a
-        `state_vector()` snapshot."""
-        return s[0:3], s[3:7], s[10:13]
+    def snapshot(self):
+        """``(s, x, y, z, qw, qx, qy, qz, p, q, r)``: the `state_vector()` s and the pose
+        read from it, position of O_B [m] N-W-Up, attitude quaternion (F-L-U -> N-W-Up)
+        and body rates [rad/s] F-L-U: one call for a reader that takes the pose every
+        tick and the rest from s later (`v_nwu_of`, `specific_force_of`)."""
+        x, y, z, qw, qx, qy, qz, _, _, _, p, q, r = s = self._s
+        return s, x, y, z, qw, qx, qy, qz, p, q, r
 
     @staticmethod
     def v_nwu_of(s) -> tuple[float, float, float]:
@@ -277,9 +280,8 @@ class Quadrotor:
     def readout(self):
         """(pos_nwu, v_nwu, quat, omega_b, specific_force_b) in one pass, for the per-tick
         state update."""
-        s = self._s
-        pos, quat, omega = self.pose_of(s)
-        return (pos, self.v_nwu_of(s), quat, omega,
+        s, x, y, z, qw, qx, qy, qz, p, q, r = self.snapshot()
+        return ((x, y, z), self.v_nwu_of(s), (qw, qx, qy, qz), (p, q, r),
                 self.specific_force_of(s, self.f_actual, self.on_ground))
 
     def propulsion(self) -> tuple[float, float, float, float]:

@@ -47,9 +47,10 @@ class SimplifiedQuadrotor(Quadrotor):
         self._s = (*pos, *vi, phi, theta, psi, *omega_b)
 
     # --- read-outs ----------------------------------------------------------------------
-    @staticmethod
-    def pose_of(s):
-        return s[0:3], euler_to_quat(*s[6:9]), s[9:12]
+    def snapshot(self):
+        x, y, z, _, _, _, phi, theta, psi, p, q, r = s = self._s
+        qw, qx, qy, qz = euler_to_quat(phi, theta, psi)
+        return s, x, y, z, qw, qx, qy, qz, p, q, r
 
     @staticmethod
     def v_nwu_of(s):
