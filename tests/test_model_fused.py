@@ -20,14 +20,15 @@ AIRFRAMES = (Airframe.from_config(load_config()),
 
 
 def _random_args(rng, simplified):
+    pos = [rng.uniform(-50, 50) for _ in range(3)]
+    vel = [rng.uniform(-5, 5) for _ in range(3)]
+    rate = [rng.uniform(-4, 4) for _ in range(3)]
     if simplified:
-        s = tuple([rng.uniform(-50, 50) for _ in range(3)] + [rng.uniform(-5, 5) for _ in range(3)]
-                  + [rng.uniform(-1.4, 1.4) for _ in range(3)] + [rng.uniform(-4, 4) for _ in range(3)])
+        s = tuple(pos + vel + [rng.uniform(-1.4, 1.4) for _ in range(3)] + rate)
     else:
         q = [rng.uniform(-1, 1) for _ in range(4)]
         n = sum(c * c for c in q) ** 0.5
-        s = tuple([rng.uniform(-50, 50) for _ in range(3)] + [c / n for c in q]
-                  + [rng.uniform(-5, 5) for _ in range(3)] + [rng.uniform(-4, 4) for _ in range(3)])
+        s = tuple(pos + [c / n for c in q] + vel + rate)
     a = [rng.uniform(0, 1200) for _ in range(4)]
     w = [rng.uniform(0, 1200) for _ in range(4)]
     k = [rng.uniform(0, 1e-5) for _ in range(4)]

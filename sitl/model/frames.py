@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 
 from sitl.api import VehicleState
-from sitl.model.physics import quat_to_rotation  # noqa: F401 (re-export: rows of R of a quaternion)
+from sitl.model.physics import quat_to_rotation  # noqa: F401 (re-export: R of a quaternion)
 from sitl.model.physics import euler_to_quat  # noqa: F401 (ZYX Euler -> quaternion, any frame pair)
 
 _PI = math.pi
@@ -187,9 +187,9 @@ def update_state(model, home: Home, out, t_us: int) -> None:
 class LiveState(VehicleState):
     """The `VehicleState` a `Vehicle` refreshes every physics tick (`refresh`), with the
     same values as `update_state` gives. What the 1 kHz loop needs (t_us, pos_ned,
-    q_frd_ned, omega_frd, motors, on_ground) is set at once; v_ned, euler, accel_frd and
-    lat/lon/alt are computed from a snapshot of the model (`snapshot()`: its state vector,
-    an immutable tuple, with the pose) on their first read after a refresh: their readers (outer loop, 50 Hz
+    q_frd_ned, omega_frd, motors, on_ground) is set at once from the model's `snapshot()`;
+    v_ned, euler, accel_frd and lat/lon/alt are computed from that snapshot (an immutable
+    state tuple) on their first read after a refresh: their readers (outer loop, 50 Hz
     streams, logs) are far slower than the tick. Assigning a field sets it until the next
     refresh. Any model with the read API of `sitl.model.physics.Quadrotor` will do."""
 

@@ -58,7 +58,8 @@ def _thrust(eq: Equations, speed: str | None) -> str:
     return out + "fz, tx, ty, tz = " + ", ".join(eq.thrust)
 
 
-def _source(eq: Equations, rotor: bool) -> str:
+def source(eq: Equations, rotor: bool = True) -> str:
+    """The text of the fused step `make_step` builds (see it with print)."""
     clash = identifiers(eq.body + eq.post) & (_RESERVED | {n + "_s" for n in eq.args})
     assert not clash, f"equation names clash with the step's: {clash}"
     read = identifiers(eq.body)
@@ -103,9 +104,5 @@ def make_step(eq: Equations, rotor: bool = True):
     - direct: ``step(s, h, f1..f4) -> s_new`` with constant thrusts f [N] over the step.
 
     ``eq.post`` (renormalise, wrap) is applied at the end."""
-    return build(_source(eq, rotor), "step", f"rk4 {eq.name} {'rotor' if rotor else 'direct'}")
+    return build(source(eq, rotor), "step", f"rk4 {eq.name} {'rotor' if rotor else 'direct'}")
 
-
-def source(eq: Equations, rotor: bool = True) -> str:
-    """The generated text of `make_step` (to read it)."""
-    return _source(eq, rotor)
