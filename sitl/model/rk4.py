@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import functools
 
-from sitl.model.dynamics import Equations, build, identifiers, rename
+from sitl.model.dynamics import Equations, build, identifiers, post_targets, rename
 
 # rho_2, rho_3, rho_4, rho_end of x = h / tau (module doc)
 _RHO = ("1.0 - 0.5 * x",
@@ -58,6 +58,19 @@ def _thrust(eq: Equations, speed: str | None) -> str:
     return out + "fz, tx, ty, tz = " + ", ".join(eq.thrust)
 
 
+def _inline_last(post: str, targets) -> tuple[str, dict[str, str]]:
+    """Post-step lines ``n = expr`` that give a target its final value and are read by no
+    later line move into the returned tuple (one store and load fewer each)."""
+    lines, out, keep = post.splitlines(), {}, []
+    for i, line in enumerate(lines):
+        name, _, expr = (part.strip() for part in line.partition("="))
+        if name in targets and name not in identifiers("\n".join(lines[i + 1:])):
+            out[name] = expr
+        else:
+            keep.append(line)
+    return "\n".join(keep), out
+
+
 def source(eq: Equations, rotor: bool = True) -> str:
     """The text of the fused step `make_step` builds (see it with print)."""
     clash = identifiers(eq.body + eq.post) & (_RESERVED | {n + "_s" for n in eq.args})
@@ -86,9 +99,12 @@ def source(eq: Equations, rotor: bool = True) -> str:
                                 for n in eq.args if n in read)))
         src.append(_lines(_stage(eq, k, prev is not None)))
         prev = k
-    src.append(_lines("h6 = h / 6.0", *(f"{n} = {n} + h6 * (A_{n} + 2.0 * (B_{n} + C_{n}) + E_{n})"
-                                         for n in eq.state), eq.post))
-    state = f"({', '.join(eq.state)})"
+    # s + h/6 (K1 + 2 (K2 + K3) + K4): assigned where the post-step reads it, else returned
+    new = {n: f"{n} + h6 * (A_{n} + 2.0 * (B_{n} + C_{n}) + E_{n})" for n in eq.state}
+    targets = post_targets(eq)
+    post, out = _inline_last(eq.post, targets)
+    src.append(_lines("h6 = h / 6.0", *(f"{n} = {new[n]}" for n in targets), post))
+    state = f"({', '.join(out.get(n, n) if n in targets else new[n] for n in eq.state)})"
     if rotor:
         state = f"({state}, ({', '.join(f'w{i} + e{i} * rhn' for i in _MOTOR)}))"
     src.append(_lines(f"return {state}"))
