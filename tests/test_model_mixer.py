@@ -7,7 +7,7 @@ import pytest
 
 from sitl.api import VehicleState
 from sitl.model import frames
-from sitl.model.airframe import MOTORS, Airframe
+from sitl.model.airframe import MOTORS, Airframe, b_matrix, propulsion_source
 from sitl.model.mixer import Mixer
 from sitl.model.physics import Quadrotor
 from sitl.model.simplified import SimplifiedQuadrotor
@@ -117,3 +117,12 @@ def test_fault_bound_dynamic(lam, holds):
         assert np.abs(k).max() < 1e-12
     else:
         assert abs(k[12]) > 0.1 and abs(k[10]) > 0.1  # yaw and roll accelerations
+
+
+def test_propulsion_is_generated_from_the_motor_table():
+    """The physics' thrust and moments are text generated from MOTORS (the paper's eq.
+    48/49 for the "+" table), and B of the mixer comes from the same rows."""
+    assert propulsion_source(0.255, 0.0024) == (
+        "f1 + f2 + f3 + f4", "(0.255) * (f4 - f2)", "(0.255) * (f3 - f1)",
+        "(0.0024) * (f1 - f2 + f3 - f4)")
+    assert Mixer.from_airframe(AF).B == b_matrix(AF.l, AF.d) == Mixer(AF.l, AF.d).B
