@@ -63,6 +63,7 @@ def rename(text: str, names: dict[str, str]) -> str:
 
 
 def identifiers(text: str) -> set[str]:
+    """The names a piece of source text uses."""
     return set(re.findall(r"\b[A-Za-z_]\w*\b", text))
 
 
