@@ -7,7 +7,7 @@ import pytest
 
 from sitl.api import VehicleState
 from sitl.model import frames
-from sitl.model.airframe import MOTORS, Airframe
+from sitl.model.airframe import MOTORS, Airframe, b_matrix, propulsion_source
 from sitl.model.mixer import Mixer
 from sitl.model.physics import Quadrotor
 from sitl.model.simplified import SimplifiedQuadrotor
@@ -39,7 +39,7 @@ def test_mixer_agrees_with_physics_moments():
     for _ in range(20):
         f = rng.uniform(0, AF.f_max, 4)
         quad.set_state(pos_nwu=(0, 0, 10), f_rotor=tuple(f))
-        assert np.allclose(quad._propulsion(), mix.forward(*f), rtol=0, atol=1e-15)
+        assert np.allclose(quad.propulsion(), mix.forward(*f), rtol=0, atol=1e-15)
     # and with the motor table itself: d_j x f_j plus the spin torques
     for (x, y, s), e in zip(MOTORS, np.eye(4)):
         m = np.cross([x * AF.l, y * AF.l, 0.0], [0.0, 0.0, 1.0]) + [0.0, 0.0, s * AF.d]
@@ -117,3 +117,12 @@ def test_fault_bound_dynamic(lam, holds):
         assert np.abs(k).max() < 1e-12
     else:
         assert abs(k[12]) > 0.1 and abs(k[10]) > 0.1  # yaw and roll accelerations
+
+
+def test_propulsion_is_generated_from_the_motor_table():
+    """The physics' thrust and moments are text generated from MOTORS (the paper's eq.
+    48/49 for the "+" table), and B of the mixer comes from the same rows."""
+    assert propulsion_source(0.255, 0.0024) == (
+        "f1 + f2 + f3 + f4", "(0.255) * (f4 - f2)", "(0.255) * (f3 - f1)",
+        "(0.0024) * (f1 - f2 + f3 - f4)")
+    assert Mixer.from_airframe(AF).B == b_matrix(AF.l, AF.d) == Mixer(AF.l, AF.d).B
