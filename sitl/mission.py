@@ -1,5 +1,6 @@
-"""The stored mission and its execution in AUTO.MISSION (PX4 navigator's mission, for the
-items MAVSDK and QGC upload to a multicopter).
+"""The stored mission: what it may contain and how an item maps to the local frame
+(storage and validation only; executed by sitl/mission_executor.py, carried over MAVLink
+by sitl/mavlink/mission_proto.py).
 
 Supported: NAV_WAYPOINT (16: p1 hold [s], p2 acceptance radius [m], p4 yaw [deg]),
 NAV_TAKEOFF (22), NAV_LAND (21), NAV_RETURN_TO_LAUNCH (20), DO_CHANGE_SPEED (178, p2 [m/s]).
@@ -10,8 +11,7 @@ from __future__ import annotations
 
 import math
 
-from sitl.api import FRAME_GLOBAL_AMSL, FRAME_GLOBAL_REL, MissionItem, Severity
-from sitl.control.tasks import GotoTask, LandTask, RtlTask
+from sitl.api import FRAME_GLOBAL_AMSL, FRAME_GLOBAL_REL, MissionItem
 
 NAV_WAYPOINT, NAV_RTL, NAV_LAND, NAV_TAKEOFF, DO_CHANGE_SPEED = 16, 20, 21, 22, 178
 NAV_CMDS = (NAV_WAYPOINT, NAV_RTL, NAV_LAND, NAV_TAKEOFF)
@@ -19,28 +19,54 @@ SUPPORTED = {NAV_WAYPOINT: "NAV_WAYPOINT", NAV_RTL: "NAV_RETURN_TO_LAUNCH",
              NAV_LAND: "NAV_LAND", NAV_TAKEOFF: "NAV_TAKEOFF", DO_CHANGE_SPEED: "DO_CHANGE_SPEED"}
 # Missions take no terrain frames (PX4 refuses them with MAV_MISSION_UNSUPPORTED_FRAME).
 FRAMES_AMSL, FRAMES_REL = FRAME_GLOBAL_AMSL, FRAME_GLOBAL_REL
+MAX_ITEMS = 1000
 
+# MAV_MISSION_STATE (progress itself is kept by sitl.mission_executor.MissionProgress)
 NO_MISSION, NOT_STARTED, ACTIVE, PAUSED, COMPLETE = 1, 2, 3, 4, 5
 
 
-def check_item(item: MissionItem) -> str | None:
+class Rejection(str):
+    """Why an item cannot be flown (the text), and which field is at fault (``field``:
+    "type", "command", "frame", "x" (lat/lon), "z" (altitude) or "param1".."param4"),
+    so the protocol can pick its result code without reading the text."""
+    field: str
+
+    def __new__(cls, text: str, field: str) -> "Rejection":
+        r = super().__new__(cls, text)
+        r.field = field
+        return r
+
+
+def check_item(item: MissionItem) -> Rejection | None:
     """None if this emulator can fly ``item``, else the reason."""
+    if math.isinf(item.z):
+        return Rejection("param7 (altitude) is infinite", "z")
+    for k, v in ((4, item.param4), (3, item.param3), (2, item.param2), (1, item.param1)):
+        if math.isinf(v):
+            return Rejection(f"param{k} is infinite", f"param{k}")
     if item.mission_type != 0:
-        return f"mission type {item.mission_type} not supported (only plain missions)"
+        return Rejection(f"mission type {item.mission_type} not supported (only plain missions)",
+                         "type")
     if item.command not in SUPPORTED:
-        return f"mission item {item.seq}: command {item.command} not supported"
+        return Rejection(f"mission item {item.seq}: command {item.command} not supported",
+                         "command")
     if item.command in (NAV_WAYPOINT, NAV_TAKEOFF, NAV_LAND) and \
             item.frame not in FRAMES_AMSL + FRAMES_REL:
-        return f"mission item {item.seq}: frame {item.frame} not supported (use 0, 3, 5 or 6)"
-    for v in (item.z,) if item.command in (NAV_WAYPOINT, NAV_TAKEOFF) else ():
-        if not math.isfinite(v):
-            return f"mission item {item.seq}: altitude is not a number"
+        return Rejection(f"mission item {item.seq}: frame {item.frame} not supported "
+                         "(use 0, 3, 5 or 6)", "frame")
+    if item.command in (NAV_WAYPOINT, NAV_TAKEOFF) and not math.isfinite(item.z):
+        return Rejection(f"mission item {item.seq}: altitude is not a number", "z")
     if item.command == NAV_WAYPOINT and (item.x == 0 and item.y == 0):
-        return f"mission item {item.seq}: waypoint without a position"
+        return Rejection(f"mission item {item.seq}: waypoint without a position", "x")
     if item.command in (NAV_WAYPOINT, NAV_TAKEOFF, NAV_LAND) and \
             not (-90e7 <= item.x <= 90e7 and -180e7 <= item.y <= 180e7):
-        return f"mission item {item.seq}: latitude/longitude out of range"
+        return Rejection(f"mission item {item.seq}: latitude/longitude out of range", "x")
     return None
+
+
+def check_count(n: int) -> str | None:
+    """None if a mission of n items fits, else the reason."""
+    return f"{n} items (max {MAX_ITEMS})" if n > MAX_ITEMS else None
 
 
 def item_ned(item: MissionItem, home, here):
@@ -62,137 +88,23 @@ def item_ned(item: MissionItem, home, here):
     return n, e, d
 
 
-def _f(v: float, default: float) -> float:
-    return default if (v is None or not math.isfinite(v)) else v
-
-
-class MissionTask:
-    """Runs the stored mission from ``c.mission_current`` (a commander task)."""
+class MissionStore:
+    """The one stored mission (items verbatim, each one checked)."""
 
     def __init__(self) -> None:
-        self.leg = None
-        self.hold_t = 0.0
-        self.reached = False
-        self.kind = "idle"
+        self.items: list[MissionItem] = []
 
-    def enter(self, c, st) -> None:
-        if c.mission_state == COMPLETE:
-            c.mission_current = 0
-        c.mission_state = ACTIVE
-        self.leg = None
-        if c.landed:
-            # PX4 climbs vertically first when a mission starts on the ground
-            h = c.params["MIS_TAKEOFF_ALT"]
-            for it in c.mission_items[c.mission_current:]:
-                if it.command in (NAV_WAYPOINT, NAV_TAKEOFF):
-                    h = max(h, -item_ned(it, c.home, st.pos_ned)[2])
-                    break
-            x, y, _ = st.pos_ned
-            self.leg = GotoTask(x, y, -h, math.nan, v_z=c.lim.tko_speed)
-            self.leg.enter(c, st)
-            self.kind = "climb"
-        else:
-            self._start_item(c, st)
+    def replace(self, items: list[MissionItem]) -> str | None:
+        """Store ``items`` if every one can be flown (else keep the old, return why)."""
+        why = check_count(len(items))
+        for it in items if why is None else ():
+            why = check_item(it)
+            if why:
+                break
+        if why is None:
+            self.items = list(items)
+        return why
 
-    @property
-    def taking_off(self) -> bool:
-        return self.kind in ("climb", "takeoff")
-
-    def _start_item(self, c, st) -> None:
-        items = c.mission_items
-        self.hold_t = 0.0
-        self.reached = False
-        while c.mission_current < len(items):
-            it = items[c.mission_current]
-            if it.command == DO_CHANGE_SPEED:
-                if it.param2 > 0.0:
-                    c.lim.speed_override = it.param2
-                # PX4 reports DO items reached too (MAVSDK's is_mission_finished needs it)
-                c.emit(Severity.DEBUG, f"Mission item {c.mission_current} done",
-                       "mission_item_reached", seq=c.mission_current)
-                c.mission_current += 1
-                continue
-            break
-        if c.mission_current >= len(items):
-            self._complete(c, st)
-            return
-        it = items[c.mission_current]
-        here = st.pos_ned
-        if it.command == NAV_WAYPOINT:
-            n, e, d = item_ned(it, c.home, here)
-            yaw = math.radians(it.param4) if math.isfinite(it.param4) else self._yaw_to(c, st, n, e)
-            self.leg = GotoTask(n, e, d, yaw)
-            self.kind = "waypoint"
-        elif it.command == NAV_TAKEOFF:
-            n, e, d = item_ned(it, c.home, here)
-            self.leg = GotoTask(here[0], here[1], min(d, here[2]), math.nan, v_z=c.lim.tko_speed)
-            self.kind = "takeoff"
-        elif it.command == NAV_LAND:
-            n, e, _ = item_ned(it, c.home, here)
-            self.leg = GotoTask(n, e, here[2], self._yaw_to(c, st, n, e))
-            self.kind = "land_approach"
-        else:
-            self.leg = RtlTask()
-            self.kind = "rtl"
-        self.leg.enter(c, st)
-
-    def _yaw_to(self, c, st, n, e) -> float:
-        x, y, _ = st.pos_ned
-        mode = c.params["MIS_YAWMODE"]
-        if mode == 1 and math.hypot(n - x, e - y) > 1.0:
-            return math.atan2(e - y, n - x)
-        if mode in (2, 3) and math.hypot(x, y) > 1.0:
-            a = math.atan2(-y, -x)
-            return a if mode == 2 else a + math.pi
-        return math.nan
-
-    def _complete(self, c, st) -> None:
-        c.mission_state = COMPLETE
-        c.mission_current = max(len(c.mission_items) - 1, 0)   # MISSION_CURRENT stays valid
-        self.kind = "done"
-        c.emit(Severity.INFO, "Mission finished, loitering", "mission_complete")
-        last = self.leg
-        if isinstance(last, GotoTask):     # loiter at the last waypoint (PX4)
-            x, y, z, yaw = last.tx, last.ty, last.tz, last.tyaw
-        else:
-            (x, y, z), yaw = st.pos_ned, math.nan
-        self.leg = GotoTask(x, y, z, yaw) if not c.landed else None
-        if self.leg is not None:
-            self.leg.enter(c, st)
-
-    def _advance(self, c, st) -> None:
-        c.emit(Severity.INFO, f"Mission item {c.mission_current} reached",
-               "mission_item_reached", seq=c.mission_current)
-        c.mission_current += 1
-        self._start_item(c, st)
-
-    def landed(self, c, st) -> None:
-        """The commander's land detector fired while this task ran."""
-        if self.kind in ("land", "rtl"):
-            self._advance(c, st)
-
-    def update(self, c, st, dt) -> None:
-        L = c.lim
-        k = self.kind
-        if k == "climb" and self.leg.reached(st, 1e9, L.alt_rad):
-            self._start_item(c, st)
-        elif k == "takeoff" and self.leg.reached(st, 1e9, L.alt_rad):
-            self._advance(c, st)
-        elif k == "waypoint":
-            it = c.mission_items[c.mission_current]
-            rad = it.param2 if it.param2 > 0.0 else c.params["NAV_ACC_RAD"]
-            if self.reached or self.leg.reached(st, rad, L.alt_rad):
-                self.reached = True
-                self.hold_t += dt
-                if self.hold_t >= _f(it.param1, 0.0):
-                    self._advance(c, st)
-        elif k == "land_approach" and self.leg.reached(st, 1.0, 1e9):
-            self.leg = LandTask(self.leg.tx, self.leg.ty)
-            self.leg.enter(c, st)
-            self.kind = "land"
-        if self.leg is not None:
-            self.leg.update(c, st, dt)
-
-    @property
-    def landing(self) -> bool:
-        return self.kind == "land" or (self.kind == "rtl" and self.leg.phase == "land")
+    def flyable(self) -> bool:
+        """A mission with at least one navigation item (else AUTO.MISSION is refused)."""
+        return any(it.command in NAV_CMDS for it in self.items)

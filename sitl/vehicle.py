@@ -58,13 +58,10 @@ class Vehicle:
         self.state.refresh(0)
         self._listeners: list[Callable[[Event], None]] = []
         self.events: collections.deque[Event] = collections.deque(maxlen=500)
-        self.commander = Commander(self.params, self.home, self.model.m, self.model.g,
-                                   self.model.f_max, dt_outer, self.emit)
-        self.battery = Battery.from_config(cfg, self.params)
         self.failsafe = FailsafeMonitor(self.params)
-        self.commander.setpoints_wall_alive = lambda: self.failsafe.setpoint_wall_alive
-        self.commander.sticks_lost = lambda: self.failsafe.manual_lost(self.t_us,
-                                                                     self.commander.sticks.t_us)
+        self.commander = Commander(self.params, self.home, self.model.m, self.model.g,
+                                   self.model.f_max, dt_outer, self.emit, self.failsafe)
+        self.battery = Battery.from_config(cfg, self.params)
         self._dt_outer = dt_outer
         self._pending_lambda: dict[int, float] = {}
         # Timed faults: motor -> (t_us when it ends, lambda to restore). Kept here, in sim

@@ -150,10 +150,10 @@ def test_rtl_return_altitude_cone_near_home():
     v = hover_at(3.0, settle=0.5)
     c = v.commander
     t = RtlTask()
-    assert t.return_height(c, v.state) == -v.state.pos_ned[2]   # over home: stays at its height
+    assert t.return_height(c.task_context(), v.state) == -v.state.pos_ned[2]   # over home: stays at its height
     c.goto(6.0, 0.0, -3.0)
     run_for(v, 6.0)
-    assert abs(t.return_height(c, v.state) - 6.0) < 0.2   # 45 deg cone at 6 m distance
+    assert abs(t.return_height(c.task_context(), v.state) - 6.0) < 0.2   # 45 deg cone at 6 m distance
     c.goto(30.0, 0.0, -3.0)
     run_for(v, 10.0)
-    assert t.return_height(c, v.state) == v.params["RTL_RETURN_ALT"]
+    assert t.return_height(c.task_context(), v.state) == v.params["RTL_RETURN_ALT"]

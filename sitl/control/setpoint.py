@@ -6,7 +6,8 @@ velocity control; velocity NaN as well -> acceleration feed-forward only), yaw [
 keep the current heading) and yawspeed [rad/s] feed-forward. Attitude and body-rate
 setpoints (offboard, STABILIZED) carry a collective thrust in [N].
 
-One mutable record, updated in place (no per-tick allocation).
+One mutable record, updated in place (no per-tick allocation): each flight task owns one
+and the commander copies the active task's into the controller's (`copy_from`).
 """
 from __future__ import annotations
 
@@ -48,3 +49,16 @@ class Setpoint:
         self.vx, self.vy, self.vz = vx, vy, vz
         self.ax, self.ay, self.az = ax, ay, az
         self.yaw, self.yawspeed = yaw, yawspeed
+
+    def copy_from(self, o: "Setpoint") -> None:
+        """Take over another record (a task's setpoint), all but ``in_air`` (the
+        commander's own flag)."""
+        self.kind = o.kind
+        self.x, self.y, self.z = o.x, o.y, o.z
+        self.vx, self.vy, self.vz = o.vx, o.vy, o.vz
+        self.ax, self.ay, self.az = o.ax, o.ay, o.az
+        self.yaw, self.yawspeed = o.yaw, o.yawspeed
+        self.qw, self.qx, self.qy, self.qz = o.qw, o.qx, o.qy, o.qz
+        self.thrust = o.thrust
+        self.p, self.q, self.r = o.p, o.q, o.r
+        self.landing = o.landing

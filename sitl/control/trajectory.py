@@ -31,6 +31,13 @@ class Shaper:
         self.yaw = yaw
         self.yawspeed = 0.0
 
+    def copy_from(self, o: "Shaper") -> None:
+        """Continue from another trajectory state (a task taking over from the last)."""
+        self.x, self.y, self.z = o.x, o.y, o.z
+        self.vx, self.vy, self.vz = o.vx, o.vy, o.vz
+        self.ax, self.ay, self.az = o.ax, o.ay, o.az
+        self.yaw, self.yawspeed = o.yaw, o.yawspeed
+
     def step_xy(self, tx, ty, vmax, amax, dt) -> None:
         """Move the horizontal setpoint towards (tx, ty) [m]."""
         rx, ry = tx - self.x, ty - self.y

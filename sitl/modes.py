@@ -1,0 +1,137 @@
+"""The commander's mode table: for each PX4 flight mode, the guard to enter it, the guard
+to arm in it, the flight task that flies it and whether that task flies from the ground.
+
+Guards take (commander, mode) and return None or the reason for refusing; a task factory
+takes (commander, prev), prev being the trajectory state (`Shaper`) the new task
+continues from; ``on_ground`` takes the commander. Where to add a mode: a row here (and a
+task in sitl/control/tasks.py).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Callable
+
+from sitl.api import Mode
+from sitl.control.flight_task import FlightTask, stopping_point
+from sitl.control.tasks import GotoTask, LandTask, ManualTask, OffboardTask, RtlTask
+from sitl.control.trajectory import Shaper
+from sitl.mission_executor import MissionTask
+
+if TYPE_CHECKING:
+    from sitl.commander import Commander
+
+MODE_NAMES = {Mode.MANUAL: "Manual", Mode.ALTCTL: "Altitude", Mode.POSCTL: "Position",
+              Mode.STABILIZED: "Stabilized", Mode.TAKEOFF: "Takeoff", Mode.HOLD: "Hold",
+              Mode.MISSION: "Mission", Mode.RTL: "Return", Mode.LAND: "Land",
+              Mode.OFFBOARD: "Offboard"}
+OFFBOARD_FRESH_US = 500_000     # a setpoint stream (> 2 Hz) must be running to enter OFFBOARD
+
+Guard = Callable[["Commander", Mode], "str | None"]
+
+
+# --- guards ---------------------------------------------------------------------------
+def no_guard(c: Commander, mode: Mode) -> str | None:
+    return None
+
+
+def sticks_guard(c: Commander, mode: Mode) -> str | None:
+    # the same rule as the loss failsafe (COM_RC_LOSS_T, or live in wall time)
+    return "no manual control input" if c.sticks_lost() else None
+
+
+def throttle_low_guard(c: Commander, mode: Mode) -> str | None:
+    return sticks_guard(c, mode) or (None if c.sticks.throttle < -0.8 or not c.landed
+                                     else "throttle not at minimum")
+
+
+def mission_guard(c: Commander, mode: Mode) -> str | None:
+    return None if c.mission.flyable() else "no valid mission"
+
+
+def not_armable(c: Commander, mode: Mode) -> str | None:
+    return f"{MODE_NAMES[mode]} mode is not armable"
+
+
+def offboard_guard(c: Commander, mode: Mode) -> str | None:
+    t = c.last_setpoint_us
+    ok = t is not None and (c.t_us - t <= OFFBOARD_FRESH_US or c.failsafe.setpoint_wall_alive)
+    return None if ok else "no offboard setpoint stream"
+
+
+# --- task factories -------------------------------------------------------------------
+def hold_task(c: Commander, prev: Shaper) -> FlightTask:
+    x, y, z = stopping_point(c.lim, c.state)
+    return GotoTask(x, y, z, prev.yaw)
+
+
+def takeoff_task(c: Commander, prev: Shaper) -> FlightTask:
+    alt = c.takeoff_alt if c.takeoff_alt is not None else c.params["MIS_TAKEOFF_ALT"]
+    x, y, _ = c.state.pos_ned
+    return GotoTask(x, y, -alt, prev.yaw, v_z=c.lim.tko_speed, done_when_reached=True)
+
+
+def land_task(c: Commander, prev: Shaper) -> FlightTask:
+    return LandTask()
+
+
+def rtl_task(c: Commander, prev: Shaper) -> FlightTask:
+    return RtlTask()
+
+
+def mission_task(c: Commander, prev: Shaper) -> FlightTask:
+    return MissionTask()
+
+
+def offboard_task(c: Commander, prev: Shaper) -> FlightTask:
+    return OffboardTask()
+
+
+def stab_task(c: Commander, prev: Shaper) -> FlightTask:
+    return ManualTask("stab")
+
+
+def alt_task(c: Commander, prev: Shaper) -> FlightTask:
+    return ManualTask("alt")
+
+
+def pos_task(c: Commander, prev: Shaper) -> FlightTask:
+    return ManualTask("pos")
+
+
+# --- flying from the ground (else the motors idle while landed) ------------------------
+def always(c: Commander) -> bool:
+    return True
+
+
+def never(c: Commander) -> bool:
+    return False
+
+
+def throttle_up(c: Commander) -> bool:
+    return c.sticks.throttle > 0.3
+
+
+def task_taking_off(c: Commander) -> bool:
+    return c.task.taking_off
+
+
+@dataclass(frozen=True)
+class ModeSpec:
+    enter_guard: Guard
+    arm_guard: Guard
+    make_task: Callable[["Commander", Shaper], FlightTask]
+    on_ground: Callable[["Commander"], bool]
+
+
+TABLE: dict[Mode, ModeSpec] = {
+    Mode.MANUAL: ModeSpec(sticks_guard, throttle_low_guard, stab_task, always),
+    Mode.STABILIZED: ModeSpec(sticks_guard, throttle_low_guard, stab_task, always),
+    Mode.ALTCTL: ModeSpec(sticks_guard, sticks_guard, alt_task, throttle_up),
+    Mode.POSCTL: ModeSpec(sticks_guard, sticks_guard, pos_task, throttle_up),
+    Mode.HOLD: ModeSpec(no_guard, no_guard, hold_task, never),
+    Mode.TAKEOFF: ModeSpec(no_guard, no_guard, takeoff_task, always),
+    Mode.MISSION: ModeSpec(mission_guard, mission_guard, mission_task, task_taking_off),
+    Mode.RTL: ModeSpec(no_guard, not_armable, rtl_task, never),
+    Mode.LAND: ModeSpec(no_guard, not_armable, land_task, never),
+    Mode.OFFBOARD: ModeSpec(offboard_guard, offboard_guard, offboard_task, always),
+}
