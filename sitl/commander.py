@@ -27,7 +27,7 @@ from sitl.control.setpoint import Setpoint
 from sitl.control.tasks import GotoTask
 from sitl.control.trajectory import Shaper
 from sitl.landing import GroundState
-from sitl.mission import MissionStore, check_item
+from sitl.mission import MissionStore, Rejection, check_item
 from sitl.mission_executor import MissionProgress, MissionTask
 from sitl.modes import MODE_NAMES, OFFBOARD_FRESH_US  # noqa: F401 (the commander's names)
 
@@ -325,7 +325,8 @@ class Commander:
         return Result.accept()
 
     # --- missions ---------------------------------------------------------------------
-    def mission_check(self, item: MissionItem) -> str | None:
+    def mission_check(self, item: MissionItem) -> Rejection | None:
+        """None if ``item`` can be flown, else why (a str naming the field at fault)."""
         return check_item(item)
 
     def mission_set(self, items: list[MissionItem]) -> Result:

@@ -32,7 +32,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
 from sitl.api import LandedState, Mode, Result, Severity, VehicleState
 
@@ -345,9 +345,22 @@ class FailsafeMonitor:
 _MODE_OF = {Action.HOLD: Mode.HOLD, Action.RTL: Mode.RTL, Action.LAND: Mode.LAND}
 
 
-def apply(fs: Failsafe, commander: Any) -> Result:
-    """Carry out ``fs.action`` on a `sitl.commander.Commander`. A refused Hold/Return falls
-    back to Land, a refused Land to a kill (PX4's fallback order ends in termination)."""
+class Controls(Protocol):
+    """What `apply` uses of the commander (sitl.commander.Commander provides it)."""
+    armed: bool
+    mode: Mode
+    state: VehicleState | None     # the state of the commander's latest update (None: none yet)
+
+    def kill(self) -> Result: ...
+    def hold(self) -> Result: ...
+    def rtl(self) -> Result: ...
+    def land(self) -> Result: ...
+    def goto(self, n: float, e: float, d: float, yaw: float | None = None) -> Result: ...
+
+
+def apply(fs: Failsafe, commander: Controls) -> Result:
+    """Carry out ``fs.action`` on the commander. A refused Hold/Return falls back to Land,
+    a refused Land to a kill (PX4's fallback order ends in termination)."""
     act = fs.action
     if act == Action.NONE:
         return Result.accept()
@@ -357,7 +370,7 @@ def apply(fs: Failsafe, commander: Any) -> Result:
         return commander.kill()
     target = _MODE_OF[act]
     mode = commander.mode
-    st = getattr(commander, "state", None)
+    st = commander.state
     if act == Action.HOLD and mode == Mode.HOLD and st is not None:
         # Hold may be flying to a reposition target: stop here instead
         return commander.goto(*st.pos_ned)

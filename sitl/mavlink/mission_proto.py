@@ -9,43 +9,40 @@ Download: MISSION_REQUEST_LIST -> MISSION_COUNT; MISSION_REQUEST(_INT)(seq) -> t
 Clear:    MISSION_CLEAR_ALL -> MISSION_ACK. Set current: MISSION_SET_CURRENT -> MISSION_CURRENT.
 
 The commander holds the one stored mission and decides which items it supports
-(``mission_check``); refused items end the upload with the matching MAV_MISSION_RESULT.
+(``mission_check``, the rules of sitl/mission.py); refused items end the upload with the
+MAV_MISSION_RESULT of the field at fault. Only encoding and the exchange are here.
 """
 from __future__ import annotations
 
 import math
-import re
 import time
 
 from pymavlink.dialects.v20 import common as mav
 
 from sitl.api import FRAME_GLOBAL_AMSL, FRAME_GLOBAL_REL, FRAME_GLOBAL_TERRAIN, MissionItem, Severity
+from sitl.mission import MAX_ITEMS, Rejection, check_count  # noqa: F401 (MAX_ITEMS: the store's)
 
 MISSION_TYPE_MISSION = 0
 REQUEST_RETRY_S = 0.5      # [s] wall time (clients time out and retry in wall time)
 MAX_RETRIES = 5
-MAX_ITEMS = 1000
 INT32_MIN, INT32_MAX = -(1 << 31), (1 << 31) - 1
 # x/y are lat/lon (degE7 in MISSION_ITEM_INT, float deg in MISSION_ITEM)
 GLOBAL_FRAMES = FRAME_GLOBAL_AMSL + FRAME_GLOBAL_REL + FRAME_GLOBAL_TERRAIN
-_PARAM_RE = re.compile(r"param\s*([1-7])")
+# the field a refusal names (sitl.mission.Rejection.field) -> MAV_MISSION_RESULT
+_RESULT_OF_FIELD = {"frame": mav.MAV_MISSION_UNSUPPORTED_FRAME,
+                    "param1": mav.MAV_MISSION_INVALID_PARAM1,
+                    "param2": mav.MAV_MISSION_INVALID_PARAM2,
+                    "param3": mav.MAV_MISSION_INVALID_PARAM3,
+                    "param4": mav.MAV_MISSION_INVALID_PARAM4,
+                    "x": mav.MAV_MISSION_INVALID_PARAM5_X,
+                    "z": mav.MAV_MISSION_INVALID_PARAM7,
+                    "command": mav.MAV_MISSION_UNSUPPORTED,
+                    "type": mav.MAV_MISSION_UNSUPPORTED}
 
 
-def _error_code(reason: str) -> int:
-    """MAV_MISSION_RESULT that best matches a commander refusal reason."""
-    low = reason.lower()
-    if "frame" in low:
-        return mav.MAV_MISSION_UNSUPPORTED_FRAME
-    m = _PARAM_RE.search(low)
-    if m:
-        return mav.MAV_MISSION_INVALID_PARAM1 + int(m.group(1)) - 1
-    if "latitude" in low or "position" in low:
-        return mav.MAV_MISSION_INVALID_PARAM5_X
-    if "altitude" in low:
-        return mav.MAV_MISSION_INVALID_PARAM7
-    if "command" in low or "unsupported" in low or "not supported" in low:
-        return mav.MAV_MISSION_UNSUPPORTED
-    return mav.MAV_MISSION_INVALID
+def _error_code(reason: Rejection) -> int:
+    """MAV_MISSION_RESULT for a refusal of `mission_check` (by the field it names)."""
+    return _RESULT_OF_FIELD.get(reason.field, mav.MAV_MISSION_INVALID)
 
 
 def item_from_msg(msg) -> MissionItem:
@@ -137,8 +134,9 @@ class MissionProtocol:
             if not r.ok:
                 self.node.explain_refusal(r.reason)
             return
-        if msg.count > MAX_ITEMS:
-            self._refuse(ctx, mav.MAV_MISSION_NO_SPACE, f"{msg.count} items (max {MAX_ITEMS})")
+        why = check_count(msg.count)      # refused at once, before any item is sent
+        if why:
+            self._refuse(ctx, mav.MAV_MISSION_NO_SPACE, why)
             return
         # MAVSDK for PX4 only accepts MISSION_REQUEST_INT; always use it.
         self.upload = _Upload(ctx, msg.count, use_int=True)
@@ -165,13 +163,7 @@ class MissionProtocol:
         except ValueError as e:
             self._refuse(ctx, mav.MAV_MISSION_INVALID, f"item {msg.seq}: {e}")
             return
-        reason = None
-        for k, v in enumerate((item.param1, item.param2, item.param3, item.param4), 1):
-            if math.isinf(v):
-                reason = f"param{k} is infinite"
-        if math.isinf(item.z):
-            reason = "param7 (altitude) is infinite"
-        reason = reason or self.node.vehicle.commander.mission_check(item)
+        reason = self.node.vehicle.commander.mission_check(item)
         if reason:
             self._refuse(ctx, _error_code(reason), f"item {msg.seq}: {reason}")
             return
