@@ -1,51 +1,37 @@
 """The commander: arming, PX4 flight modes by the table in sitl/modes.py, home, and the
 dispatch of each mode to a flight task (sitl/control/tasks.py, sitl/mission_executor.py)
-whose setpoint becomes the controller's `sp`.
+whose setpoint becomes the controller's `sp`. Tasks read a `TaskContext` and return
+events, which the commander applies (`_apply`).
 
-State and its one owner: arming, mode, home, inputs (sticks, offboard) and the active task
-here; landed / auto-disarm in `GroundState` (sitl/landing.py); the stored mission in
-`MissionStore` (sitl/mission.py); mission progress in `MissionProgress`
-(sitl/mission_executor.py). Tasks read a `TaskContext` and return events, which the
-commander applies (`_apply`).
+One owner per state: arming, mode, home, inputs and the active task here; landed and
+auto-disarm in `GroundState` (sitl/landing.py); the stored mission in `MissionStore`
+(sitl/mission.py); mission progress in `MissionProgress` (sitl/mission_executor.py).
 
-Driven by the MAVLink handlers through the explicit methods below; every request returns
-a `sitl.api.Result` whose reason is human-readable (refusals are also emitted as
-"refused" Events, which become STATUSTEXT). `update` runs at the outer-loop rate from
-`Vehicle.tick`. No I/O here, no clock is read.
+Driven by the MAVLink handlers through the methods below (mission requests in
+sitl/commander_missions.py); each request returns a `sitl.api.Result` with a readable
+reason (refusals are also emitted as "refused" Events -> STATUSTEXT). `update` runs at the
+outer-loop rate from `Vehicle.tick`. No I/O here, no clock is read.
 """
 from __future__ import annotations
 
 import math
-from typing import Callable, Protocol
+from typing import Callable
 
 from sitl import modes
-from sitl.api import LandedState, MissionItem, Mode, OffboardSetpoint, Result, Severity
+from sitl.api import LandedState, Mode, OffboardSetpoint, Result, Severity
 from sitl.control import setpoint as spk
-from sitl.control.attitude import yaw_of
 from sitl.control.flight_task import FlightTask, Limits, Sticks, TaskContext, TaskEvent
 from sitl.control.setpoint import Setpoint
 from sitl.control.tasks import GotoTask
 from sitl.control.trajectory import Shaper
+from sitl.commander_missions import MissionRequests
 from sitl.landing import GroundState
-from sitl.mission import MissionStore, Rejection, check_item
-from sitl.mission_executor import MissionProgress, MissionTask
-from sitl.modes import MODE_NAMES, OFFBOARD_FRESH_US  # noqa: F401 (the commander's names)
+from sitl.mission import MissionStore
+from sitl.mission_executor import MissionProgress
+from sitl.modes import (MAX_ARM_RATE, MAX_ARM_TILT, MODE_NAMES,  # noqa: F401 (its names)
+                        OFFBOARD_FRESH_US, FailsafeView)
 
-MAX_ARM_TILT = math.radians(30.0)
-MAX_ARM_RATE = 0.5              # [rad/s]
-FORCE = 21196                   # MAVLink magic for forced arm/disarm
-
-
-class FailsafeView(Protocol):
-    """What the commander reads of the failsafe monitor (sitl.failsafe.FailsafeMonitor):
-    setpoint streams live in wall time (clients send at wall rates, sparse in sim time at
-    --speed 20), and the manual-control loss rule (its action is the monitor's; we centre)."""
-    setpoint_wall_alive: bool
-
-    def manual_lost(self, t_us: int, last_sticks_us: int | None) -> bool: ...
-
-
-class Commander:
+class Commander(MissionRequests):
     TABLE = modes.TABLE     # mode -> ModeSpec(enter_guard, arm_guard, make_task, on_ground)
 
     def __init__(self, params, home, m: float, g: float, f_max: float, dt: float,
@@ -81,11 +67,7 @@ class Commander:
         self.lim.refresh(self.params)
         self.ground.configure()
 
-    # --- read-only views ------------------------------------------------------------------
-    landed = property(lambda self: self.ground.landed)
-    mission_items = property(lambda self: self.mission.items)
-    mission_current = property(lambda self: self.progress.current)
-    mission_state = property(lambda self: self.progress.state)
+    landed = property(lambda self: self.ground.landed)     # read-only (GroundState's)
 
     def sticks_lost(self) -> bool:
         """No live manual control (the failsafe monitor's rule, at the last update's time)."""
@@ -120,9 +102,8 @@ class Commander:
         elif what == "landed":
             self.emit(Severity.INFO, "Landing detected", "landed")
             self._apply(self.task.on_landed(self.task_context()))
-        if self.sticks_lost():   # stale sticks never keep steering: centred
-            k = self.sticks
-            k.roll = k.pitch = k.yaw = k.throttle = 0.0
+        if self.sticks_lost():
+            self.sticks.centre()
         sp.landing = False
         landed = self.ground.landed
         task = self.task
@@ -157,8 +138,7 @@ class Commander:
                 self.emit(sev, text, kind, **data)
 
     def _reset_traj(self, st) -> None:
-        x, y, z = st.pos_ned
-        self.task.traj.reset(x, y, z, yaw=yaw_of(*st.q_frd_ned))
+        self.task.traj.reset_to(st)
         self._traj_stale = False
 
     # --- mode switching (the table) ---------------------------------------------------
@@ -197,8 +177,7 @@ class Commander:
         prev = self.task.traj if self.task is not None else Shaper()
         if self._traj_stale:      # start from the vehicle, not from a stale trajectory
             prev = Shaper()
-            x, y, z = st.pos_ned
-            prev.reset(x, y, z, yaw=yaw_of(*st.q_frd_ned))
+            prev.reset_to(st)
             self._traj_stale = False
         self.task = task if task is not None else self.TABLE[mode].make_task(self, prev)
         if self.armed:            # disarmed: activated (afresh) at arming
@@ -206,24 +185,10 @@ class Commander:
         if changed:
             self.emit(Severity.INFO, f"Flight mode: {MODE_NAMES[mode]}", "mode", mode=mode.name)
 
-    def _traj_yaw(self) -> float:
-        """The yaw [rad] of the trajectory the next task continues from."""
-        return self.task.traj.yaw if self.task is not None else 0.0
-
     # --- arming -----------------------------------------------------------------------
     def prearm_check(self) -> str | None:
         """None if arming now would pass the pre-arm checks, else the reason."""
-        why = self.TABLE[self.mode].arm_guard(self, self.mode)
-        if why:
-            return why
-        st = self.state
-        if st is not None:
-            roll, pitch, _ = st.euler
-            if max(abs(roll), abs(pitch)) > MAX_ARM_TILT:
-                return "vehicle not level"
-            if math.sqrt(sum(w * w for w in st.omega_frd)) > MAX_ARM_RATE:
-                return "vehicle is moving"
-        return None
+        return modes.prearm_refusal(self)
 
     @property
     def prearm_ok(self) -> bool:
@@ -306,7 +271,7 @@ class Commander:
             return self._refuse("Reposition denied: position not finite")
         if not self.armed or self.landed:
             return self._refuse("Reposition denied: vehicle not in the air", temporary=True)
-        y = self._traj_yaw() if yaw is None or not math.isfinite(yaw) else yaw
+        y = self.task.traj.yaw if yaw is None or not math.isfinite(yaw) else yaw
         self._enter(Mode.HOLD, GotoTask(n, e, d, y))
         self._intend(Mode.HOLD)
         return Result.accept()
@@ -324,44 +289,6 @@ class Commander:
         self.progress.set_speed_override(float(speed))
         return Result.accept()
 
-    # --- missions ---------------------------------------------------------------------
-    def mission_check(self, item: MissionItem) -> Rejection | None:
-        """None if ``item`` can be flown, else why (a str naming the field at fault)."""
-        return check_item(item)
-
-    def mission_set(self, items: list[MissionItem]) -> Result:
-        why = self.mission.replace(items)
-        if why:
-            return self._refuse(f"Mission rejected: {why}")
-        self.progress.loaded(len(items))
-        if self.mode == Mode.MISSION:
-            self._enter(Mode.HOLD if not items else Mode.MISSION, None)
-        return Result.accept()
-
-    def mission_clear(self) -> Result:
-        return self.mission_set([])
-
-    def mission_start(self, seq: int | None = None) -> Result:
-        if seq is not None:
-            r = self.mission_set_current(seq)
-            if not r.ok:
-                return r
-        if self.mode == Mode.MISSION:
-            return Result.accept()
-        return self.set_mode(Mode.MISSION)
-
-    def mission_set_current(self, seq: int) -> Result:
-        n = len(self.mission.items)
-        if not 0 <= seq < n:
-            return self._refuse(f"Mission item {seq} does not exist ({n} items)")
-        restart = self.mode == Mode.MISSION and self.state is not None and self.armed
-        self.progress.jump(seq, restart)
-        if restart:
-            prev = self.task.traj
-            self.task = MissionTask()
-            self._apply(self.task.activate(self.task_context(), prev))
-        return Result.accept()
-
     # --- offboard and sticks ----------------------------------------------------------
     def offboard_setpoint(self, sp: OffboardSetpoint) -> None:
         self.offboard = sp
@@ -369,12 +296,4 @@ class Commander:
 
     def manual_control(self, roll: float, pitch: float, yaw: float, throttle: float) -> None:
         """Sticks in [-1, 1]: roll + right, pitch + forward, yaw + right, throttle -1 min."""
-        k = self.sticks
-        k.roll, k.pitch, k.yaw = _clip1(roll), _clip1(pitch), _clip1(yaw)
-        k.throttle = _clip1(throttle) if math.isfinite(throttle) else -1.0
-        k.t_us = self.t_us
-
-
-def _clip1(v: float) -> float:
-    """v limited to [-1, 1]; not finite -> 0."""
-    return 0.0 if not math.isfinite(v) else max(-1.0, min(1.0, v))
+        self.sticks.set(roll, pitch, yaw, throttle, self.t_us)

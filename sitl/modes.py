@@ -8,25 +8,55 @@ task in sitl/control/tasks.py).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable
+from typing import Callable, Protocol
 
-from sitl.api import Mode
-from sitl.control.flight_task import FlightTask, stopping_point
+from sitl.api import Mode, VehicleState
+from sitl.control.flight_task import FlightTask, Limits, Sticks, stopping_point
 from sitl.control.tasks import GotoTask, LandTask, ManualTask, OffboardTask, RtlTask
 from sitl.control.trajectory import Shaper
+from sitl.mission import MissionStore
 from sitl.mission_executor import MissionTask
-
-if TYPE_CHECKING:
-    from sitl.commander import Commander
 
 MODE_NAMES = {Mode.MANUAL: "Manual", Mode.ALTCTL: "Altitude", Mode.POSCTL: "Position",
               Mode.STABILIZED: "Stabilized", Mode.TAKEOFF: "Takeoff", Mode.HOLD: "Hold",
               Mode.MISSION: "Mission", Mode.RTL: "Return", Mode.LAND: "Land",
               Mode.OFFBOARD: "Offboard"}
 OFFBOARD_FRESH_US = 500_000     # a setpoint stream (> 2 Hz) must be running to enter OFFBOARD
+MAX_ARM_TILT = math.radians(30.0)
+MAX_ARM_RATE = 0.5              # [rad/s]
 
-Guard = Callable[["Commander", Mode], "str | None"]
+
+class Commander(Protocol):
+    """What the table's functions read of the commander (sitl.commander.Commander)."""
+    params: object                  # ParamStore
+    lim: Limits
+    state: VehicleState | None      # of the latest update
+    t_us: int                       # [us] sim time of the latest update
+    sticks: Sticks
+    last_setpoint_us: int | None    # [us] sim time of the latest offboard setpoint
+    mission: MissionStore
+    takeoff_alt: float | None       # [m] of the latest takeoff request (None: MIS_TAKEOFF_ALT)
+    task: FlightTask | None
+    mode: Mode
+    failsafe: "FailsafeView"
+
+    @property
+    def landed(self) -> bool: ...
+    def sticks_lost(self) -> bool: ...
+
+
+class FailsafeView(Protocol):
+    """What the commander reads of the failsafe monitor (sitl.failsafe.FailsafeMonitor):
+    setpoint streams live in wall time (clients send at wall rates, sparse in sim time at
+    --speed 20), and the manual-control loss rule (its action is the monitor's; we centre)."""
+    setpoint_wall_alive: bool
+
+    def manual_lost(self, t_us: int, last_sticks_us: int | None) -> bool: ...
+
+
+Guard = Callable[[Commander, Mode], "str | None"]
 
 
 # --- guards ---------------------------------------------------------------------------
@@ -119,8 +149,8 @@ def task_taking_off(c: Commander) -> bool:
 class ModeSpec:
     enter_guard: Guard
     arm_guard: Guard
-    make_task: Callable[["Commander", Shaper], FlightTask]
-    on_ground: Callable[["Commander"], bool]
+    make_task: Callable[[Commander, Shaper], FlightTask]
+    on_ground: Callable[[Commander], bool]
 
 
 TABLE: dict[Mode, ModeSpec] = {
@@ -135,3 +165,19 @@ TABLE: dict[Mode, ModeSpec] = {
     Mode.LAND: ModeSpec(no_guard, not_armable, land_task, never),
     Mode.OFFBOARD: ModeSpec(offboard_guard, offboard_guard, offboard_task, always),
 }
+
+
+def prearm_refusal(c: Commander) -> str | None:
+    """None if arming now would pass the pre-arm checks (the mode's arm guard, level and
+    still), else the reason."""
+    why = TABLE[c.mode].arm_guard(c, c.mode)
+    if why:
+        return why
+    st = c.state
+    if st is not None:
+        roll, pitch, _ = st.euler
+        if max(abs(roll), abs(pitch)) > MAX_ARM_TILT:
+            return "vehicle not level"
+        if math.sqrt(sum(w * w for w in st.omega_frd)) > MAX_ARM_RATE:
+            return "vehicle is moving"
+    return None

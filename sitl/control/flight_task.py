@@ -69,6 +69,20 @@ class Sticks:
         self.throttle = -1.0
         self.t_us = -1
 
+    def set(self, roll: float, pitch: float, yaw: float, throttle: float, t_us: int) -> None:
+        """New input, limited to [-1, 1]; not finite -> centred (throttle: minimum)."""
+        self.roll, self.pitch, self.yaw = _clip1(roll), _clip1(pitch), _clip1(yaw)
+        self.throttle = _clip1(throttle) if math.isfinite(throttle) else -1.0
+        self.t_us = t_us
+
+    def centre(self) -> None:
+        """Stale input never keeps steering (throttle centred: hold the altitude)."""
+        self.roll = self.pitch = self.yaw = self.throttle = 0.0
+
+
+def _clip1(v: float) -> float:
+    return 0.0 if not math.isfinite(v) else max(-1.0, min(1.0, v))
+
 
 class TaskContext:
     """What a task may read (filled by the commander before each call; read-only to tasks).

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+from sitl.control.attitude import yaw_of
 from sitl.model.frames import wrap_pi  # noqa: F401 (re-exported for the tasks)
 
 _DEC = 0.9        # plan the braking with 90 % of the acceleration limit: arrive, not overshoot
@@ -30,6 +31,11 @@ class Shaper:
         self.ax = self.ay = self.az = 0.0
         self.yaw = yaw
         self.yawspeed = 0.0
+
+    def reset_to(self, st) -> None:
+        """Start at rest at the vehicle's position and heading (st: VehicleState)."""
+        x, y, z = st.pos_ned
+        self.reset(x, y, z, yaw=yaw_of(*st.q_frd_ned))
 
     def copy_from(self, o: "Shaper") -> None:
         """Continue from another trajectory state (a task taking over from the last)."""
