@@ -78,17 +78,12 @@ class Shaper:
             vdes = -min(v_up, math.sqrt(2.0 * _DEC * a_dn * dist), dist / dt)
         else:
             vdes = min(v_dn, math.sqrt(2.0 * _DEC * a_up * dist), dist / dt)
-        dv = vdes - self.vz
-        # accelerating upwards (dv < 0) is limited by a_up, downwards by a_dn
-        lim = (a_up if dv < 0.0 else a_dn) * dt
-        dv = -lim if dv < -lim else (lim if dv > lim else dv)
-        self.vz += dv
-        self.az = dv / dt
-        self.z += self.vz * dt
+        self.step_vz(vdes, a_up, a_dn, dt)
 
     def step_vz(self, vz_target, a_up, a_dn, dt) -> None:
         """Vertical velocity mode: slew vz towards vz_target [m/s], integrate z."""
         dv = vz_target - self.vz
+        # accelerating upwards (dv < 0) is limited by a_up, downwards by a_dn
         lim = (a_up if dv < 0.0 else a_dn) * dt
         dv = -lim if dv < -lim else (lim if dv > lim else dv)
         self.vz += dv
