@@ -19,17 +19,17 @@ from typing import Callable
 
 from sitl import modes
 from sitl.api import LandedState, Mode, OffboardSetpoint, Result, Severity
+from sitl.commander_missions import MissionRequests
 from sitl.control import setpoint as spk
 from sitl.control.flight_task import FlightTask, Limits, Sticks, TaskContext, TaskEvent
 from sitl.control.setpoint import Setpoint
 from sitl.control.tasks import GotoTask
 from sitl.control.trajectory import Shaper
-from sitl.commander_missions import MissionRequests
 from sitl.landing import GroundState
 from sitl.mission import MissionStore
 from sitl.mission_executor import MissionProgress
-from sitl.modes import (MAX_ARM_RATE, MAX_ARM_TILT, MODE_NAMES,  # noqa: F401 (its names)
-                        OFFBOARD_FRESH_US, FailsafeView)
+from sitl.modes import MODE_NAMES, OFFBOARD_FRESH_US, FailsafeView  # noqa: F401 (re-export)
+
 
 class Commander(MissionRequests):
     TABLE = modes.TABLE     # mode -> ModeSpec(enter_guard, arm_guard, make_task, on_ground)
