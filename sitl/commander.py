@@ -56,8 +56,7 @@ class Commander(MissionRequests):
         # Home [m, local NED]: the spawn point until the first arming, then (as PX4) where
         # the vehicle is armed on the ground, or DO_SET_HOME. The local frame never moves.
         self.home_ned: tuple[float, float, float] = (0.0, 0.0, 0.0)
-        self.t_us = 0
-        self.state = None
+        self.t_us, self.state = 0, None       # [us] and VehicleState of the latest update
         self.task: FlightTask | None = None
         self.takeoff_alt: float | None = None     # [m] the last TAKEOFF request (None: param)
         self._mode_after_disarm = Mode.HOLD   # PX4: the last chosen mode that allows arming
@@ -117,7 +116,8 @@ class Commander(MissionRequests):
             if sp.kind != spk.TRAJECTORY or not task.keeps_trajectory:
                 self._traj_stale = True
         sp.in_air = not landed
-        self._apply(events)
+        if events:
+            self._apply(events)
         self.landed_state = (LandedState.ON_GROUND if landed else
                              LandedState.TAKEOFF if self.task.taking_off else
                              LandedState.LANDING if sp.landing else LandedState.IN_AIR)
