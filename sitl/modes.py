@@ -28,7 +28,7 @@ MAX_ARM_TILT = math.radians(30.0)
 MAX_ARM_RATE = 0.5              # [rad/s]
 
 
-class Commander(Protocol):
+class CommanderView(Protocol):
     """What the table's functions read of the commander (sitl.commander.Commander)."""
     params: object                  # ParamStore
     lim: Limits
@@ -56,92 +56,92 @@ class FailsafeView(Protocol):
     def manual_lost(self, t_us: int, last_sticks_us: int | None) -> bool: ...
 
 
-Guard = Callable[[Commander, Mode], "str | None"]
+Guard = Callable[[CommanderView, Mode], "str | None"]
 
 
 # --- guards ---------------------------------------------------------------------------
-def no_guard(c: Commander, mode: Mode) -> str | None:
+def no_guard(c: CommanderView, mode: Mode) -> str | None:
     return None
 
 
-def sticks_guard(c: Commander, mode: Mode) -> str | None:
+def sticks_guard(c: CommanderView, mode: Mode) -> str | None:
     # the same rule as the loss failsafe (COM_RC_LOSS_T, or live in wall time)
     return "no manual control input" if c.sticks_lost() else None
 
 
-def throttle_low_guard(c: Commander, mode: Mode) -> str | None:
+def throttle_low_guard(c: CommanderView, mode: Mode) -> str | None:
     return sticks_guard(c, mode) or (None if c.sticks.throttle < -0.8 or not c.landed
                                      else "throttle not at minimum")
 
 
-def mission_guard(c: Commander, mode: Mode) -> str | None:
+def mission_guard(c: CommanderView, mode: Mode) -> str | None:
     return None if c.mission.flyable() else "no valid mission"
 
 
-def not_armable(c: Commander, mode: Mode) -> str | None:
+def not_armable(c: CommanderView, mode: Mode) -> str | None:
     return f"{MODE_NAMES[mode]} mode is not armable"
 
 
-def offboard_guard(c: Commander, mode: Mode) -> str | None:
+def offboard_guard(c: CommanderView, mode: Mode) -> str | None:
     t = c.last_setpoint_us
     ok = t is not None and (c.t_us - t <= OFFBOARD_FRESH_US or c.failsafe.setpoint_wall_alive)
     return None if ok else "no offboard setpoint stream"
 
 
 # --- task factories -------------------------------------------------------------------
-def hold_task(c: Commander, prev: Shaper) -> FlightTask:
+def hold_task(c: CommanderView, prev: Shaper) -> FlightTask:
     x, y, z = stopping_point(c.lim, c.state)
     return GotoTask(x, y, z, prev.yaw)
 
 
-def takeoff_task(c: Commander, prev: Shaper) -> FlightTask:
+def takeoff_task(c: CommanderView, prev: Shaper) -> FlightTask:
     alt = c.takeoff_alt if c.takeoff_alt is not None else c.params["MIS_TAKEOFF_ALT"]
     x, y, _ = c.state.pos_ned
     return GotoTask(x, y, -alt, prev.yaw, v_z=c.lim.tko_speed, done_when_reached=True)
 
 
-def land_task(c: Commander, prev: Shaper) -> FlightTask:
+def land_task(c: CommanderView, prev: Shaper) -> FlightTask:
     return LandTask()
 
 
-def rtl_task(c: Commander, prev: Shaper) -> FlightTask:
+def rtl_task(c: CommanderView, prev: Shaper) -> FlightTask:
     return RtlTask()
 
 
-def mission_task(c: Commander, prev: Shaper) -> FlightTask:
+def mission_task(c: CommanderView, prev: Shaper) -> FlightTask:
     return MissionTask()
 
 
-def offboard_task(c: Commander, prev: Shaper) -> FlightTask:
+def offboard_task(c: CommanderView, prev: Shaper) -> FlightTask:
     return OffboardTask()
 
 
-def stab_task(c: Commander, prev: Shaper) -> FlightTask:
+def stab_task(c: CommanderView, prev: Shaper) -> FlightTask:
     return ManualTask("stab")
 
 
-def alt_task(c: Commander, prev: Shaper) -> FlightTask:
+def alt_task(c: CommanderView, prev: Shaper) -> FlightTask:
     return ManualTask("alt")
 
 
-def pos_task(c: Commander, prev: Shaper) -> FlightTask:
+def pos_task(c: CommanderView, prev: Shaper) -> FlightTask:
     return ManualTask("pos")
 
 
 # --- flying from the ground (else the motors idle while landed) ------------------------
-def always(c: Commander) -> bool:
+def always(c: CommanderView) -> bool:
     return True
 
 
-def never(c: Commander) -> bool:
+def never(c: CommanderView) -> bool:
     return False
 
 
-def throttle_up(c: Commander) -> bool:
+def throttle_up(c: CommanderView) -> bool:
     return c.sticks.throttle > 0.3
 
 
-def task_taking_off(c: Commander) -> bool:
+def task_taking_off(c: CommanderView) -> bool:
     return c.task.taking_off
 
 
@@ -149,8 +149,8 @@ def task_taking_off(c: Commander) -> bool:
 class ModeSpec:
     enter_guard: Guard
     arm_guard: Guard
-    make_task: Callable[[Commander, Shaper], FlightTask]
-    on_ground: Callable[[Commander], bool]
+    make_task: Callable[[CommanderView, Shaper], FlightTask]
+    on_ground: Callable[[CommanderView], bool]
 
 
 TABLE: dict[Mode, ModeSpec] = {
@@ -167,7 +167,7 @@ TABLE: dict[Mode, ModeSpec] = {
 }
 
 
-def prearm_refusal(c: Commander) -> str | None:
+def prearm_refusal(c: CommanderView) -> str | None:
     """None if arming now would pass the pre-arm checks (the mode's arm guard, level and
     still), else the reason."""
     why = TABLE[c.mode].arm_guard(c, c.mode)

@@ -85,7 +85,6 @@ def test_goto_task_flies_its_own_setpoint_and_leaves_the_context_alone():
     assert sp.kind == spk.TRAJECTORY and 0.0 < sp.x < 10.0 and sp.y == 0.0 and sp.z == -5.0
     assert 0.0 < sp.vx <= ctx.speed and sp.yaw == pytest.approx(0.3) and not sp.landing
     assert events == []
-    ctx.st = VehicleState(pos_ned=(0.0, 0.0, -5.0), on_ground=False)
     assert snapshot(ctx) == before
     assert (prev.x, prev.yaw) == (0.0, 0.3)
 
