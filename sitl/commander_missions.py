@@ -46,9 +46,9 @@ class MissionRequests:
         return self.set_mode(Mode.MISSION)
 
     def mission_set_current(self, seq: int) -> Result:
-        n = len(self.mission.items)
-        if not 0 <= seq < n:
-            return self._refuse(f"Mission item {seq} does not exist ({n} items)")
+        if not self.mission.has(seq):
+            return self._refuse(f"Mission item {seq} does not exist "
+                                f"({len(self.mission.items)} items)")
         restart = self.mode == Mode.MISSION and self.state is not None and self.armed
         self.progress.jump(seq, restart)
         if restart:

@@ -20,6 +20,7 @@ SUPPORTED = {NAV_WAYPOINT: "NAV_WAYPOINT", NAV_RTL: "NAV_RETURN_TO_LAUNCH",
 # Missions take no terrain frames (PX4 refuses them with MAV_MISSION_UNSUPPORTED_FRAME).
 FRAMES_AMSL, FRAMES_REL = FRAME_GLOBAL_AMSL, FRAME_GLOBAL_REL
 MAX_ITEMS = 1000
+MISSION_TYPE_MISSION = 0        # MAV_MISSION_TYPE: plain missions only (no fence, no rally)
 
 # MAV_MISSION_STATE (progress itself is kept by sitl.mission_executor.MissionProgress)
 NO_MISSION, NOT_STARTED, ACTIVE, PAUSED, COMPLETE = 1, 2, 3, 4, 5
@@ -44,7 +45,7 @@ def check_item(item: MissionItem) -> Rejection | None:
     for k, v in ((4, item.param4), (3, item.param3), (2, item.param2), (1, item.param1)):
         if math.isinf(v):
             return Rejection(f"param{k} is infinite", f"param{k}")
-    if item.mission_type != 0:
+    if item.mission_type != MISSION_TYPE_MISSION:
         return Rejection(f"mission type {item.mission_type} not supported (only plain missions)",
                          "type")
     if item.command not in SUPPORTED:
@@ -104,6 +105,10 @@ class MissionStore:
         if why is None:
             self.items = list(items)
         return why
+
+    def has(self, seq: int) -> bool:
+        """Whether item ``seq`` exists."""
+        return 0 <= seq < len(self.items)
 
     def flyable(self) -> bool:
         """A mission with at least one navigation item (else AUTO.MISSION is refused)."""

@@ -20,9 +20,9 @@ import time
 from pymavlink.dialects.v20 import common as mav
 
 from sitl.api import FRAME_GLOBAL_AMSL, FRAME_GLOBAL_REL, FRAME_GLOBAL_TERRAIN, MissionItem, Severity
-from sitl.mission import MAX_ITEMS, Rejection, check_count  # noqa: F401 (MAX_ITEMS: the store's)
+from sitl.mission import (MAX_ITEMS, MISSION_TYPE_MISSION, Rejection,  # noqa: F401 (MAX_ITEMS)
+                          check_count)
 
-MISSION_TYPE_MISSION = 0
 REQUEST_RETRY_S = 0.5      # [s] wall time (clients time out and retry in wall time)
 MAX_RETRIES = 5
 INT32_MIN, INT32_MAX = -(1 << 31), (1 << 31) - 1
