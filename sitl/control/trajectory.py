@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+from sitl.control.attitude import yaw_of
 from sitl.model.frames import wrap_pi  # noqa: F401 (re-exported for the tasks)
 
 _DEC = 0.9        # plan the braking with 90 % of the acceleration limit: arrive, not overshoot
@@ -30,6 +31,18 @@ class Shaper:
         self.ax = self.ay = self.az = 0.0
         self.yaw = yaw
         self.yawspeed = 0.0
+
+    def reset_to(self, st) -> None:
+        """Start at rest at the vehicle's position and heading (st: VehicleState)."""
+        x, y, z = st.pos_ned
+        self.reset(x, y, z, yaw=yaw_of(*st.q_frd_ned))
+
+    def copy_from(self, o: "Shaper") -> None:
+        """Continue from another trajectory state (a task taking over from the last)."""
+        self.x, self.y, self.z = o.x, o.y, o.z
+        self.vx, self.vy, self.vz = o.vx, o.vy, o.vz
+        self.ax, self.ay, self.az = o.ax, o.ay, o.az
+        self.yaw, self.yawspeed = o.yaw, o.yawspeed
 
     def step_xy(self, tx, ty, vmax, amax, dt) -> None:
         """Move the horizontal setpoint towards (tx, ty) [m]."""
@@ -65,17 +78,12 @@ class Shaper:
             vdes = -min(v_up, math.sqrt(2.0 * _DEC * a_dn * dist), dist / dt)
         else:
             vdes = min(v_dn, math.sqrt(2.0 * _DEC * a_up * dist), dist / dt)
-        dv = vdes - self.vz
-        # accelerating upwards (dv < 0) is limited by a_up, downwards by a_dn
-        lim = (a_up if dv < 0.0 else a_dn) * dt
-        dv = -lim if dv < -lim else (lim if dv > lim else dv)
-        self.vz += dv
-        self.az = dv / dt
-        self.z += self.vz * dt
+        self.step_vz(vdes, a_up, a_dn, dt)
 
     def step_vz(self, vz_target, a_up, a_dn, dt) -> None:
         """Vertical velocity mode: slew vz towards vz_target [m/s], integrate z."""
         dv = vz_target - self.vz
+        # accelerating upwards (dv < 0) is limited by a_up, downwards by a_dn
         lim = (a_up if dv < 0.0 else a_dn) * dt
         dv = -lim if dv < -lim else (lim if dv > lim else dv)
         self.vz += dv
