@@ -1,14 +1,21 @@
-"""Records shared by the core (model, control, commander, vehicle) and the I/O layers
-(MAVLink, Zenoh, logs, CLI). No I/O here; all values in NED/FRD, SI units, sim time in us.
+"""Records shared by the core (model, sensors, control, commander, vehicle) and the I/O
+layers (MAVLink, Zenoh, logs, CLI), and `VehicleView`: the one interface through which the
+I/O layers drive and read a vehicle. No I/O here; all values in NED/FRD, SI units, sim time
+in us.
 
-This is the explicit interface through which the MAVLink layer drives the vehicle:
-handlers translate messages into `Commander` calls with these records and turn the
-returned `Result` into ACKs/STATUSTEXTs; streams read `VehicleState`.
+The MAVLink handlers translate messages into `VehicleView` calls with these records and
+turn the returned `Result` into ACKs/STATUSTEXTs; streams and logs read `VehicleState`,
+the sensor samples and the other read-outs of `VehicleView`. `sitl.vehicle.Vehicle`
+implements it; the I/O layers use nothing else of the vehicle.
 """
 from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Callable, NamedTuple, Protocol, Sequence
+
+if TYPE_CHECKING:  # annotations only: api stays import-free at run time
+    from sitl.params import ParamStore
 
 # MAV_FRAME values, in one table for the core (missions) and the MAVLink layer (commands,
 # offboard, the mission protocol).
@@ -172,3 +179,167 @@ class VehicleState:
     f_actual: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  # [N] per motor
     lam: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)       # applied Lambda
     on_ground: bool = True
+
+
+# --- read-outs of the vehicle's parts (small immutable records) ----------------------
+
+Vec3 = tuple[float, float, float]
+
+
+class BatteryReading(NamedTuple):
+    """The battery model's read-out, SI units (BATTERY_STATUS, SYS_STATUS, Zenoh status)."""
+
+    voltage: float          # [V] terminal voltage of the pack
+    current: float          # [A]
+    remaining: float        # [1] state of charge 0..1
+    consumed_mah: float     # [mAh]
+    energy_j: float         # [J] consumed
+    time_remaining: float   # [s] at the recent average current; 0 = not known yet
+    charge_state: int       # MAV_BATTERY_CHARGE_STATE for the BAT_*_THR levels (1 ok .. 4)
+
+
+class ImuSample(NamedTuple):
+    """What the IMU, magnetometer and barometer report at one instant (HIGHRES_IMU)."""
+
+    t_us: int
+    accel_frd: Vec3         # specific force [m/s^2] FRD (-g on z at rest)
+    gyro_frd: Vec3          # [rad/s] FRD
+    mag_frd: Vec3           # [gauss] FRD
+    baro_alt_amsl: float    # [m] barometric altitude
+    pressure_hpa: float     # [hPa] static pressure at baro_alt_amsl (ISA)
+
+
+class BaroSample(NamedTuple):
+    """A barometer reading alone (SCALED_PRESSURE)."""
+
+    t_us: int
+    alt_amsl: float         # [m]
+    pressure_hpa: float     # [hPa]
+
+
+class GpsSample(NamedTuple):
+    """A GPS fix (GPS_RAW_INT): noisy position and velocity, and the receiver's claimed
+    accuracies."""
+
+    t_us: int
+    lat_deg: float
+    lon_deg: float
+    alt_amsl: float         # [m]
+    v_ned: Vec3             # [m/s]
+    h_acc: float            # [m] horizontal accuracy (1 sigma)
+    v_acc: float            # [m] vertical accuracy
+    vel_acc: float          # [m/s] speed accuracy
+
+
+class NavEstimate(NamedTuple):
+    """Position and velocity as the vehicle reports them (the state messages): ground
+    truth, or with the GPS noise when ``sensors.noise_on_state`` is set."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_amsl: float         # [m]
+    pos_ned: Vec3           # [m] local NED
+    v_ned: Vec3             # [m/s]
+
+
+class AttitudeEstimate(NamedTuple):
+    """Attitude as the vehicle reports it (truth, or noisy with ``noise_on_state``)."""
+
+    euler: Vec3             # roll, pitch, yaw [rad]
+    q_frd_ned: tuple[float, float, float, float]   # w, x, y, z
+    omega_frd: Vec3         # [rad/s]
+
+
+class GeoFrame(Protocol):
+    """The geodetic origin of a vehicle's local NED frame (`sitl.model.frames.Home`)."""
+
+    @property
+    def alt_amsl(self) -> float: ...            # [m] altitude of the origin
+    def ned_to_lla(self, n: float, e: float, d: float) -> tuple[float, float, float]: ...
+    def lla_to_ned(self, lat_deg: float, lon_deg: float,
+                   alt_amsl: float) -> tuple[float, float, float]: ...
+
+
+class VehicleView(Protocol):
+    """Everything the MAVLink node (sitl/mavlink), the Zenoh bridge and the logs
+    (sitl/telemetry) may read and call on a vehicle; they use nothing else of it.
+    `sitl.vehicle.Vehicle` implements it by delegating to its parts (commander, failsafe
+    monitor, battery, sensors, model).
+
+    Commands return a `Result` (a refusal says why). Link inputs take the wall time
+    ``wall_s`` [s] (time.monotonic) of their arrival: clients send at wall-clock rates,
+    and the core reads no clock itself.
+    """
+
+    # --- identity, time, ground truth, parameters, events
+    @property
+    def sysid(self) -> int: ...
+    @property
+    def t_us(self) -> int: ...                  # [us] sim time since start
+    @property
+    def state(self) -> VehicleState: ...        # ground truth, updated in place each tick
+    @property
+    def home(self) -> GeoFrame: ...             # origin of the local frame (spawn point)
+    @property
+    def params(self) -> "ParamStore": ...       # the parameter table (read, set, subscribe)
+    def subscribe(self, fn: Callable[[Event], None]) -> None: ...
+
+    # --- commands
+    def arm(self, force: bool = False) -> Result: ...
+    def disarm(self, force: bool = False) -> Result: ...
+    def kill(self) -> Result: ...
+    def set_mode(self, mode: Mode) -> Result: ...
+    def takeoff(self, alt_rel: float | None = None) -> Result: ...   # [m] above home
+    def land(self) -> Result: ...
+    def rtl(self) -> Result: ...
+    def hold(self) -> Result: ...
+    def goto(self, n: float, e: float, d: float, yaw: float | None = None) -> Result: ...
+    def set_speed(self, speed: float) -> Result: ...              # [m/s] horizontal
+    def set_home(self, ned: Sequence[float]) -> Result: ...       # [m] local NED
+    def set_fault(self, motor: int, lam: float, duration_s: float = 0.0) -> str | None: ...
+    def mission_check(self, item: MissionItem) -> str | None: ...
+    def mission_set(self, items: list[MissionItem]) -> Result: ...
+    def mission_clear(self) -> Result: ...
+    def mission_start(self, seq: int | None = None) -> Result: ...
+    def mission_set_current(self, seq: int) -> Result: ...
+
+    # --- inputs from the links (they also feed the link-loss failsafes)
+    def offboard_setpoint(self, sp: OffboardSetpoint, wall_s: float) -> None: ...
+    def manual_control(self, roll: float, pitch: float, yaw: float, throttle: float,
+                       wall_s: float) -> None: ...
+    def gcs_heartbeat(self, wall_s: float) -> None: ...
+    def link_wall_time(self, wall_s: float) -> None: ...   # after each chunk of ticks
+
+    # --- read-outs
+    @property
+    def mode(self) -> Mode: ...
+    @property
+    def armed(self) -> bool: ...
+    @property
+    def landed_state(self) -> LandedState: ...
+    @property
+    def home_ned(self) -> Vec3: ...              # [m] arming home in the local frame
+    @property
+    def prearm_ok(self) -> bool: ...
+    @property
+    def mission_items(self) -> Sequence[MissionItem]: ...
+    @property
+    def mission_current(self) -> int: ...
+    @property
+    def mission_state(self) -> int: ...          # MISSION_STATE
+    @property
+    def crashed(self) -> bool: ...               # latched until re-armed
+    @property
+    def crash_reason(self) -> str: ...
+    def geofence_status(self) -> tuple[bool, bool]: ...   # (enabled, breached)
+    @property
+    def f_max(self) -> float: ...                # [N] one motor's maximum thrust
+    def battery_reading(self) -> BatteryReading: ...
+    def injected_failures(self) -> tuple[str, ...]: ...   # beyond motor effectiveness
+
+    # --- sensor samples (each call draws new noise: call once per message sent)
+    def imu_sample(self) -> ImuSample: ...
+    def baro_sample(self) -> BaroSample: ...
+    def gps_sample(self) -> GpsSample: ...
+    def nav_estimate(self) -> NavEstimate: ...
+    def attitude_estimate(self) -> AttitudeEstimate: ...

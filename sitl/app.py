@@ -47,15 +47,6 @@ def new_run_dir(log_dir: str | Path, instance: int) -> Path:
     raise AssertionError("unreachable")
 
 
-def _mavlink_node_class():
-    """`MavlinkNode` from the package (re-exported) or its module."""
-    import sitl.mavlink as m
-    if hasattr(m, "MavlinkNode"):
-        return m.MavlinkNode
-    from sitl.mavlink.node import MavlinkNode
-    return MavlinkNode
-
-
 @dataclass
 class _Sampler:
     next_us: int
@@ -144,7 +135,7 @@ class App:
                     self.slots[-1].persist = persist.ParamPersist(v.params, ppath, self._warn)
                     self.slots[-1].persist.attach(saved)
             if mavlink:
-                MavlinkNode = _mavlink_node_class()
+                from sitl.mavlink.node import MavlinkNode  # deferred: pymavlink only if used
                 for s in self.slots:
                     s.node = MavlinkNode(s.vehicle, cfg, s.vehicle.instance,
                                          signing_key=signing_key)

@@ -1,6 +1,7 @@
-"""One simulated vehicle: parameters, model, commander, controller, faults, failsafes and
-battery, wired into one tick. No I/O: the MAVLink node and the app drive it through the
-`Commander` methods and read `state` (see sitl/api.py).
+"""One simulated vehicle: parameters, model, sensors, commander, controller, faults,
+failsafes and battery, wired into one tick. No I/O: the MAVLink node, the Zenoh bridge and
+the logs drive and read it through `sitl.api.VehicleView` only, which the last section of
+this class implements by delegating to the parts.
 
 Tick order (one direction): commander (outer rate) -> controller -> allocation -> faults
 (Lambda, applied by the model on this step) -> physics -> state.
@@ -11,7 +12,9 @@ import collections
 from typing import Callable
 
 from sitl import paramdefs
-from sitl.api import Event, Severity
+from sitl.api import (AttitudeEstimate, BaroSample, BatteryReading, Event, GpsSample, ImuSample,
+                      LandedState, MissionItem, Mode, NavEstimate, OffboardSetpoint, Result,
+                      Severity)
 from sitl.battery import Battery
 from sitl.commander import Commander
 from sitl.control.controller import Controller
@@ -20,6 +23,7 @@ from sitl.model.frames import Home, LiveState
 from sitl.model.mixer import Mixer
 from sitl.model.physics import Quadrotor
 from sitl.params import ParamStore
+from sitl.sensors import Sensors
 
 _LAMBDA = {f"SIM_MOT{i}_LAMBDA": i for i in (1, 2, 3, 4)}
 _NEVER = 1 << 62        # [us] no timed fault pending
@@ -61,6 +65,8 @@ class Vehicle:
         self.commander = Commander(self.params, self.home, self.model.m, self.model.g,
                                    self.model.f_max, dt_outer, self.emit)
         self.battery = Battery.from_config(cfg, self.params)
+        # sampled lazily by the I/O layer (at each message's rate), never on the tick
+        self.sensors = Sensors(cfg.section("sensors"), seed + instance, self.home)
         self.failsafe = FailsafeMonitor(self.params)
         self.commander.setpoints_wall_alive = lambda: self.failsafe.setpoint_wall_alive
         self.commander.sticks_lost = lambda: self.failsafe.manual_lost(self.t_us,
@@ -186,3 +192,149 @@ class Vehicle:
             else:
                 self.emit(Severity.INFO, "yaw authority regained", "fault", yaw_authority=True)
             self._yaw_lost = lost
+
+    # === VehicleView (sitl.api): what the I/O layers may read and call ===================
+    # Delegations only, to the commander (commands, modes, mission storage and progress),
+    # the failsafe monitor (link liveness, crash, geofence), the battery, the sensors and
+    # the model. The MAVLink node, the Zenoh bridge and the logs use nothing else.
+
+    # --- commands -> commander
+    def arm(self, force: bool = False) -> Result:
+        return self.commander.arm(force=force)
+
+    def disarm(self, force: bool = False) -> Result:
+        return self.commander.disarm(force=force)
+
+    def kill(self) -> Result:
+        return self.commander.kill()
+
+    def set_mode(self, mode: Mode) -> Result:
+        return self.commander.set_mode(mode)
+
+    def takeoff(self, alt_rel: float | None = None) -> Result:
+        return self.commander.takeoff(alt_rel)
+
+    def land(self) -> Result:
+        return self.commander.land()
+
+    def rtl(self) -> Result:
+        return self.commander.rtl()
+
+    def hold(self) -> Result:
+        return self.commander.hold()
+
+    def goto(self, n: float, e: float, d: float, yaw: float | None = None) -> Result:
+        return self.commander.goto(n, e, d, yaw)
+
+    def set_speed(self, speed: float) -> Result:
+        return self.commander.set_speed(speed)
+
+    def set_home(self, ned) -> Result:
+        return self.commander.set_home(ned)
+
+    def mission_check(self, item: MissionItem) -> str | None:
+        return self.commander.mission_check(item)
+
+    def mission_set(self, items: list[MissionItem]) -> Result:
+        return self.commander.mission_set(items)
+
+    def mission_clear(self) -> Result:
+        return self.commander.mission_clear()
+
+    def mission_start(self, seq: int | None = None) -> Result:
+        return self.commander.mission_start(seq)
+
+    def mission_set_current(self, seq: int) -> Result:
+        return self.commander.mission_set_current(seq)
+
+    # --- link inputs -> commander and the link-loss failsafes (wall_s [s] of arrival)
+    def offboard_setpoint(self, sp: OffboardSetpoint, wall_s: float) -> None:
+        self.commander.offboard_setpoint(sp)
+        self.failsafe.offboard_setpoint(self.t_us, wall_s)
+
+    def manual_control(self, roll: float, pitch: float, yaw: float, throttle: float,
+                       wall_s: float) -> None:
+        self.commander.manual_control(roll, pitch, yaw, throttle)
+        self.failsafe.manual_control(wall_s)
+
+    def gcs_heartbeat(self, wall_s: float) -> None:
+        self.failsafe.gcs_heartbeat(self.t_us, wall_s)
+
+    def link_wall_time(self, wall_s: float) -> None:
+        self.failsafe.wall_now(wall_s)
+
+    # --- read-outs
+    @property
+    def mode(self) -> Mode:
+        return self.commander.mode
+
+    @property
+    def armed(self) -> bool:
+        return self.commander.armed
+
+    @property
+    def landed_state(self) -> LandedState:
+        return self.commander.landed_state
+
+    @property
+    def home_ned(self) -> tuple[float, float, float]:
+        return self.commander.home_ned
+
+    @property
+    def prearm_ok(self) -> bool:
+        return self.commander.prearm_ok
+
+    @property
+    def mission_items(self) -> list[MissionItem]:
+        return self.commander.mission_items
+
+    @property
+    def mission_current(self) -> int:
+        return self.commander.mission_current
+
+    @property
+    def mission_state(self) -> int:
+        return self.commander.mission_state
+
+    @property
+    def crashed(self) -> bool:
+        return self.failsafe.crashed
+
+    @property
+    def crash_reason(self) -> str:
+        return self.failsafe.crash_reason
+
+    def geofence_status(self) -> tuple[bool, bool]:
+        return self.failsafe.geofence_status()
+
+    @property
+    def f_max(self) -> float:
+        return self.model.f_max
+
+    def battery_reading(self) -> BatteryReading:
+        b, p = self.battery, self.params
+        return BatteryReading(b.voltage, b.current, b.remaining, b.consumed_mah, b.energy_j,
+                              b.time_remaining, b.charge_state(p["BAT_LOW_THR"],
+                                                               p["BAT_CRIT_THR"],
+                                                               p["BAT_EMERGEN_THR"]))
+
+    def injected_failures(self) -> tuple[str, ...]:
+        """Active injected failures other than motor effectiveness (that is `state.lam`):
+        none are modelled yet."""
+        return ()
+
+    # --- sensor samples -> sensors (lazy: each call draws new noise)
+    def imu_sample(self) -> ImuSample:
+        return self.sensors.imu(self.state)
+
+    def baro_sample(self) -> BaroSample:
+        return self.sensors.baro(self.state)
+
+    def gps_sample(self) -> GpsSample:
+        return self.sensors.gps(self.state)
+
+    def nav_estimate(self) -> NavEstimate:
+        return self.sensors.nav(self.state)
+
+    def attitude_estimate(self) -> AttitudeEstimate:
+        return self.sensors.attitude(self.state)

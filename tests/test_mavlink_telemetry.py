@@ -78,7 +78,8 @@ def _imu_stats(rig, seconds=4.0):
 def test_ned_to_frd_rotation_signs():
     """Heading east (NED yaw +90 deg): north is on the left (FRD -y), east straight ahead;
     nose up 30 deg: straight down is partly behind (FRD -x)."""
-    from sitl.mavlink.noise import quat_from_euler, rotate_ned_to_frd
+    from sitl.model.frames import euler_to_quat as quat_from_euler
+    from sitl.sensors import rotate_ned_to_frd
     q = quat_from_euler(0.0, 0.0, math.pi / 2)
     assert rotate_ned_to_frd(q, (1.0, 0.0, 0.0)) == pytest.approx((0.0, -1.0, 0.0), abs=1e-12)
     assert rotate_ned_to_frd(q, (0.0, 1.0, 0.0)) == pytest.approx((1.0, 0.0, 0.0), abs=1e-12)
@@ -204,8 +205,8 @@ def test_on_request_streams_altitude_and_odometry():
 def test_sys_status_and_battery_status_round_the_charge_alike(monkeypatch):
     """Both messages carry the same percentage for the same state of charge (99.6 % -> 100)."""
     rig = Rig(instance=1)
-    real = rig.node.battery_now
-    monkeypatch.setattr(rig.node, "battery_now", lambda: (real()[0], real()[1], 0.996, *real()[3:]))
+    real = rig.vehicle.battery_reading
+    monkeypatch.setattr(rig.vehicle, "battery_reading", lambda: real()._replace(remaining=0.996))
     msgs = _collect(rig)
     ss, bs = of_type(msgs, "SYS_STATUS"), of_type(msgs, "BATTERY_STATUS")
     assert ss and bs

@@ -1,4 +1,6 @@
-"""MAVLink face of the vehicle, PX4-flavoured (the contract: shared/MAVLINK.md).
+"""MAVLink face of the vehicle, PX4-flavoured (the contract: shared/MAVLINK.md). The node
+reads and drives the vehicle through `sitl.api.VehicleView` only; the sensor models are the
+vehicle's (sitl/sensors), the builders only encode their samples.
 
 Layout (transport, codec and handlers stay apart; handlers and streams are tables):
     transport.py     asyncio UDP links, bounded peer tables, ICMP tolerance (bytes only)
@@ -10,8 +12,7 @@ Layout (transport, codec and handlers stay apart; handlers and streams are table
     mission_proto.py mission upload / download / clear / current
     offboard.py      setpoint messages -> OffboardSetpoint, MANUAL_CONTROL -> sticks
     streams.py       message -> (builder, default rate), per-link sim-time scheduler
-    telemetry.py     the builders (vehicle state -> messages)
-    noise.py         seeded sensor noise (``sensors:`` config)
+    telemetry.py     the builders (vehicle state and sensor samples -> messages)
     signing.py       MAVLink 2 signing policy
     node.py          MavlinkNode: wires all of the above for one vehicle
 
@@ -19,10 +20,3 @@ Numbering: motor i = SIM_MOTi_LAMBDA = SERVO_OUTPUT_RAW servo{i}_raw =
 ACTUATOR_OUTPUT_STATUS actuator[i-1] = MAV_CMD_INJECT_FAILURE instance i (0 = all).
 """
 
-
-def __getattr__(name):
-    # Lazy: importing sitl.mavlink must not pull pymavlink into core-only users.
-    if name == "MavlinkNode":
-        from sitl.mavlink.node import MavlinkNode
-        return MavlinkNode
-    raise AttributeError(name)

@@ -88,8 +88,8 @@ def cmd_arm_disarm(node, c: Cmd) -> int:
         raise Denied(f"param1 (arm) must be 0 or 1, got {p1:g}")
     p2 = c.p[2]
     force = math.isfinite(p2) and int(p2) == FORCE_MAGIC
-    cm = node.vehicle.commander
-    return from_result(node, cm.arm(force=force) if p1 == 1.0 else cm.disarm(force=force))
+    v = node.vehicle
+    return from_result(node, v.arm(force=force) if p1 == 1.0 else v.disarm(force=force))
 
 
 def cmd_takeoff(node, c: Cmd) -> int:
@@ -102,19 +102,19 @@ def cmd_takeoff(node, c: Cmd) -> int:
         rel = alt - home_alt if alt > home_alt + 1.0 else alt
         if rel <= 0:
             raise Denied(f"param7 (altitude) {alt:g} m is not above home")
-    return from_result(node, node.vehicle.commander.takeoff(rel))
+    return from_result(node, node.vehicle.takeoff(rel))
 
 
 def cmd_land(node, c: Cmd) -> int:
-    return from_result(node, node.vehicle.commander.land())
+    return from_result(node, node.vehicle.land())
 
 
 def cmd_rtl(node, c: Cmd) -> int:
-    return from_result(node, node.vehicle.commander.rtl())
+    return from_result(node, node.vehicle.rtl())
 
 
 def cmd_loiter(node, c: Cmd) -> int:
-    return from_result(node, node.vehicle.commander.hold())
+    return from_result(node, node.vehicle.hold())
 
 
 def cmd_do_set_mode(node, c: Cmd) -> int:
@@ -127,7 +127,7 @@ def cmd_do_set_mode(node, c: Cmd) -> int:
     if mode is None:
         raise Denied(f"unknown PX4 mode main {int(main)} sub {int(sub)}")
     # 128 (armed flag) in p1 is never an arm request.
-    return from_result(node, node.vehicle.commander.set_mode(mode))
+    return from_result(node, node.vehicle.set_mode(mode))
 
 
 def _target_ned(node, c: Cmd, lat_i: int, lon_i: int, z: float | None):
@@ -171,19 +171,19 @@ def cmd_reposition(node, c: Cmd) -> int:
                 raise Denied(f"param{i} ({name}) must be finite or NaN, got {c.p[i]}")
         z = None if math.isnan(c.p[7]) else float(c.p[7])
         n, e, d = _target_ned(node, c, 0, 0, z)
-    cm = node.vehicle.commander
+    v = node.vehicle
     if speed is not None and speed > 0:
-        r = cm.set_speed(speed)
+        r = v.set_speed(speed)
         if not r.ok:
             return from_result(node, r)
-    return from_result(node, cm.goto(n, e, d, yaw))
+    return from_result(node, v.goto(n, e, d, yaw))
 
 
 def cmd_set_home(node, c: Cmd) -> int:
     """DO_SET_HOME: param1 1 = here; else lat/lon (p5/p6 or x/y) and altitude (p7/z)."""
     v = node.vehicle
     if c.opt(1, "use current", zero_is_default=False) == 1.0:
-        return from_result(node, v.commander.set_home(v.state.pos_ned))
+        return from_result(node, v.set_home(v.state.pos_ned))
     if c.is_int:
         lat_i, lon_i, z = int(c.p[5]), int(c.p[6]), float(c.p[7])
         if lat_i == 0 and lon_i == 0 or abs(lat_i) > 900000000 or abs(lon_i) > 1800000000:
@@ -194,7 +194,7 @@ def cmd_set_home(node, c: Cmd) -> int:
             raise Denied(f"param5/6 (lat/lon) {lat:g}/{lon:g} are not a position")
     if not math.isfinite(z):
         raise Denied(f"altitude {z:g} must be finite")
-    return from_result(node, v.commander.set_home(_target_ned(node, c, int(c.p[5]),
+    return from_result(node, v.set_home(_target_ned(node, c, int(c.p[5]),
                                                               int(c.p[6]), z)))
 
 
@@ -207,14 +207,14 @@ def cmd_change_speed(node, c: Cmd) -> int:
         return ACCEPTED  # "no change"
     if speed <= 0:
         raise Denied(f"param2 (speed) must be > 0 m/s, got {speed:g}")
-    return from_result(node, node.vehicle.commander.set_speed(speed))
+    return from_result(node, node.vehicle.set_speed(speed))
 
 
 def cmd_mission_start(node, c: Cmd) -> int:
     first = c.opt(1, "first item", zero_is_default=False)
     if first is not None and (first < 0 or first != int(first)):
         raise Denied(f"param1 (first item) must be an index >= 0, got {first:g}")
-    return from_result(node, node.vehicle.commander.mission_start(
+    return from_result(node, node.vehicle.mission_start(
         None if first is None else int(first)))
 
 
@@ -222,25 +222,25 @@ def cmd_set_mission_current(node, c: Cmd) -> int:
     seq = c.finite(1, "sequence")
     if seq < 0 or seq != int(seq):
         raise Denied(f"param1 (sequence) must be an index >= 0, got {seq:g}")
-    res = from_result(node, node.vehicle.commander.mission_set_current(int(seq)))
+    res = from_result(node, node.vehicle.mission_set_current(int(seq)))
     c.after.append(node.streams.build("MISSION_CURRENT"))
     return res
 
 
 def cmd_pause_continue(node, c: Cmd) -> int:
     p1 = c.finite(1, "continue")
-    cm = node.vehicle.commander
+    v = node.vehicle
     if p1 == 0:
-        return from_result(node, cm.hold())
+        return from_result(node, v.hold())
     if p1 == 1:
-        return from_result(node, cm.set_mode(Mode.MISSION))
+        return from_result(node, v.set_mode(Mode.MISSION))
     raise Denied(f"param1 (continue) must be 0 or 1, got {p1:g}")
 
 
 def cmd_flight_termination(node, c: Cmd) -> int:
     p1 = c.finite(1, "terminate")
     if p1 > 0.5:
-        return from_result(node, node.vehicle.commander.kill())
+        return from_result(node, node.vehicle.kill())
     return ACCEPTED
 
 

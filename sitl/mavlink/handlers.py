@@ -97,7 +97,7 @@ def handle_set_mode(node, msg, ctx: Ctx) -> None:
         node.statustext(Severity.WARNING,
                         f"Mode change refused: unknown custom mode {msg.custom_mode}")
         return
-    r = node.vehicle.commander.set_mode(mode)
+    r = node.vehicle.set_mode(mode)
     if not r.ok:
         node.explain_refusal(r.reason)
 

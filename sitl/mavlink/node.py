@@ -16,12 +16,11 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mav
 
-from sitl.api import Event, Severity
+from sitl.api import Event, Severity, VehicleView
 from sitl.mavlink import handlers
 from sitl.mavlink.codec import Decoder, Encoder
 from sitl.mavlink.links import link_specs
 from sitl.mavlink.mission_proto import MissionProtocol
-from sitl.mavlink.noise import SensorNoise
 from sitl.mavlink.params_proto import param_value
 from sitl.mavlink.signing import SigningPolicy
 from sitl.mavlink.streams import Streams
@@ -37,7 +36,11 @@ MAX_ERRORS_LOGGED = 20
 
 
 class MavlinkNode:
-    def __init__(self, vehicle, cfg, instance: int, signing_key: bytes | None = None):
+    """``vehicle``: what the node reads and commands, through `sitl.api.VehicleView` only;
+    ``cfg``: the config (``mavlink:`` section); ``instance``: port numbering."""
+
+    def __init__(self, vehicle: VehicleView, cfg, instance: int,
+                 signing_key: bytes | None = None):
         self.vehicle = vehicle
         self.cfg = cfg
         self.instance = instance
@@ -58,8 +61,6 @@ class MavlinkNode:
             self.streams.add_link(link, vehicle.t_us)
         self.mission = MissionProtocol(self)
         self.table = handlers.table(self.mission)
-        self.noise = SensorNoise(cfg.section("sensors"),
-                                 seed=getattr(vehicle, "seed", 0) + instance)
         self._taps: list[Callable[[bytes, int], None]] = []
         self._events: collections.deque[Event] = collections.deque(maxlen=MAX_EVENTS_QUEUED)
         self._refusals = 0       # "refused" events seen (to avoid a duplicate STATUSTEXT)
@@ -69,7 +70,6 @@ class MavlinkNode:
         self._statustext_id = 0
         self._last_expire = time.monotonic()
         self.started = False
-        self._failsafe = getattr(vehicle, "failsafe", None)
         vehicle.subscribe(self._on_event)
         p = vehicle.params.decl("MAV_SYS_ID")
         if p is not None and p.check(self.sysid) is None:
@@ -79,7 +79,7 @@ class MavlinkNode:
         # stays true. PARAM_SET echoes its own at once (params_proto.handle_set).
         self.params_changed: dict[str, None] = {}
         self.param_list_sent: dict[tuple, tuple] = {}  # (link, addr) -> (window start [s], n)
-        vehicle.params.subscribe(lambda name, _v: self.params_changed.setdefault(name))
+        vehicle.params.subscribe(self._on_param)
 
     # --- lifecycle --------------------------------------------------------------------
     async def start(self) -> None:
@@ -113,9 +113,7 @@ class MavlinkNode:
             for link in self.links:
                 link.peers.expire(now)
         self.mission.poll()
-        fs = getattr(self.vehicle, "failsafe", None)
-        if fs is not None:
-            fs.wall_now(now)  # link-loss timeouts also need wall time (clients send in it)
+        self.vehicle.link_wall_time(now)  # link-loss timeouts also need wall time (clients send in it)
         if self.signing is not None:
             self.signing.refresh(self.enc.mav)
             line = self.signing.report(now)
@@ -256,46 +254,13 @@ class MavlinkNode:
         The failsafe gets sim and wall time: clients send at wall-clock rates."""
         if self.signing is not None and msg is not None and not self.signing.authentic(msg):
             return
-        fs = getattr(self.vehicle, "failsafe", None)
-        if fs is not None:
-            fs.gcs_heartbeat(self.vehicle.t_us, time.monotonic())
+        self.vehicle.gcs_heartbeat(time.monotonic())
 
     def offboard_setpoint(self, sp) -> None:
-        self.vehicle.commander.offboard_setpoint(sp)
-        fs = getattr(self.vehicle, "failsafe", None)
-        if fs is not None:
-            fs.offboard_setpoint(self.vehicle.t_us, time.monotonic())
+        self.vehicle.offboard_setpoint(sp, time.monotonic())
 
     def manual_control(self, roll: float, pitch: float, yaw: float, throttle: float) -> None:
-        self.vehicle.commander.manual_control(roll, pitch, yaw, throttle)
-        fs = getattr(self.vehicle, "failsafe", None)
-        if fs is not None:
-            fs.manual_control(time.monotonic())
+        self.vehicle.manual_control(roll, pitch, yaw, throttle, time.monotonic())
 
-    def prearm_ok(self) -> bool:
-        cm = self.vehicle.commander
-        f = getattr(cm, "prearm_ok", None)
-        if f is None:
-            return True
-        return bool(f() if callable(f) else f)
-
-    def home_ned(self) -> tuple[float, float, float]:
-        h = getattr(self.vehicle.commander, "home_ned", None)
-        return tuple(h) if h is not None else (0.0, 0.0, 0.0)
-
-    def f_max(self) -> float:
-        return float(self.vehicle.model.f_max)
-
-    def battery_now(self):
-        """(voltage V, current A, remaining 0..1, consumed mAh, energy J, time left s,
-        MAV_BATTERY_CHARGE_STATE) from the vehicle's battery model."""
-        b = getattr(self.vehicle, "battery", None)
-        if b is None:
-            return (-1.0, -1.0, -1.0, -1, -1, 0, mav.MAV_BATTERY_CHARGE_STATE_UNDEFINED)
-        p = self.vehicle.params
-        try:
-            cs = b.charge_state(p["BAT_LOW_THR"], p["BAT_CRIT_THR"], p["BAT_EMERGEN_THR"])
-        except KeyError:
-            cs = mav.MAV_BATTERY_CHARGE_STATE_OK
-        return (b.voltage, b.current, b.remaining, b.consumed_mah, b.energy_j,
-                b.time_remaining, cs)
+    def _on_param(self, name: str, _value) -> None:
+        self.params_changed.setdefault(name)

@@ -1,4 +1,7 @@
 """Message builders: vehicle state -> one pymavlink message each (see streams.TABLE).
+Builders read the vehicle through `sitl.api.VehicleView` (``n.vehicle``) and only encode:
+the sensor messages carry the vehicle's sensor samples, the state messages its estimates
+(ground truth unless ``sensors.noise_on_state``). A sample is taken per message built.
 
 Units at the boundary: MAVLink's (degE7, mm, cm/s, cdeg, mV, cA, hPa). Time fields are the
 vehicle's sim time since its start (time_boot_ms, time_usec). Motor i = output channel i
@@ -12,7 +15,7 @@ import math
 from pymavlink.dialects.v20 import common as mav
 
 from sitl.api import Mode
-from sitl.mavlink.noise import MAG_NED, pressure_hpa, quat_from_euler, rotate_ned_to_frd
+from sitl.sensors.world import rotate_ned_to_frd
 
 S = mav  # shorter
 SENSORS = (S.MAV_SYS_STATUS_SENSOR_3D_GYRO | S.MAV_SYS_STATUS_SENSOR_3D_ACCEL
@@ -40,39 +43,19 @@ def _cdeg(yaw: float) -> int:
     return int(d * 100) % 36000
 
 
-def _pos_vel(n):
-    """(lat, lon, alt_amsl, pos_ned, v_ned) — ground truth, or noisy when noise_on_state."""
-    st = n.vehicle.state
-    if not n.noise.on_state:
-        return st.lat_deg, st.lon_deg, st.alt_amsl, st.pos_ned, st.v_ned
-    off = n.noise.gps_offset_ned()
-    pos = (st.pos_ned[0] + off[0], st.pos_ned[1] + off[1], st.pos_ned[2] + off[2])
-    lat, lon, alt = n.vehicle.home.ned_to_lla(*pos)
-    return lat, lon, alt, pos, n.noise.gps_vel(st.v_ned)
-
-
-def _att(n):
-    """(euler, q, omega) — ground truth, or noisy when noise_on_state."""
-    st = n.vehicle.state
-    if not n.noise.on_state:
-        return st.euler, st.q_frd_ned, st.omega_frd
-    e = n.noise.euler(st.euler)
-    return e, quat_from_euler(*e), n.noise.gyro(st.omega_frd)
-
-
 def _ms(n) -> int:
     return (n.vehicle.t_us // 1000) & 0xFFFFFFFF
 
 
 def heartbeat(n):
-    cm = n.vehicle.commander
-    armed = bool(cm.armed)
+    v = n.vehicle
+    armed = bool(v.armed)
     base = S.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (S.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
     status = S.MAV_STATE_ACTIVE if armed else S.MAV_STATE_STANDBY
-    if getattr(getattr(n.vehicle, "failsafe", None), "crashed", False):
+    if v.crashed:
         status = S.MAV_STATE_EMERGENCY  # crash detected: down until re-armed
-    return S.MAVLink_heartbeat_message(int(n.vehicle.params["MAV_TYPE"]),
-                                       S.MAV_AUTOPILOT_PX4, base, cm.mode.value, status, 3)
+    return S.MAVLink_heartbeat_message(int(v.params["MAV_TYPE"]),
+                                       S.MAV_AUTOPILOT_PX4, base, v.mode.value, status, 3)
 
 
 def sys_status(n):
@@ -80,18 +63,18 @@ def sys_status(n):
     health = SENSORS
     if any(lam < 1.0 for lam in v.state.lam):
         health &= ~S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
-    if not n.prearm_ok():
+    if not v.prearm_ok:
         health &= ~S.MAV_SYS_STATUS_PREARM_CHECK
     present = SENSORS
-    fs = getattr(v, "failsafe", None)
-    fence_on, breached = fs.geofence_status() if fs is not None else (False, False)
+    fence_on, breached = v.geofence_status()
     if fence_on:
         present |= S.MAV_SYS_STATUS_GEOFENCE
     # Healthy unless breached, also when no fence is set: MAVProxy announces "fence breach"
     # whenever the health bit is clear, present or not.
     if not breached:
         health |= S.MAV_SYS_STATUS_GEOFENCE
-    volt, cur, rem = n.battery_now()[:3]
+    b = v.battery_reading()
+    volt, cur, rem = b.voltage, b.current, b.remaining
     # a 16-cell pack (BAT1_N_CELLS allows it) is over the 65.5 V a uint16 mV can carry
     return S.MAVLink_sys_status_message(
         present, present, health, 200,
@@ -101,62 +84,57 @@ def sys_status(n):
 
 
 def extended_sys_state(n):
-    ls = int(n.vehicle.commander.landed_state)
+    ls = int(n.vehicle.landed_state)
     return S.MAVLink_extended_sys_state_message(S.MAV_VTOL_STATE_UNDEFINED, ls)
 
 
 # The streams at 10 Hz and more: ``<name>_args(n)`` gives the message's constructor
 # arguments (the stream table frames them without building a message object).
 def attitude_args(n):
-    e, _q, w = _att(n)
+    e, _q, w = n.vehicle.attitude_estimate()
     return (_ms(n), e[0], e[1], e[2], w[0], w[1], w[2])
 
 
 def attitude_quaternion_args(n):
-    _e, q, w = _att(n)
+    _e, q, w = n.vehicle.attitude_estimate()
     return (_ms(n), q[0], q[1], q[2], q[3], w[0], w[1], w[2], (1.0, 0.0, 0.0, 0.0))
 
 
 def _home_alt(n) -> float:
     """Home altitude AMSL [m] (home is where the vehicle was last armed; `vehicle.home`
     is the local frame's origin)."""
-    return n.vehicle.home.alt_amsl - n.home_ned()[2]
+    return n.vehicle.home.alt_amsl - n.vehicle.home_ned[2]
 
 
 def global_position_int_args(n):
-    lat, lon, alt, _pos, vel = _pos_vel(n)
+    lat, lon, alt, _pos, vel = n.vehicle.nav_estimate()
     home_alt = _home_alt(n)
-    yaw = _att(n)[0][2]
+    yaw = n.vehicle.attitude_estimate().euler[2]
     return (_ms(n), int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)),
             int(round((alt - home_alt) * 1000)), int(round(vel[0] * 100)),
             int(round(vel[1] * 100)), int(round(vel[2] * 100)), _cdeg(yaw))
 
 
 def local_position_ned_args(n):
-    _la, _lo, _al, p, v = _pos_vel(n)
+    _la, _lo, _al, p, v = n.vehicle.nav_estimate()
     return (_ms(n), p[0], p[1], p[2], v[0], v[1], v[2])
 
 
 def gps_raw_int(n):
-    st = n.vehicle.state
-    nz = n.noise
-    off = nz.gps_offset_ned()
-    pos = (st.pos_ned[0] + off[0], st.pos_ned[1] + off[1], st.pos_ned[2] + off[2])
-    lat, lon, alt = n.vehicle.home.ned_to_lla(*pos)
-    vel = nz.gps_vel(st.v_ned)
+    g = n.vehicle.gps_sample()
+    lat, lon, alt, vel = g.lat_deg, g.lon_deg, g.alt_amsl, g.v_ned
     gs = math.hypot(vel[0], vel[1])
     cog = _cdeg(math.atan2(vel[1], vel[0])) if gs > 0.2 else UINT16_MAX
-    h_acc = int(max(nz.gps_h_sd, 0.3) * 1000)
-    v_acc = int(max(nz.gps_v_sd, 0.5) * 1000)
     return S.MAVLink_gps_raw_int_message(
-        st.t_us, S.GPS_FIX_TYPE_3D_FIX, int(round(lat * 1e7)), int(round(lon * 1e7)),
+        g.t_us, S.GPS_FIX_TYPE_3D_FIX, int(round(lat * 1e7)), int(round(lon * 1e7)),
         int(round(alt * 1000)), 80, 120, int(gs * 100), cog, 12,
-        int(round((alt + 47.0) * 1000)), h_acc, v_acc, int(max(nz.gps_vel_sd, 0.1) * 1000), 0, 0)
+        int(round((alt + 47.0) * 1000)), int(g.h_acc * 1000), int(g.v_acc * 1000),
+        int(g.vel_acc * 1000), 0, 0)
 
 
 def home_position(n):
     v = n.vehicle
-    hn, he, hd = n.home_ned()
+    hn, he, hd = v.home_ned
     lat, lon, alt = v.home.ned_to_lla(hn, he, hd)
     return S.MAVLink_home_position_message(
         int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)), hn, he, hd,
@@ -164,7 +142,7 @@ def home_position(n):
 
 
 def battery_status(n):
-    volt, cur, rem, mah, energy_j, t_rem, charge = n.battery_now()
+    volt, cur, rem, mah, energy_j, t_rem, charge = n.vehicle.battery_reading()
     cells = [UINT16_MAX] * 10
     cells[0] = min(int(volt * 1000), UINT16_MAX - 1)  # PX4: whole pack in voltages[0]
     return S.MAVLink_battery_status_message(
@@ -174,19 +152,20 @@ def battery_status(n):
 
 
 def vfr_hud_args(n):
-    _la, _lo, alt, _p, vel = _pos_vel(n)
-    st = n.vehicle.state
+    v = n.vehicle
+    _la, _lo, alt, _p, vel = v.nav_estimate()
+    st = v.state
     gs = math.hypot(vel[0], vel[1])
-    hdg = int(math.degrees(_att(n)[0][2]) % 360.0) % 360
-    f_max = n.f_max()
+    hdg = int(math.degrees(v.attitude_estimate().euler[2]) % 360.0) % 360
+    f_max = v.f_max
     thr = int(round(100.0 * sum(st.f_cmd) / (4.0 * f_max))) if f_max > 0 else 0
     return (gs, gs, hdg, max(0, min(100, thr)), alt, -vel[2])
 
 
 def _pwm(n) -> list[int]:
-    if not n.vehicle.commander.armed:
+    if not n.vehicle.armed:
         return [PWM_DISARMED] * 4
-    f_max = n.f_max()
+    f_max = n.vehicle.f_max
     out = []
     for f in n.vehicle.state.f_cmd:
         frac = f / f_max if f_max > 0 else 0.0
@@ -210,31 +189,26 @@ def actuator_output_status_args(n):
 
 
 def highres_imu_args(n):
-    st = n.vehicle.state
-    nz = n.noise
-    a = nz.accel(st.accel_frd)
-    g = nz.gyro(st.omega_frd)
-    m = nz.mag(rotate_ned_to_frd(st.q_frd_ned, MAG_NED))
-    alt = nz.baro_alt(st.alt_amsl)
-    return (st.t_us, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2], pressure_hpa(alt),
+    t_us, a, g, m, alt, hpa = n.vehicle.imu_sample()
+    return (t_us, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2], hpa,
             0.0, alt, 25.0, 0x1FFF, 0)
 
 
 def scaled_pressure(n):
-    alt = n.noise.baro_alt(n.vehicle.state.alt_amsl)
-    return S.MAVLink_scaled_pressure_message(_ms(n), pressure_hpa(alt), 0.0, 2500, 0)
+    b = n.vehicle.baro_sample()
+    return S.MAVLink_scaled_pressure_message(_ms(n), b.pressure_hpa, 0.0, 2500, 0)
 
 
 def altitude(n):
-    _la, _lo, alt, pos, _v = _pos_vel(n)
+    _la, _lo, alt, pos, _v = n.vehicle.nav_estimate()
     rel = alt - _home_alt(n)
     return S.MAVLink_altitude_message(n.vehicle.t_us, alt, alt, -pos[2], rel, math.nan, math.nan)
 
 
 def odometry(n):
     """Local NED pose, body FRD velocity and rates (PX4's ODOMETRY convention)."""
-    _la, _lo, _al, p, v = _pos_vel(n)
-    _e, q, w = _att(n)
+    _la, _lo, _al, p, v = n.vehicle.nav_estimate()
+    _e, q, w = n.vehicle.attitude_estimate()
     vb = rotate_ned_to_frd(q, v)
     nan21 = [math.nan] * 21
     return S.MAVLink_odometry_message(
@@ -244,11 +218,11 @@ def odometry(n):
 
 
 def mission_current(n):
-    cm = n.vehicle.commander
-    total = len(cm.mission_items)
-    mode = 1 if cm.mode == Mode.MISSION else 0
-    return S.MAVLink_mission_current_message(int(cm.mission_current), total,
-                                             int(cm.mission_state), mode)
+    v = n.vehicle
+    total = len(v.mission_items)
+    mode = 1 if v.mode == Mode.MISSION else 0
+    return S.MAVLink_mission_current_message(int(v.mission_current), total,
+                                             int(v.mission_state), mode)
 
 
 def system_time(n):

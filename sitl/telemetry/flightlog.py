@@ -13,6 +13,8 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
+from sitl.api import VehicleView
+
 COLUMNS = (
     "t_s", "mode", "armed", "landed_state",
     "n", "e", "d", "vn", "ve", "vd",
@@ -34,9 +36,10 @@ UNITS = {
 
 
 class TruthCsv:
-    """Writes ``vehicle.state`` (a `sitl.api.VehicleState`) on each `sample()`."""
+    """Writes ``vehicle.state`` (a `sitl.api.VehicleState`) and the mode on each
+    `sample()`; ``vehicle`` is read through `sitl.api.VehicleView` only."""
 
-    def __init__(self, path: str | Path, vehicle):
+    def __init__(self, path: str | Path, vehicle: VehicleView):
         self.path = Path(path)
         self.vehicle = vehicle
         self._f = open(self.path, "w", buffering=1 << 16, newline="")
@@ -46,8 +49,7 @@ class TruthCsv:
     def sample(self) -> None:
         v = self.vehicle
         s = v.state
-        c = v.commander
-        self._f.write(_ROW % ((s.t_us / 1e6, c.mode.name, int(c.armed), int(c.landed_state))
+        self._f.write(_ROW % ((s.t_us / 1e6, v.mode.name, int(v.armed), int(v.landed_state))
                               + s.pos_ned + s.v_ned + s.q_frd_ned + s.euler + s.omega_frd
                               + (s.lat_deg, s.lon_deg, s.alt_amsl, int(s.on_ground))
                               + s.f_cmd + s.f_actual + s.lam))

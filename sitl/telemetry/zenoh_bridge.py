@@ -20,6 +20,8 @@ import math
 
 import zenoh
 
+from sitl.api import VehicleView
+
 ZENOH_PORT_BASE = 7447
 
 
@@ -71,17 +73,10 @@ _MOTORS = ('{"t":%.15g,"f_cmd":[%.15g,%.15g,%.15g,%.15g],"f_actual":[%.15g,%.15g
            '"lam":[%.15g,%.15g,%.15g,%.15g]}')
 
 
-def battery_of(vehicle) -> dict | None:
-    """Battery read-out of a vehicle, if it models one (fields it has, SI units)."""
-    b = getattr(vehicle, "battery", None)
-    if b is None:
-        return None
-    out = {}
-    for k in ("remaining", "voltage", "current"):
-        x = getattr(b, k, None)
-        if isinstance(x, (int, float)):
-            out[k] = x
-    return out or None
+def battery_of(vehicle: VehicleView) -> dict:
+    """The status payload's battery object: remaining [1], voltage [V], current [A]."""
+    b = vehicle.battery_reading()
+    return {"remaining": b.remaining, "voltage": b.voltage, "current": b.current}
 
 
 class ZenohBridge:
@@ -93,7 +88,7 @@ class ZenohBridge:
         self.session = zenoh.open(cfg)
         self.publishers: list[VehiclePublisher] = []
 
-    def add_vehicle(self, vehicle, status_period_us: int = 1_000_000) -> "VehiclePublisher":
+    def add_vehicle(self, vehicle: VehicleView, status_period_us: int = 1_000_000) -> "VehiclePublisher":
         p = VehiclePublisher(self.session, vehicle, status_period_us)
         self.publishers.append(p)
         return p
@@ -112,7 +107,7 @@ class VehiclePublisher:
     rates (exact sample instants); `poll` after every chunk (status, faults); events as
     they are emitted."""
 
-    def __init__(self, session, vehicle, status_period_us: int):
+    def __init__(self, session, vehicle: VehicleView, status_period_us: int):
         self.v = vehicle
         base = f"sitl/{vehicle.sysid}/"
         enc = zenoh.Encoding.APPLICATION_JSON
@@ -148,18 +143,16 @@ class VehiclePublisher:
 
     def poll(self) -> None:
         v = self.v
-        c = v.commander
         t = v.t_us
-        fs = getattr(v, "failsafe", None)
-        crashed = bool(getattr(fs, "crashed", False))
-        key = (c.armed, c.mode, c.landed_state, crashed)
+        crashed = bool(v.crashed)
+        key = (v.armed, v.mode, v.landed_state, crashed)
         if key != self._last_status_key or t >= self._next_status:
             self._last_status_key = key
             self._next_status = t - t % self.status_period_us + self.status_period_us
             self._pub["status"].put(dumps({
-                "t": t / 1e6, "armed": bool(c.armed), "mode": c.mode.name,
-                "landed_state": c.landed_state.name, "battery": battery_of(v),
-                "crashed": crashed, "crash_reason": fs.crash_reason if crashed else ""}))
+                "t": t / 1e6, "armed": bool(v.armed), "mode": v.mode.name,
+                "landed_state": v.landed_state.name, "battery": battery_of(v),
+                "crashed": crashed, "crash_reason": v.crash_reason if crashed else ""}))
         faults = self._faults()
         if faults != self._last_faults:
             self._last_faults = faults
@@ -171,13 +164,7 @@ class VehiclePublisher:
 
     def _faults(self) -> tuple:
         """(lam per motor, other active injected failures as sorted strings)."""
-        other = getattr(self.v, "faults", None)
-        active: list[str] = []
-        if isinstance(other, dict):
-            active = sorted(f"{k}={v}" for k, v in other.items() if v)
-        elif isinstance(other, (set, list, tuple)):
-            active = sorted(map(str, other))
-        return (list(self.v.state.lam), active)
+        return (list(self.v.state.lam), sorted(self.v.injected_failures()))
 
     def event(self, ev) -> None:
         if self._pub is None:

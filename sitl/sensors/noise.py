@@ -1,19 +1,12 @@
-"""Seeded sensor noise for the sensor messages (HIGHRES_IMU, GPS_RAW_INT, SCALED_PRESSURE),
-and optionally the state messages. Constant bias + white Gaussian noise per sample, from
-the ``sensors:`` config section; one `random.Random` per vehicle so runs are reproducible
-(seed = sensors.seed + vehicle seed + instance).
+"""Seeded sensor noise: constant bias + white Gaussian noise per sample, from the
+``sensors:`` config section; one `random.Random` per vehicle so runs are reproducible
+(seed = sensors.seed + vehicle seed + instance). Every call draws from that one stream, so
+the order of the calls is part of the result (see `sitl.sensors.suite`).
 """
 from __future__ import annotations
 
 import math
 import random
-
-from sitl.model.frames import euler_to_quat as quat_from_euler  # noqa: F401 (re-export: ZYX Euler -> quaternion)
-from sitl.model.frames import quat_to_rotation
-
-# Earth magnetic field at the default home (Zurich), NED [gauss]; only the direction matters
-# to clients (heading), the magnitude is plausible.
-MAG_NED = (0.216, 0.017, 0.424)
 
 
 def _vec3(value, key: str) -> tuple[float, float, float]:
@@ -86,18 +79,3 @@ class SensorNoise:
         """[rad] roll, pitch, yaw (yaw wrapped to [-pi, pi))."""
         r, p, y = self._n3(e, self.att_sd)
         return (r, p, (y + math.pi) % (2.0 * math.pi) - math.pi)
-
-
-def rotate_ned_to_frd(q, v):
-    """Vector v in NED -> FRD, with q = (w, x, y, z) the rotation FRD -> NED: R(q)^T v."""
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = quat_to_rotation(*q)
-    a, b, c = v
-    return (r00 * a + r10 * b + r20 * c, r01 * a + r11 * b + r21 * c,
-            r02 * a + r12 * b + r22 * c)
-
-
-
-
-def pressure_hpa(alt_amsl: float) -> float:
-    """ISA static pressure [hPa] at altitude [m] AMSL (troposphere)."""
-    return 1013.25 * (1.0 - 2.25577e-5 * alt_amsl) ** 5.25588

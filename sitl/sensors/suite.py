@@ -1,0 +1,68 @@
+"""The vehicle's sensors: ground truth (`VehicleState`) in, sensor samples (`sitl.api`
+records) out, with the configured bias and noise.
+
+Sampling is lazy: the I/O layer asks for a sample when it sends the message that carries
+it (HIGHRES_IMU at 50 Hz, GPS_RAW_INT at 5 Hz ...), so the 1 kHz physics tick never pays
+for noise nobody reads. Each call draws new noise from the vehicle's one random stream, in
+a fixed order per sample kind, so the same calls at the same sim times give the same
+values bit for bit (at any --speed).
+"""
+from __future__ import annotations
+
+from sitl.api import AttitudeEstimate, BaroSample, GpsSample, ImuSample, NavEstimate, VehicleState
+from sitl.model.frames import Home, euler_to_quat
+from sitl.sensors.noise import SensorNoise
+from sitl.sensors.world import MAG_NED, pressure_hpa, rotate_ned_to_frd
+
+# [m], [m], [m/s]: the accuracies a receiver claims at best, even with noise off
+GPS_MIN_H_ACC, GPS_MIN_V_ACC, GPS_MIN_VEL_ACC = 0.3, 0.5, 0.1
+
+
+class Sensors:
+    """IMU, magnetometer, barometer and GPS of one vehicle. ``sec``: the ``sensors:``
+    config section; ``seed``: vehicle seed + instance; ``home``: the local frame's origin."""
+
+    def __init__(self, sec: dict, seed: int, home: Home):
+        self.noise = SensorNoise(sec, seed=seed)
+        self.on_state = self.noise.on_state   # the state messages get the noise too
+        self._home = home
+
+    def imu(self, st: VehicleState) -> ImuSample:
+        """Accelerometer, gyro, magnetometer and barometer (draws in that order)."""
+        nz = self.noise
+        a = nz.accel(st.accel_frd)
+        g = nz.gyro(st.omega_frd)
+        m = nz.mag(rotate_ned_to_frd(st.q_frd_ned, MAG_NED))
+        alt = nz.baro_alt(st.alt_amsl)
+        return ImuSample(st.t_us, a, g, m, alt, pressure_hpa(alt))
+
+    def baro(self, st: VehicleState) -> BaroSample:
+        alt = self.noise.baro_alt(st.alt_amsl)
+        return BaroSample(st.t_us, alt, pressure_hpa(alt))
+
+    def _noisy_position(self, st: VehicleState):
+        """(lat, lon, alt, pos_ned, v_ned) with the GPS error (position, then velocity)."""
+        nz = self.noise
+        off = nz.gps_offset_ned()
+        pos = (st.pos_ned[0] + off[0], st.pos_ned[1] + off[1], st.pos_ned[2] + off[2])
+        lat, lon, alt = self._home.ned_to_lla(*pos)
+        return lat, lon, alt, pos, nz.gps_vel(st.v_ned)
+
+    def gps(self, st: VehicleState) -> GpsSample:
+        lat, lon, alt, _pos, vel = self._noisy_position(st)
+        nz = self.noise
+        return GpsSample(st.t_us, lat, lon, alt, vel, max(nz.gps_h_sd, GPS_MIN_H_ACC),
+                         max(nz.gps_v_sd, GPS_MIN_V_ACC), max(nz.gps_vel_sd, GPS_MIN_VEL_ACC))
+
+    def nav(self, st: VehicleState) -> NavEstimate:
+        """Position/velocity for the state messages: truth unless ``noise_on_state``."""
+        if not self.on_state:
+            return NavEstimate(st.lat_deg, st.lon_deg, st.alt_amsl, st.pos_ned, st.v_ned)
+        return NavEstimate(*self._noisy_position(st))
+
+    def attitude(self, st: VehicleState) -> AttitudeEstimate:
+        """Attitude/rates for the state messages: truth unless ``noise_on_state``."""
+        if not self.on_state:
+            return AttitudeEstimate(st.euler, st.q_frd_ned, st.omega_frd)
+        e = self.noise.euler(st.euler)
+        return AttitudeEstimate(e, euler_to_quat(*e), self.noise.gyro(st.omega_frd))
