@@ -1,25 +1,46 @@
 """A socket-free rig for the MAVLink protocol tests: a real Vehicle and a real MavlinkNode
 whose links write into lists instead of sockets; a client encodes messages as a GCS
 (sysid 255 / compid 190, like QGC) and feeds the bytes to a link as if they came from a
-UDP peer. Bytes in, bytes out."""
+UDP peer. Bytes in, bytes out. With ``strict=True`` the node sees the vehicle only through
+`StrictView`: any use of something outside `sitl.api.VehicleView` raises."""
 from __future__ import annotations
 
 from pymavlink.dialects.v20 import common as mav
 
+from sitl.api import VehicleView
 from sitl.config import load_config
 from sitl.mavlink.codec import Decoder
 from sitl.mavlink.node import MavlinkNode
 
 CLIENT_ADDR = ("127.0.0.1", 40000)
 
+#: The names `VehicleView` declares (methods and read-only properties).
+VIEW_MEMBERS = frozenset(n for n in vars(VehicleView) if not n.startswith("_"))
+
+
+class StrictView:
+    """A vehicle seen through `VehicleView` only: other attributes raise AttributeError."""
+
+    def __init__(self, vehicle):
+        object.__setattr__(self, "_vehicle", vehicle)
+
+    def __getattr__(self, name):
+        if name not in VIEW_MEMBERS:
+            raise AttributeError(f"{name!r} is not part of sitl.api.VehicleView")
+        return getattr(self._vehicle, name)
+
+    def __setattr__(self, name, value):
+        raise AttributeError(f"VehicleView is read-only (tried to set {name!r})")
+
 
 class Rig:
     def __init__(self, instance: int = 1, overrides: dict | None = None,
-                 client_sysid: int = 255, client_compid: int = 190):
+                 client_sysid: int = 255, client_compid: int = 190, strict: bool = False):
         from sitl.vehicle import Vehicle
         self.cfg = load_config(overrides=overrides)
         self.vehicle = Vehicle(self.cfg, instance=instance)
-        self.node = MavlinkNode(self.vehicle, self.cfg, instance)
+        self.node = MavlinkNode(StrictView(self.vehicle) if strict else self.vehicle, self.cfg,
+                                instance)
         self.sysid = self.vehicle.sysid
         self.sent: dict[str, list[tuple[bytes, tuple]]] = {}
         for link in self.node.links:
