@@ -18,10 +18,15 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 from sitl.clock import Clock
 from sitl.config import Config
+
+if TYPE_CHECKING:
+    from sitl.mavlink.node import MavlinkNode
+    from sitl.telemetry.zenoh_bridge import VehiclePublisher
+    from sitl.vehicle import Vehicle
 
 #: Vehicles of one --count run stand in rows of `ROW_LEN` along east (config fleet.spacing).
 ROW_LEN = 10
@@ -58,9 +63,9 @@ class _Sampler:
 class Slot:
     """One vehicle and everything attached to it."""
 
-    vehicle: object
-    node: object | None = None
-    zpub: object | None = None
+    vehicle: Vehicle
+    node: MavlinkNode | None = None
+    zpub: VehiclePublisher | None = None
     persist: object | None = None   # sitl.persist.ParamPersist (saved parameters)
     closers: list = field(default_factory=list)
     samplers: list[_Sampler] = field(default_factory=list)

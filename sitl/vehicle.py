@@ -9,12 +9,12 @@ Tick order (one direction): commander (outer rate) -> controller -> allocation -
 from __future__ import annotations
 
 import collections
+import operator
 from typing import Callable
 
 from sitl import paramdefs
 from sitl.api import (AttitudeEstimate, BaroSample, BatteryReading, Event, GpsSample, ImuSample,
-                      LandedState, MissionItem, Mode, NavEstimate, OffboardSetpoint, Result,
-                      Severity)
+                      MissionItem, Mode, NavEstimate, OffboardSetpoint, Result, Severity)
 from sitl.battery import Battery
 from sitl.commander import Commander
 from sitl.control.controller import Controller
@@ -27,6 +27,12 @@ from sitl.sensors import Sensors
 
 _LAMBDA = {f"SIM_MOT{i}_LAMBDA": i for i in (1, 2, 3, 4)}
 _NEVER = 1 << 62        # [us] no timed fault pending
+
+
+def _reads(path: str) -> property:
+    """A read-only property giving ``self.<path>`` (e.g. "commander.mode"): the
+    `VehicleView` read-outs that are a part's attribute as it is."""
+    return property(operator.attrgetter(path), doc=f"``{path}`` (read-only)")
 
 
 def _div(rate_hz: int, loop_hz: int) -> int:
@@ -263,53 +269,21 @@ class Vehicle:
     def link_wall_time(self, wall_s: float) -> None:
         self.failsafe.wall_now(wall_s)
 
-    # --- read-outs
-    @property
-    def mode(self) -> Mode:
-        return self.commander.mode
-
-    @property
-    def armed(self) -> bool:
-        return self.commander.armed
-
-    @property
-    def landed_state(self) -> LandedState:
-        return self.commander.landed_state
-
-    @property
-    def home_ned(self) -> tuple[float, float, float]:
-        return self.commander.home_ned
-
-    @property
-    def prearm_ok(self) -> bool:
-        return self.commander.prearm_ok
-
-    @property
-    def mission_items(self) -> list[MissionItem]:
-        return self.commander.mission_items
-
-    @property
-    def mission_current(self) -> int:
-        return self.commander.mission_current
-
-    @property
-    def mission_state(self) -> int:
-        return self.commander.mission_state
-
-    @property
-    def crashed(self) -> bool:
-        return self.failsafe.crashed
-
-    @property
-    def crash_reason(self) -> str:
-        return self.failsafe.crash_reason
+    # --- read-outs (read-only; the string names the part and attribute read)
+    mode = _reads("commander.mode")                        # Mode
+    armed = _reads("commander.armed")                      # bool
+    landed_state = _reads("commander.landed_state")        # LandedState
+    home_ned = _reads("commander.home_ned")                # [m] arming home, local NED
+    prearm_ok = _reads("commander.prearm_ok")              # bool
+    mission_items = _reads("commander.mission_items")      # list[MissionItem]
+    mission_current = _reads("commander.mission_current")  # int
+    mission_state = _reads("commander.mission_state")      # MISSION_STATE
+    crashed = _reads("failsafe.crashed")                   # bool, latched until re-armed
+    crash_reason = _reads("failsafe.crash_reason")         # str
+    f_max = _reads("model.f_max")                          # [N] per motor
 
     def geofence_status(self) -> tuple[bool, bool]:
         return self.failsafe.geofence_status()
-
-    @property
-    def f_max(self) -> float:
-        return self.model.f_max
 
     def battery_reading(self) -> BatteryReading:
         b, p = self.battery, self.params

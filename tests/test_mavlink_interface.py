@@ -151,3 +151,15 @@ def test_logs_and_zenoh_work_through_the_interface_alone(tmp_path):
     status = session.pubs["sitl/2/status"].payloads
     assert status and '"armed":true' in status[-1] and '"battery":{"remaining"' in status[-1]
     assert session.pubs["sitl/2/faults"].payloads and session.pubs["sitl/2/events"].payloads
+
+
+def test_sensors_sit_between_model_and_control():
+    """sitl/sensors imports no I/O library and nothing above the model (layer order
+    params -> model -> sensors -> control -> commander -> vehicle -> mavlink/telemetry)."""
+    from tests.import_rules import imported_modules
+    allowed = ("sitl.api", "sitl.params", "sitl.model", "sitl.sensors")
+    for f in (SITL / "sensors").glob("*.py"):
+        for n in imported_modules(f):
+            assert n.split(".")[0] not in ("asyncio", "pymavlink", "zenoh"), f"{f.name}: {n}"
+            if n.split(".")[0] == "sitl":
+                assert n.startswith(allowed), f"{f.name}: {n}"

@@ -2,9 +2,10 @@
 on SIM time (next_due += period), so rates hold at any speed factor. Each due message is
 built and encoded once per poll and the same bytes go to every link that wants it.
 
-Builders read the vehicle's ground truth (`VehicleState`, NED/FRD); the sensor messages
-(HIGHRES_IMU, GPS_RAW_INT, SCALED_PRESSURE) add the seeded noise, and the state messages
-do too when ``sensors.noise_on_state`` is set.
+Builders read the vehicle through `sitl.api.VehicleView`: ground truth (`VehicleState`,
+NED/FRD), and for the sensor messages (HIGHRES_IMU, GPS_RAW_INT, SCALED_PRESSURE) a sample
+of the vehicle's sensors, taken when the message is due; the state messages carry the
+vehicle's estimates (noisy only when ``sensors.noise_on_state`` is set).
 """
 from __future__ import annotations
 
