@@ -71,8 +71,6 @@ class Vehicle:
         self.commander = Commander(self.params, self.home, self.model.m, self.model.g,
                                    self.model.f_max, dt_outer, self.emit)
         self.battery = Battery.from_config(cfg, self.params)
-        # sampled lazily by the I/O layer (at each message's rate), never on the tick
-        self.sensors = Sensors(cfg.section("sensors"), seed + instance, self.home)
         self.failsafe = FailsafeMonitor(self.params)
         self.commander.setpoints_wall_alive = lambda: self.failsafe.setpoint_wall_alive
         self.commander.sticks_lost = lambda: self.failsafe.manual_lost(self.t_us,
@@ -90,6 +88,8 @@ class Vehicle:
         for name, i in _LAMBDA.items():
             if self.params[name] != 1.0:
                 self._pending_lambda[i] = self.params[name]
+        # sampled lazily by the I/O layer (at each message's rate), never on the tick
+        self.sensors = Sensors(cfg.section("sensors"), seed + instance, self.home)
 
     # --- events -------------------------------------------------------------------------
     def subscribe(self, fn: Callable[[Event], None]) -> None:
