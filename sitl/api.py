@@ -181,7 +181,7 @@ class VehicleState:
     on_ground: bool = True
 
 
-# --- read-outs of the vehicle's parts (small immutable records) ----------------------
+# --- read-outs of the vehicle's parts (small immutable records) ------------------------
 
 Vec3 = tuple[float, float, float]
 
@@ -198,15 +198,21 @@ class BatteryReading(NamedTuple):
     charge_state: int       # MAV_BATTERY_CHARGE_STATE for the BAT_*_THR levels (1 ok .. 4)
 
 
-class ImuSample(NamedTuple):
-    """What the IMU, magnetometer and barometer report at one instant (HIGHRES_IMU)."""
+# The samples the 50 Hz streams take (the IMU, and the estimates in the state messages)
+# are plain tuples, unpacked by position: a NamedTuple costs 2.5x a tuple to build (tried).
+ImuSample = tuple[int, Vec3, Vec3, Vec3, float, float]
+"""What the IMU, magnetometer and barometer report at one instant (HIGHRES_IMU):
+(t_us, accel_frd specific force [m/s^2] (-g on z at rest), gyro_frd [rad/s], mag_frd
+[gauss], baro_alt_amsl [m], pressure_hpa [hPa] at that altitude (ISA))."""
 
-    t_us: int
-    accel_frd: Vec3         # specific force [m/s^2] FRD (-g on z at rest)
-    gyro_frd: Vec3          # [rad/s] FRD
-    mag_frd: Vec3           # [gauss] FRD
-    baro_alt_amsl: float    # [m] barometric altitude
-    pressure_hpa: float     # [hPa] static pressure at baro_alt_amsl (ISA)
+NavEstimate = tuple[float, float, float, Vec3, Vec3]
+"""Position and velocity as the vehicle reports them (the state messages): (lat_deg,
+lon_deg, alt_amsl [m], pos_ned [m] local, v_ned [m/s]); ground truth, or with the GPS
+noise when ``sensors.noise_on_state`` is set."""
+
+AttitudeEstimate = tuple[Vec3, tuple[float, float, float, float], Vec3]
+"""Attitude as the vehicle reports it: (euler roll, pitch, yaw [rad], q_frd_ned (w, x, y,
+z), omega_frd [rad/s]); truth, or noisy with ``noise_on_state``."""
 
 
 class BaroSample(NamedTuple):
@@ -231,25 +237,6 @@ class GpsSample(NamedTuple):
     vel_acc: float          # [m/s] speed accuracy
 
 
-class NavEstimate(NamedTuple):
-    """Position and velocity as the vehicle reports them (the state messages): ground
-    truth, or with the GPS noise when ``sensors.noise_on_state`` is set."""
-
-    lat_deg: float
-    lon_deg: float
-    alt_amsl: float         # [m]
-    pos_ned: Vec3           # [m] local NED
-    v_ned: Vec3             # [m/s]
-
-
-class AttitudeEstimate(NamedTuple):
-    """Attitude as the vehicle reports it (truth, or noisy with ``noise_on_state``)."""
-
-    euler: Vec3             # roll, pitch, yaw [rad]
-    q_frd_ned: tuple[float, float, float, float]   # w, x, y, z
-    omega_frd: Vec3         # [rad/s]
-
-
 class GeoFrame(Protocol):
     """The geodetic origin of a vehicle's local NED frame (`sitl.model.frames.Home`)."""
 
@@ -260,11 +247,22 @@ class GeoFrame(Protocol):
                    alt_amsl: float) -> tuple[float, float, float]: ...
 
 
+class SensorView(Protocol):
+    """The vehicle's sensors (`sitl.sensors.Sensors`), bound to its ground truth. Each call
+    takes a sample now and draws new noise: call once per message sent."""
+
+    def imu(self) -> ImuSample: ...
+    def baro(self) -> BaroSample: ...
+    def gps(self) -> GpsSample: ...
+    def nav(self) -> NavEstimate: ...             # for the state messages
+    def attitude(self) -> AttitudeEstimate: ...   # for the state messages
+
+
 class VehicleView(Protocol):
     """Everything the MAVLink node (sitl/mavlink), the Zenoh bridge and the logs
     (sitl/telemetry) may read and call on a vehicle; they use nothing else of it.
     `sitl.vehicle.Vehicle` implements it by delegating to its parts (commander, failsafe
-    monitor, battery, sensors, model).
+    monitor, battery, model); its sensors are reached as `sensors` (a `SensorView`).
 
     Commands return a `Result` (a refusal says why). Link inputs take the wall time
     ``wall_s`` [s] (time.monotonic) of their arrival: clients send at wall-clock rates,
@@ -337,9 +335,5 @@ class VehicleView(Protocol):
     def battery_reading(self) -> BatteryReading: ...
     def injected_failures(self) -> tuple[str, ...]: ...   # beyond motor effectiveness
 
-    # --- sensor samples (each call draws new noise: call once per message sent)
-    def imu_sample(self) -> ImuSample: ...
-    def baro_sample(self) -> BaroSample: ...
-    def gps_sample(self) -> GpsSample: ...
-    def nav_estimate(self) -> NavEstimate: ...
-    def attitude_estimate(self) -> AttitudeEstimate: ...
+    @property
+    def sensors(self) -> SensorView: ...          # the vehicle's sensors, sampled on demand

@@ -13,8 +13,7 @@ import operator
 from typing import Callable
 
 from sitl import paramdefs
-from sitl.api import (AttitudeEstimate, BaroSample, BatteryReading, Event, GpsSample, ImuSample,
-                      MissionItem, Mode, NavEstimate, OffboardSetpoint, Result, Severity)
+from sitl.api import BatteryReading, Event, MissionItem, Mode, OffboardSetpoint, Result, Severity
 from sitl.battery import Battery
 from sitl.commander import Commander
 from sitl.control.controller import Controller
@@ -88,8 +87,9 @@ class Vehicle:
         for name, i in _LAMBDA.items():
             if self.params[name] != 1.0:
                 self._pending_lambda[i] = self.params[name]
-        # sampled lazily by the I/O layer (at each message's rate), never on the tick
-        self.sensors = Sensors(cfg.section("sensors"), seed + instance, self.home)
+        # sampled lazily by the I/O layer (at each message's rate), never on the tick;
+        # a `sitl.api.SensorView`, part of the I/O layers' interface as it is
+        self.sensors = Sensors(cfg.section("sensors"), seed + instance, self.home, self.state)
 
     # --- events -------------------------------------------------------------------------
     def subscribe(self, fn: Callable[[Event], None]) -> None:
@@ -201,8 +201,9 @@ class Vehicle:
 
     # === VehicleView (sitl.api): what the I/O layers may read and call ===================
     # Delegations only, to the commander (commands, modes, mission storage and progress),
-    # the failsafe monitor (link liveness, crash, geofence), the battery, the sensors and
-    # the model. The MAVLink node, the Zenoh bridge and the logs use nothing else.
+    # the failsafe monitor (link liveness, crash, geofence), the battery and the model;
+    # `sensors` (set in __init__) is a member as it is. The MAVLink node, the Zenoh bridge
+    # and the logs use nothing else.
 
     # --- commands -> commander
     def arm(self, force: bool = False) -> Result:
@@ -296,19 +297,3 @@ class Vehicle:
         """Active injected failures other than motor effectiveness (that is `state.lam`):
         none are modelled yet."""
         return ()
-
-    # --- sensor samples -> sensors (lazy: each call draws new noise)
-    def imu_sample(self) -> ImuSample:
-        return self.sensors.imu(self.state)
-
-    def baro_sample(self) -> BaroSample:
-        return self.sensors.baro(self.state)
-
-    def gps_sample(self) -> GpsSample:
-        return self.sensors.gps(self.state)
-
-    def nav_estimate(self) -> NavEstimate:
-        return self.sensors.nav(self.state)
-
-    def attitude_estimate(self) -> AttitudeEstimate:
-        return self.sensors.attitude(self.state)

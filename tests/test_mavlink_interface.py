@@ -9,15 +9,16 @@ import pathlib
 import pytest
 from pymavlink.dialects.v20 import common as mav
 
-from sitl.api import BatteryReading, GpsSample, ImuSample, VehicleView
+from sitl.api import BaroSample, BatteryReading, GpsSample, SensorView, VehicleView
 from sitl.mavlink.streams import TABLE
+from sitl.sensors import Sensors
 from sitl.vehicle import Vehicle
 from tests.mavlink_rig import VIEW_MEMBERS, Rig, StrictView, acks, of_type, texts
 
 SITL = pathlib.Path(__file__).resolve().parent.parent / "sitl"
 # The vehicle's parts, which the I/O layers must not reach past the interface for.
-PARTS = {"commander", "failsafe", "battery", "model", "sensors", "controller", "mixer",
-         "noise", "_failsafe"}
+PARTS = {"commander", "failsafe", "battery", "model", "controller", "mixer", "noise",
+         "_failsafe"}
 # mission_proto.py is being restructured on another branch; it reaches the commander until
 # it is retargeted at the VehicleView mission_* members (then drop it from here).
 PENDING = {"mission_proto.py"}
@@ -49,15 +50,28 @@ def test_io_modules_name_no_vehicle_part():
                 pytest.fail(f"{f.name}:{node.lineno}: guard on a part a vehicle always has")
 
 
+def test_sensors_implement_the_sensor_view():
+    for name in (n for n in vars(SensorView) if not n.startswith("_")):
+        want = list(inspect.signature(getattr(SensorView, name)).parameters)
+        assert list(inspect.signature(getattr(Sensors, name)).parameters) == want, name
+
+
 def test_samples_and_readings_are_records():
     v = Vehicle(Rig().cfg, instance=1)
     v.run_until(50_000)
-    imu, gps, bat = v.imu_sample(), v.gps_sample(), v.battery_reading()
-    assert isinstance(imu, ImuSample) and isinstance(gps, GpsSample)
+    t_us, accel_frd, gyro_frd, mag_frd, baro_alt, hpa = v.sensors.imu()
+    gps, baro, bat = v.sensors.gps(), v.sensors.baro(), v.battery_reading()
+    assert isinstance(gps, GpsSample) and isinstance(baro, BaroSample)
     assert isinstance(bat, BatteryReading) and 0.0 <= bat.remaining <= 1.0
-    assert imu.t_us == gps.t_us == v.t_us
-    assert imu.accel_frd[2] == pytest.approx(-v.cfg["vehicle.g"], abs=0.5)  # specific force
-    assert math.isfinite(imu.pressure_hpa) and 900.0 < imu.pressure_hpa < 1013.25
+    assert t_us == gps.t_us == baro.t_us == v.t_us
+    assert accel_frd[2] == pytest.approx(-v.cfg["vehicle.g"], abs=0.5)  # specific force
+    assert abs(gyro_frd[0]) < 0.05 and len(mag_frd) == 3
+    assert baro_alt == pytest.approx(v.state.alt_amsl, abs=1.0)
+    assert math.isfinite(hpa) and 900.0 < hpa < 1013.25
+    lat, lon, alt, pos_ned, v_ned = v.sensors.nav()                   # truth by default
+    assert (lat, lon, alt, pos_ned, v_ned) == (v.state.lat_deg, v.state.lon_deg,
+                                               v.state.alt_amsl, v.state.pos_ned, v.state.v_ned)
+    assert v.sensors.attitude() == (v.state.euler, v.state.q_frd_ned, v.state.omega_frd)
 
 
 def test_node_works_through_the_interface_alone():

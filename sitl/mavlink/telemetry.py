@@ -91,12 +91,12 @@ def extended_sys_state(n):
 # The streams at 10 Hz and more: ``<name>_args(n)`` gives the message's constructor
 # arguments (the stream table frames them without building a message object).
 def attitude_args(n):
-    e, _q, w = n.vehicle.attitude_estimate()
+    e, _q, w = n.vehicle.sensors.attitude()
     return (_ms(n), e[0], e[1], e[2], w[0], w[1], w[2])
 
 
 def attitude_quaternion_args(n):
-    _e, q, w = n.vehicle.attitude_estimate()
+    _e, q, w = n.vehicle.sensors.attitude()
     return (_ms(n), q[0], q[1], q[2], q[3], w[0], w[1], w[2], (1.0, 0.0, 0.0, 0.0))
 
 
@@ -107,21 +107,21 @@ def _home_alt(n) -> float:
 
 
 def global_position_int_args(n):
-    lat, lon, alt, _pos, vel = n.vehicle.nav_estimate()
+    lat, lon, alt, _pos, vel = n.vehicle.sensors.nav()
     home_alt = _home_alt(n)
-    yaw = n.vehicle.attitude_estimate().euler[2]
+    yaw = n.vehicle.sensors.attitude()[0][2]
     return (_ms(n), int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)),
             int(round((alt - home_alt) * 1000)), int(round(vel[0] * 100)),
             int(round(vel[1] * 100)), int(round(vel[2] * 100)), _cdeg(yaw))
 
 
 def local_position_ned_args(n):
-    _la, _lo, _al, p, v = n.vehicle.nav_estimate()
+    _la, _lo, _al, p, v = n.vehicle.sensors.nav()
     return (_ms(n), p[0], p[1], p[2], v[0], v[1], v[2])
 
 
 def gps_raw_int(n):
-    g = n.vehicle.gps_sample()
+    g = n.vehicle.sensors.gps()
     lat, lon, alt, vel = g.lat_deg, g.lon_deg, g.alt_amsl, g.v_ned
     gs = math.hypot(vel[0], vel[1])
     cog = _cdeg(math.atan2(vel[1], vel[0])) if gs > 0.2 else UINT16_MAX
@@ -153,10 +153,10 @@ def battery_status(n):
 
 def vfr_hud_args(n):
     v = n.vehicle
-    _la, _lo, alt, _p, vel = v.nav_estimate()
+    _la, _lo, alt, _p, vel = v.sensors.nav()
     st = v.state
     gs = math.hypot(vel[0], vel[1])
-    hdg = int(math.degrees(v.attitude_estimate().euler[2]) % 360.0) % 360
+    hdg = int(math.degrees(v.sensors.attitude()[0][2]) % 360.0) % 360
     f_max = v.f_max
     thr = int(round(100.0 * sum(st.f_cmd) / (4.0 * f_max))) if f_max > 0 else 0
     return (gs, gs, hdg, max(0, min(100, thr)), alt, -vel[2])
@@ -189,26 +189,26 @@ def actuator_output_status_args(n):
 
 
 def highres_imu_args(n):
-    t_us, a, g, m, alt, hpa = n.vehicle.imu_sample()
+    t_us, a, g, m, alt, hpa = n.vehicle.sensors.imu()
     return (t_us, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2], hpa,
             0.0, alt, 25.0, 0x1FFF, 0)
 
 
 def scaled_pressure(n):
-    b = n.vehicle.baro_sample()
+    b = n.vehicle.sensors.baro()
     return S.MAVLink_scaled_pressure_message(_ms(n), b.pressure_hpa, 0.0, 2500, 0)
 
 
 def altitude(n):
-    _la, _lo, alt, pos, _v = n.vehicle.nav_estimate()
+    _la, _lo, alt, pos, _v = n.vehicle.sensors.nav()
     rel = alt - _home_alt(n)
     return S.MAVLink_altitude_message(n.vehicle.t_us, alt, alt, -pos[2], rel, math.nan, math.nan)
 
 
 def odometry(n):
     """Local NED pose, body FRD velocity and rates (PX4's ODOMETRY convention)."""
-    _la, _lo, _al, p, v = n.vehicle.nav_estimate()
-    _e, q, w = n.vehicle.attitude_estimate()
+    _la, _lo, _al, p, v = n.vehicle.sensors.nav()
+    _e, q, w = n.vehicle.sensors.attitude()
     vb = rotate_ned_to_frd(q, v)
     nan21 = [math.nan] * 21
     return S.MAVLink_odometry_message(

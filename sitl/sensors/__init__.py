@@ -1,6 +1,6 @@
 """Sensors: what the vehicle's IMU, magnetometer, barometer and GPS report, from the ground
 truth and the ``sensors:`` config (seeded bias and noise). Owned by the vehicle; the I/O
-layers only encode the samples (`sitl.api.ImuSample` ...). Above the model, below control
+layers only encode the samples (`sitl.api.SensorView`). Above the model, below control
 in the layer order; imports no asyncio, pymavlink or zenoh.
 
     noise.py  SensorNoise: the seeded random stream and the per-quantity noise

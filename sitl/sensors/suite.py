@@ -19,28 +19,32 @@ GPS_MIN_H_ACC, GPS_MIN_V_ACC, GPS_MIN_VEL_ACC = 0.3, 0.5, 0.1
 
 
 class Sensors:
-    """IMU, magnetometer, barometer and GPS of one vehicle. ``sec``: the ``sensors:``
-    config section; ``seed``: vehicle seed + instance; ``home``: the local frame's origin."""
+    """IMU, magnetometer, barometer and GPS of one vehicle (a `sitl.api.SensorView`).
+    ``sec``: the ``sensors:`` config section; ``seed``: vehicle seed + instance; ``home``:
+    the local frame's origin; ``state``: the vehicle's ground truth, updated in place."""
 
-    def __init__(self, sec: dict, seed: int, home: Home):
+    def __init__(self, sec: dict, seed: int, home: Home, state: VehicleState):
         self.noise = SensorNoise(sec, seed=seed)
         self.on_state = self.noise.on_state   # the state messages get the noise too
         self._home = home
+        self._st = state
 
-    def imu(self, st: VehicleState) -> ImuSample:
+    def imu(self) -> ImuSample:
         """Accelerometer, gyro, magnetometer and barometer (draws in that order)."""
+        st = self._st
         nz = self.noise
         a = nz.accel(st.accel_frd)
         g = nz.gyro(st.omega_frd)
         m = nz.mag(rotate_ned_to_frd(st.q_frd_ned, MAG_NED))
         alt = nz.baro_alt(st.alt_amsl)
-        return ImuSample(st.t_us, a, g, m, alt, pressure_hpa(alt))
+        return (st.t_us, a, g, m, alt, pressure_hpa(alt))
 
-    def baro(self, st: VehicleState) -> BaroSample:
+    def baro(self) -> BaroSample:
+        st = self._st
         alt = self.noise.baro_alt(st.alt_amsl)
         return BaroSample(st.t_us, alt, pressure_hpa(alt))
 
-    def _noisy_position(self, st: VehicleState):
+    def _noisy_position(self, st: VehicleState) -> NavEstimate:
         """(lat, lon, alt, pos_ned, v_ned) with the GPS error (position, then velocity)."""
         nz = self.noise
         off = nz.gps_offset_ned()
@@ -48,21 +52,24 @@ class Sensors:
         lat, lon, alt = self._home.ned_to_lla(*pos)
         return lat, lon, alt, pos, nz.gps_vel(st.v_ned)
 
-    def gps(self, st: VehicleState) -> GpsSample:
+    def gps(self) -> GpsSample:
+        st = self._st
         lat, lon, alt, _pos, vel = self._noisy_position(st)
         nz = self.noise
         return GpsSample(st.t_us, lat, lon, alt, vel, max(nz.gps_h_sd, GPS_MIN_H_ACC),
                          max(nz.gps_v_sd, GPS_MIN_V_ACC), max(nz.gps_vel_sd, GPS_MIN_VEL_ACC))
 
-    def nav(self, st: VehicleState) -> NavEstimate:
+    def nav(self) -> NavEstimate:
         """Position/velocity for the state messages: truth unless ``noise_on_state``."""
+        st = self._st
         if not self.on_state:
-            return NavEstimate(st.lat_deg, st.lon_deg, st.alt_amsl, st.pos_ned, st.v_ned)
-        return NavEstimate(*self._noisy_position(st))
+            return (st.lat_deg, st.lon_deg, st.alt_amsl, st.pos_ned, st.v_ned)
+        return self._noisy_position(st)
 
-    def attitude(self, st: VehicleState) -> AttitudeEstimate:
+    def attitude(self) -> AttitudeEstimate:
         """Attitude/rates for the state messages: truth unless ``noise_on_state``."""
+        st = self._st
         if not self.on_state:
-            return AttitudeEstimate(st.euler, st.q_frd_ned, st.omega_frd)
+            return (st.euler, st.q_frd_ned, st.omega_frd)
         e = self.noise.euler(st.euler)
-        return AttitudeEstimate(e, euler_to_quat(*e), self.noise.gyro(st.omega_frd))
+        return (e, euler_to_quat(*e), self.noise.gyro(st.omega_frd))
