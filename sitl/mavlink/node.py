@@ -139,19 +139,21 @@ class MavlinkNode:
     def encode(self, msg) -> bytes:
         data = self.enc.encode(msg)
         if self._taps:
-            t = self.vehicle.t_us
-            for fn in self._taps:
-                fn(data, t)
+            self._tap(data)
         return data
 
     def encode_args(self, cls, args) -> bytes:
         """`encode` of ``cls(*args)`` without building the message (telemetry streams)."""
         data = self.enc.encode_args(cls, args)
         if self._taps:
-            t = self.vehicle.t_us
-            for fn in self._taps:
-                fn(data, t)
+            self._tap(data)
         return data
+
+    def _tap(self, frame: bytes) -> None:
+        """Every frame sent or received goes to the taps (the .tlog), with the sim time."""
+        t = self.vehicle.t_us
+        for fn in self._taps:
+            fn(frame, t)
 
     def reply(self, ctx, msg) -> None:
         ctx.link.send_to(self.encode(msg), ctx.addr)
@@ -187,12 +189,9 @@ class MavlinkNode:
             # SYS_STATUS goes first, as at start-up (MAVSDK's health reads it).
             for name in ("SYS_STATUS", "HEARTBEAT"):
                 link.send_to(self.encode(self.streams.build(name)), addr)
-        t = self.vehicle.t_us
         for msg in msgs:
             if self._taps:
-                buf = bytes(msg.get_msgbuf())
-                for fn in self._taps:
-                    fn(buf, t)
+                self._tap(bytes(msg.get_msgbuf()))
             src = msg.get_srcSystem()
             if src == self.sysid and msg.get_srcComponent() == COMPID:
                 continue  # our own frame looped back

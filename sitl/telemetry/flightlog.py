@@ -14,6 +14,7 @@ import csv
 from pathlib import Path
 
 from sitl.api import VehicleView
+from sitl.telemetry.logfile import LogFile
 
 COLUMNS = (
     "t_s", "mode", "armed", "landed_state",
@@ -35,7 +36,7 @@ UNITS = {
 }
 
 
-class TruthCsv:
+class TruthCsv(LogFile):
     """Writes ``vehicle.state`` (a `sitl.api.VehicleState`) and the mode on each
     `sample()`; ``vehicle`` is read through `sitl.api.VehicleView` only."""
 
@@ -55,17 +56,8 @@ class TruthCsv:
                               + s.f_cmd + s.f_actual + s.lam))
         self.rows += 1
 
-    def flush(self) -> None:
-        if self._f is not None:
-            self._f.flush()
 
-    def close(self) -> None:
-        if self._f is not None:
-            self._f.close()
-            self._f = None
-
-
-class EventCsv:
+class EventCsv(LogFile):
     """One row per `sitl.api.Event`: t_s, severity, kind, text."""
 
     def __init__(self, path: str | Path):
@@ -76,11 +68,6 @@ class EventCsv:
     def __call__(self, ev) -> None:
         if self._f is not None:
             self._w.writerow((ev.t_us / 1e6, ev.severity.name, ev.kind, ev.text))
-
-    def close(self) -> None:
-        if self._f is not None:
-            self._f.close()
-            self._f = None
 
 
 def read_truth(path: str | Path) -> dict[str, list]:

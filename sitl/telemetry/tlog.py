@@ -10,10 +10,12 @@ from __future__ import annotations
 import struct
 from pathlib import Path
 
+from sitl.telemetry.logfile import LogFile
+
 _TS = struct.Struct(">Q")
 
 
-class TlogWriter:
+class TlogWriter(LogFile):
     """Append frames to ``path``; a `MavlinkNode` tap (``fn(frame, t_us)``)."""
 
     def __init__(self, path: str | Path, epoch0_us: int):
@@ -30,12 +32,3 @@ class TlogWriter:
         self.frames += 1
 
     __call__ = write
-
-    def flush(self) -> None:
-        if self._f is not None:
-            self._f.flush()
-
-    def close(self) -> None:
-        if self._f is not None:
-            self._f.close()
-            self._f = None
