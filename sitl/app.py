@@ -18,10 +18,15 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 from sitl.clock import Clock
 from sitl.config import Config
+
+if TYPE_CHECKING:
+    from sitl.mavlink.node import MavlinkNode
+    from sitl.telemetry.zenoh_bridge import VehiclePublisher
+    from sitl.vehicle import Vehicle
 
 #: Vehicles of one --count run stand in rows of `ROW_LEN` along east (config fleet.spacing).
 ROW_LEN = 10
@@ -47,15 +52,6 @@ def new_run_dir(log_dir: str | Path, instance: int) -> Path:
     raise AssertionError("unreachable")
 
 
-def _mavlink_node_class():
-    """`MavlinkNode` from the package (re-exported) or its module."""
-    import sitl.mavlink as m
-    if hasattr(m, "MavlinkNode"):
-        return m.MavlinkNode
-    from sitl.mavlink.node import MavlinkNode
-    return MavlinkNode
-
-
 @dataclass
 class _Sampler:
     next_us: int
@@ -67,9 +63,9 @@ class _Sampler:
 class Slot:
     """One vehicle and everything attached to it."""
 
-    vehicle: object
-    node: object | None = None
-    zpub: object | None = None
+    vehicle: Vehicle
+    node: MavlinkNode | None = None
+    zpub: VehiclePublisher | None = None
     persist: object | None = None   # sitl.persist.ParamPersist (saved parameters)
     closers: list = field(default_factory=list)
     samplers: list[_Sampler] = field(default_factory=list)
@@ -144,7 +140,7 @@ class App:
                     self.slots[-1].persist = persist.ParamPersist(v.params, ppath, self._warn)
                     self.slots[-1].persist.attach(saved)
             if mavlink:
-                MavlinkNode = _mavlink_node_class()
+                from sitl.mavlink.node import MavlinkNode  # deferred: pymavlink only if used
                 for s in self.slots:
                     s.node = MavlinkNode(s.vehicle, cfg, s.vehicle.instance,
                                          signing_key=signing_key)

@@ -1,6 +1,7 @@
-"""One simulated vehicle: parameters, model, commander, controller, faults, failsafes and
-battery, wired into one tick. No I/O: the MAVLink node and the app drive it through the
-`Commander` methods and read `state` (see sitl/api.py).
+"""One simulated vehicle: parameters, model, sensors, commander, controller, faults,
+failsafes and battery, wired into one tick. No I/O: the MAVLink node, the Zenoh bridge and
+the logs drive and read it through `sitl.api.VehicleView` only, which the last section of
+this class implements by delegating to the parts.
 
 Tick order (one direction): commander (outer rate) -> controller -> allocation -> faults
 (Lambda, applied by the model on this step) -> physics -> state.
@@ -8,10 +9,11 @@ Tick order (one direction): commander (outer rate) -> controller -> allocation -
 from __future__ import annotations
 
 import collections
+import operator
 from typing import Callable
 
 from sitl import paramdefs
-from sitl.api import Event, Severity
+from sitl.api import BatteryReading, Event, MissionItem, Mode, OffboardSetpoint, Result, Severity
 from sitl.battery import Battery
 from sitl.commander import Commander
 from sitl.control.controller import Controller
@@ -20,9 +22,16 @@ from sitl.model.frames import Home, LiveState
 from sitl.model.mixer import Mixer
 from sitl.model.plant import plant_from_config
 from sitl.params import ParamStore
+from sitl.sensors import Sensors
 
 _LAMBDA = {f"SIM_MOT{i}_LAMBDA": i for i in (1, 2, 3, 4)}
 _NEVER = 1 << 62        # [us] no timed fault pending
+
+
+def _reads(path: str) -> property:
+    """A read-only property giving ``self.<path>`` (e.g. "commander.mode"): the
+    `VehicleView` read-outs that are a part's attribute as it is."""
+    return property(operator.attrgetter(path), doc=f"``{path}`` (read-only)")
 
 
 def _div(rate_hz: int, loop_hz: int) -> int:
@@ -75,6 +84,9 @@ class Vehicle:
         for name, i in _LAMBDA.items():
             if self.params[name] != 1.0:
                 self._pending_lambda[i] = self.params[name]
+        # sampled lazily by the I/O layer (at each message's rate), never on the tick;
+        # a `sitl.api.SensorView`, part of the I/O layers' interface as it is
+        self.sensors = Sensors(cfg.section("sensors"), seed + instance, self.home, self.state)
 
     # --- events -------------------------------------------------------------------------
     def subscribe(self, fn: Callable[[Event], None]) -> None:
@@ -183,3 +195,102 @@ class Vehicle:
             else:
                 self.emit(Severity.INFO, "yaw authority regained", "fault", yaw_authority=True)
             self._yaw_lost = lost
+
+    # === VehicleView (sitl.api): what the I/O layers may read and call ===================
+    # Delegations only, to the commander (commands, modes, mission storage and progress),
+    # the failsafe monitor (link liveness, crash, geofence), the battery and the model;
+    # `sensors` (set in __init__) is a member as it is. The MAVLink node, the Zenoh bridge
+    # and the logs use nothing else.
+
+    # --- commands -> commander
+    def arm(self, force: bool = False) -> Result:
+        return self.commander.arm(force=force)
+
+    def disarm(self, force: bool = False) -> Result:
+        return self.commander.disarm(force=force)
+
+    def kill(self) -> Result:
+        return self.commander.kill()
+
+    def set_mode(self, mode: Mode) -> Result:
+        return self.commander.set_mode(mode)
+
+    def takeoff(self, alt_rel: float | None = None) -> Result:
+        return self.commander.takeoff(alt_rel)
+
+    def land(self) -> Result:
+        return self.commander.land()
+
+    def rtl(self) -> Result:
+        return self.commander.rtl()
+
+    def hold(self) -> Result:
+        return self.commander.hold()
+
+    def goto(self, n: float, e: float, d: float, yaw: float | None = None) -> Result:
+        return self.commander.goto(n, e, d, yaw)
+
+    def set_speed(self, speed: float) -> Result:
+        return self.commander.set_speed(speed)
+
+    def set_home(self, ned) -> Result:
+        return self.commander.set_home(ned)
+
+    def mission_check(self, item: MissionItem) -> str | None:
+        return self.commander.mission_check(item)
+
+    def mission_set(self, items: list[MissionItem]) -> Result:
+        return self.commander.mission_set(items)
+
+    def mission_clear(self) -> Result:
+        return self.commander.mission_clear()
+
+    def mission_start(self, seq: int | None = None) -> Result:
+        return self.commander.mission_start(seq)
+
+    def mission_set_current(self, seq: int) -> Result:
+        return self.commander.mission_set_current(seq)
+
+    # --- link inputs -> commander and the link-loss failsafes (wall_s [s] of arrival)
+    def offboard_setpoint(self, sp: OffboardSetpoint, wall_s: float) -> None:
+        self.commander.offboard_setpoint(sp)
+        self.failsafe.offboard_setpoint(self.t_us, wall_s)
+
+    def manual_control(self, roll: float, pitch: float, yaw: float, throttle: float,
+                       wall_s: float) -> None:
+        self.commander.manual_control(roll, pitch, yaw, throttle)
+        self.failsafe.manual_control(wall_s)
+
+    def gcs_heartbeat(self, wall_s: float) -> None:
+        self.failsafe.gcs_heartbeat(self.t_us, wall_s)
+
+    def link_wall_time(self, wall_s: float) -> None:
+        self.failsafe.wall_now(wall_s)
+
+    # --- read-outs (read-only; the string names the part and attribute read)
+    mode = _reads("commander.mode")                        # Mode
+    armed = _reads("commander.armed")                      # bool
+    landed_state = _reads("commander.landed_state")        # LandedState
+    home_ned = _reads("commander.home_ned")                # [m] arming home, local NED
+    prearm_ok = _reads("commander.prearm_ok")              # bool
+    mission_items = _reads("commander.mission_items")      # list[MissionItem]
+    mission_current = _reads("commander.mission_current")  # int
+    mission_state = _reads("commander.mission_state")      # MISSION_STATE
+    crashed = _reads("failsafe.crashed")                   # bool, latched until re-armed
+    crash_reason = _reads("failsafe.crash_reason")         # str
+    f_max = _reads("model.f_max")                          # [N] per motor
+
+    def geofence_status(self) -> tuple[bool, bool]:
+        return self.failsafe.geofence_status()
+
+    def battery_reading(self) -> BatteryReading:
+        b, p = self.battery, self.params
+        return BatteryReading(b.voltage, b.current, b.remaining, b.consumed_mah, b.energy_j,
+                              b.time_remaining, b.charge_state(p["BAT_LOW_THR"],
+                                                               p["BAT_CRIT_THR"],
+                                                               p["BAT_EMERGEN_THR"]))
+
+    def injected_failures(self) -> tuple[str, ...]:
+        """Active injected failures other than motor effectiveness (that is `state.lam`):
+        none are modelled yet."""
+        return ()

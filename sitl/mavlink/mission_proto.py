@@ -125,11 +125,11 @@ class MissionProtocol:
     def on_count(self, msg, ctx) -> None:
         if not self.node.for_us(msg, ctx) or not self._type_ok(msg, ctx):
             return
-        cm = self.node.vehicle.commander
+        v = self.node.vehicle
         self._done = None
         if msg.count == 0:
             self.upload = None
-            r = cm.mission_clear()
+            r = v.mission_clear()
             self._ack(ctx, mav.MAV_MISSION_ACCEPTED if r.ok else mav.MAV_MISSION_DENIED)
             if not r.ok:
                 self.node.explain_refusal(r.reason)
@@ -163,7 +163,7 @@ class MissionProtocol:
         except ValueError as e:
             self._refuse(ctx, mav.MAV_MISSION_INVALID, f"item {msg.seq}: {e}")
             return
-        reason = self.node.vehicle.commander.mission_check(item)
+        reason = self.node.vehicle.mission_check(item)
         if reason:
             self._refuse(ctx, _error_code(reason), f"item {msg.seq}: {reason}")
             return
@@ -173,7 +173,7 @@ class MissionProtocol:
             self._request(up)
             return
         self.upload = None
-        r = self.node.vehicle.commander.mission_set(up.items)
+        r = self.node.vehicle.mission_set(up.items)
         result = mav.MAV_MISSION_ACCEPTED if r.ok else mav.MAV_MISSION_ERROR
         if not r.ok:
             self.node.explain_refusal(r.reason)
@@ -196,13 +196,13 @@ class MissionProtocol:
     def on_request_list(self, msg, ctx) -> None:
         if not self.node.for_us(msg, ctx) or not self._type_ok(msg, ctx):
             return
-        n = len(self.node.vehicle.commander.mission_items)
+        n = len(self.node.vehicle.mission_items)
         self.node.reply(ctx, mav.MAVLink_mission_count_message(ctx.sysid, ctx.compid, n, 0))
 
     def on_request(self, msg, ctx) -> None:
         if not self.node.for_us(msg, ctx) or not self._type_ok(msg, ctx):
             return
-        items = self.node.vehicle.commander.mission_items
+        items = self.node.vehicle.mission_items
         if not 0 <= msg.seq < len(items):
             self.node.statustext(Severity.WARNING,
                                  f"Mission request: no item {msg.seq} (have {len(items)})")
@@ -221,7 +221,7 @@ class MissionProtocol:
             return
         self.upload = None
         self._done = None
-        r = self.node.vehicle.commander.mission_clear()
+        r = self.node.vehicle.mission_clear()
         if not r.ok:
             self.node.explain_refusal(r.reason)
         self._ack(ctx, mav.MAV_MISSION_ACCEPTED if r.ok else mav.MAV_MISSION_DENIED)
@@ -229,7 +229,7 @@ class MissionProtocol:
     def on_set_current(self, msg, ctx) -> None:
         if not self.node.for_us(msg, ctx):
             return
-        r = self.node.vehicle.commander.mission_set_current(msg.seq)
+        r = self.node.vehicle.mission_set_current(msg.seq)
         if not r.ok:
             self.node.explain_refusal(r.reason)
         self.node.reply(ctx, self.node.streams.build("MISSION_CURRENT"))
