@@ -309,7 +309,7 @@ def _preload(emulator: bool) -> None:
     import sitl.scenario.timeline  # noqa: F401
     if emulator:  # what `sitl run` imports, so a forked emulator starts without importing
         import importlib
-        for mod in ("sitl.cli", "sitl.app", "sitl.vehicle", "sitl.mavlink.node",
+        for mod in ("sitl.run", "sitl.app", "sitl.vehicle", "sitl.mavlink.node",
                     "sitl.telemetry.flightlog", "sitl.telemetry.tlog", "asyncio"):
             try:
                 importlib.import_module(mod)

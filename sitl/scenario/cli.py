@@ -1,6 +1,6 @@
 """`sitl test` and `sitl campaign` subcommands.
 
-`register(subparsers)` is called by sitl/cli.py. Heavy imports (pymavlink, matplotlib,
+`register(subparsers)` is called by sitl/cli.py (this module never imports it). Heavy imports (pymavlink, matplotlib,
 tqdm, dask) happen inside the handlers so `sitl --help` stays fast.
 """
 from __future__ import annotations
@@ -8,11 +8,12 @@ from __future__ import annotations
 import argparse
 import sys
 
+from sitl.run import speed_arg
+
 
 def _speed(text: str) -> str:
     """Validated as `sitl run --speed` validates it; kept as text for the emulator's command line."""
-    from sitl.cli import _speed as run_speed  # sitl.cli imports this module: import late
-    run_speed(text)
+    speed_arg(text)
     return text
 
 
@@ -62,7 +63,7 @@ def register(subparsers) -> None:
                    help="emulator instance numbers the runs may take (default 18-27)")
     c.add_argument("--launcher", choices=("fork", "spawn"), default=None,
                    help="how each run's emulator starts: spawn = `python -m sitl run` child; "
-                        "fork = the same CLI in a child forked from the preloaded worker "
+                        "fork = the same `sitl run` in a child forked from the preloaded worker "
                         "(default fork locally, spawn on a cluster)")
     c.add_argument("--limit", type=int, default=None, metavar="N",
                    help="only the first N runs of the cross product (trials, benchmarks)")

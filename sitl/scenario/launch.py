@@ -1,7 +1,8 @@
 """Starting one emulator for a scenario run: a free instance number (a lock file per
 instance, so parallel runs in any process never collide, and a check that its UDP ports
-are free), the process itself (``python -m sitl run`` as a subprocess, or the same CLI in a
-child forked from an already-imported worker: `ForkedEmulator`), and stopping it.
+are free), the process itself (``python -m sitl run`` as a subprocess, or the same
+`sitl.run.main` in a child forked from an already-imported worker: `ForkedEmulator`), and
+stopping it.
 """
 from __future__ import annotations
 
@@ -66,7 +67,7 @@ def ports_free(n: int) -> bool:
 
 class ForkedEmulator:
     """``sitl run`` in a child forked from this (already-imported) process: the same
-    ``sitl.cli.main(argv)`` as ``python -m sitl run``, without interpreter start-up and
+    ``sitl.run.main(argv)`` as ``python -m sitl run``, without interpreter start-up and
     imports (~0.2 s a run, see tools/bench_campaign.py). Popen-like: poll, wait,
     send_signal, kill, returncode. Only for single-threaded callers (campaign workers)."""
 
@@ -86,7 +87,7 @@ class ForkedEmulator:
                 signal.signal(signal.SIGTERM, signal.SIG_DFL)
                 from sitl.scenario.executors import set_pdeathsig
                 set_pdeathsig()  # never outlive the run that owns us
-                from sitl.cli import main
+                from sitl.run import main
                 code = main(argv)
             except SystemExit as e:
                 code = e.code if isinstance(e.code, int) else 1

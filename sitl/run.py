@@ -1,0 +1,270 @@
+"""``sitl run``: its arguments, their checks, and the run itself (an `App` until Ctrl-C,
+SIGTERM or --duration). Both the command line (sitl/cli.py) and a scenario's forked
+emulator (sitl/scenario/launch.py) start the emulator through `main` here, so the
+scenario layer never imports the top-level CLI.
+
+Usage errors and invalid configs print one line naming what is wrong and exit with code 2;
+run-time failures (a port in use) exit with 1; a clean stop exits with 0. Heavy modules
+(pymavlink, zenoh) load only once the run needs them.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+EXIT_USAGE = 2
+EXIT_RUNTIME = 1
+MAX_SYSID = 255
+
+# The two ports of instance i (see sitl/mavlink and MAVLINK.md): GCS 18570+i -> 14550,
+# API 14580+i -> 14540+i. Zenoh listens on 7447+i.
+GCS_LOCAL, GCS_REMOTE, API_LOCAL, API_REMOTE, ZENOH = 18570, 14550, 14580, 14540, 7447
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage dump) and exit code 2."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        print(f"{self.prog}: error: {message} (see '{self.prog} --help')", file=sys.stderr)
+        raise SystemExit(EXIT_USAGE)
+
+
+def speed_arg(text: str) -> float | None:
+    if text == "max":
+        return None
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number > 0 or 'max', got {text!r}") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a number > 0 or 'max', got {text!r}")
+    return v
+
+
+def _nonneg_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {v}")
+    return v
+
+
+def _pos_int(text: str) -> int:
+    v = _nonneg_int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
+    return v
+
+
+def _home(text: str) -> tuple[float, float, float]:
+    parts = text.split(",")
+    try:
+        if len(parts) != 3:
+            raise ValueError
+        lat, lon, alt = (float(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected LAT,LON,ALT in degrees, degrees and metres AMSL, got {text!r}") from None
+    return lat, lon, alt
+
+
+def _duration(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds of sim time, got {text!r}") from None
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return v
+
+
+def add_run_parser(sub) -> None:
+    p = sub.add_parser(
+        "run", help="run the emulator (one or more vehicles) until Ctrl-C",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Run simulated PX4-flavoured quadrotors that QGroundControl, MAVSDK and\n"
+                    "pymavlink fly over MAVLink/UDP on 127.0.0.1, with telemetry on Zenoh and\n"
+                    "a flight log per run.",
+        epilog=f"Ports of instance i (sysid 1+i):\n"
+               f"  GCS link  udp 127.0.0.1:{GCS_LOCAL}+i -> 127.0.0.1:{GCS_REMOTE} (QGroundControl)\n"
+               f"  API link  udp 127.0.0.1:{API_LOCAL}+i -> 127.0.0.1:{API_REMOTE}+i "
+               f"(MAVSDK, pymavlink)\n"
+               f"  Zenoh     peer listening on tcp/127.0.0.1:{ZENOH}+i, keys sitl/<sysid>/*\n"
+               "Stop with Ctrl-C or SIGTERM (logs are flushed, ports freed).")
+    p.add_argument("--config", metavar="FILE", default=None,
+                   help="vehicle config YAML (default: configs/default.yaml)")
+    p.add_argument("--speed", type=speed_arg, default=1.0, metavar="X|max",
+                   help="sim time / wall time factor, or 'max' for as fast as possible "
+                        "(default 1; all timing is sim time, so results do not depend on it)")
+    p.add_argument("--instance", type=_nonneg_int, default=0, metavar="N",
+                   help="instance number: offsets the ports by N and sets sysid 1+N (default 0)")
+    p.add_argument("--count", type=_pos_int, default=1, metavar="N",
+                   help="run N vehicles in this process: instances N0..N0+N-1 (N0 = --instance), "
+                        "each with its own links and sysid, placed a few metres apart (default 1)")
+    p.add_argument("--home", type=_home, default=None, metavar="LAT,LON,ALT",
+                   help="home position: latitude [deg], longitude [deg], altitude AMSL [m] "
+                        "(default: the config's home)")
+    p.add_argument("--log-dir", metavar="DIR", default="logs",
+                   help="each run writes a folder DIR/<date>-i<instance>/ with a .tlog and a "
+                        "ground-truth CSV per vehicle (default: ./logs)")
+    p.add_argument("--no-log", action="store_true", help="write no flight logs")
+    p.add_argument("--no-zenoh", action="store_true", help="do not publish telemetry on Zenoh")
+    p.add_argument("--zenoh-config", metavar="FILE", default=None,
+                   help="Zenoh config file (JSON5) used as is instead of the loopback-only "
+                        "default peer on tcp/127.0.0.1:7447+instance")
+    p.add_argument("--seed", type=_nonneg_int, default=0, metavar="N",
+                   help="random seed (vehicle k of --count gets N+k) (default 0)")
+    p.add_argument("--duration", type=_duration, default=None, metavar="SEC",
+                   help="stop after SEC seconds of sim time (default: run until stopped)")
+    p.add_argument("--state-dir", metavar="DIR", default=None,
+                   help="parameters changed over MAVLink are saved in DIR/instance-<N>/ and "
+                        "loaded at the next start (default: $SITL_STATE_DIR, else "
+                        "~/.local/state/sitl)")
+    p.add_argument("--wipe-params", action="store_true",
+                   help="delete the saved parameters of these instances first: start on the "
+                        "config's values")
+    p.add_argument("--signing-key", metavar="FILE", default=None,
+                   help="MAVLink 2 signing: 32-byte secret (raw, or 64 hex digits); all frames "
+                        "sent are signed, unsigned commands and writes are refused")
+    p.set_defaults(func=cmd_run)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``sitl run ...`` from an argv that starts with "run" (as `python -m sitl` takes it)."""
+    ap = Parser(prog="sitl")
+    add_run_parser(ap.add_subparsers(dest="command", metavar="COMMAND", required=True))
+    args = ap.parse_args(argv)
+    return args.func(args)
+
+
+def check_run_args(args: argparse.Namespace):
+    """Load and check everything ``sitl run`` needs; return (config, None) or (None, reason)."""
+    from sitl.config import ConfigError, load_config
+
+    last = args.instance + args.count - 1
+    if 1 + last > MAX_SYSID:
+        return None, (f"--instance {args.instance} --count {args.count}: the last vehicle would "
+                      f"get sysid {1 + last}, above {MAX_SYSID}")
+    overrides = None
+    if args.home is not None:
+        lat, lon, alt = args.home
+        overrides = {"home": {"home_lat": lat, "home_lon": lon, "home_alt": alt}}
+    try:
+        cfg = load_config(args.config, overrides)
+    except ConfigError as e:
+        if args.home is not None and e.key.startswith("home."):
+            return None, f"--home: {e.key}: {e.reason}"
+        return None, f"config {e}"
+    args.signing_key_bytes = None
+    if getattr(args, "signing_key", None) is not None:
+        from sitl.mavlink.signing import SigningKeyError, load_key
+        try:
+            args.signing_key_bytes = load_key(args.signing_key)
+        except SigningKeyError as e:
+            return None, f"--signing-key {e}"
+    if args.zenoh_config is not None and not args.no_zenoh:
+        from pathlib import Path
+        if not Path(args.zenoh_config).is_file():
+            return None, f"--zenoh-config {args.zenoh_config}: no such file"
+        from sitl.telemetry.zenoh_bridge import load_config as load_zenoh_config
+        try:
+            load_zenoh_config(args.zenoh_config)
+        except ValueError as e:
+            return None, f"--zenoh-config {' '.join(str(e).split())}"
+    return cfg, None
+
+
+def _state_dir(args: argparse.Namespace):
+    from sitl.persist import default_state_dir
+    return args.state_dir if args.state_dir is not None else default_state_dir()
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """``sitl run``: validate everything that can be wrong before opening any port."""
+    cfg, err = check_run_args(args)
+    if err:
+        print(f"sitl run: error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    import asyncio
+
+    try:
+        return asyncio.run(_run(args, cfg))
+    except KeyboardInterrupt:  # a second Ctrl-C during shutdown
+        return 130
+
+
+def _describe(app, args) -> str:
+    """What a user needs to connect: per vehicle its links (from the node's link table)."""
+    lines = []
+    for s in app.slots:
+        i, sysid = s.vehicle.instance, s.vehicle.sysid
+        links = []
+        for link in getattr(s.node, "links", ()):
+            sp = link.spec
+            dest = f" -> {sp.remote[0]}:{sp.remote[1]}" if sp.remote else " (listening)"
+            links.append(f"{sp.name} udp {sp.bind_host}:{sp.local_port}{dest}")
+            if sp.name == "api" and sp.remote and sp.remote[1] == GCS_REMOTE:
+                lines.append(f"sitl: warning: instance {i} sends its API link to "
+                             f"{GCS_REMOTE}, the GCS port (as PX4 SITL would)")
+        lines.append(f"sitl: vehicle sysid {sysid} (instance {i}): MAVLink "
+                     + (", ".join(links) or "off"))
+    if app.bridge is not None:
+        where = app.bridge.endpoint or f"as configured in {args.zenoh_config}"
+        lines.append(f"sitl: Zenoh peer {where}, keys sitl/<sysid>/{{pose,motors,status,"
+                     "faults,events}")
+    if app.run_dir is not None:
+        lines.append(f"sitl: logs in {app.run_dir}")
+    lines.append(f"sitl: clock {app.clock.describe()}; Ctrl-C to stop")
+    return "\n".join(lines)
+
+
+async def _run(args: argparse.Namespace, cfg) -> int:
+    import asyncio
+    import signal
+
+    from sitl.app import App
+    from sitl.clock import make_clock
+    from sitl.config import ConfigError
+
+    stop = asyncio.Event()
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        loop.add_signal_handler(sig, stop.set)
+    try:
+        app = App(cfg, make_clock(args.speed, args.count), instance=args.instance,
+                  count=args.count, seed=args.seed, log_dir=None if args.no_log else args.log_dir,
+                  zenoh=not args.no_zenoh, zenoh_config=args.zenoh_config,
+                  state_dir=_state_dir(args), wipe_params=args.wipe_params,
+                  signing_key=args.signing_key_bytes)
+    except ConfigError as e:  # found while building (e.g. a bad mavlink.links entry)
+        print(f"sitl run: error: config {e}", file=sys.stderr)
+        return EXIT_USAGE
+    except (OSError, ValueError, RuntimeError) as e:
+        print(f"sitl run: error: {e}", file=sys.stderr)
+        return EXIT_RUNTIME
+    except Exception as e:  # zenoh.ZError and the like: one line, not a traceback
+        print(f"sitl run: error: {type(e).__name__}: {e}", file=sys.stderr)
+        return EXIT_RUNTIME
+    try:
+        until = None if args.duration is None else int(round(args.duration * 1e6))
+        try:
+            await app.start()
+        except OSError as e:
+            print(f"sitl run: error: cannot open the MAVLink ports of instance "
+                  f"{args.instance}: {e.strerror or e}", file=sys.stderr)
+            return EXIT_RUNTIME
+        print(_describe(app, args), file=sys.stderr, flush=True)
+        reason = await app.run(stop, until_us=until)
+    finally:
+        app.close()
+    rtf = app.sim_s / app.wall_s if app.wall_s > 0 else 0.0
+    pacing = ""
+    if app.clock.speed is not None:  # how well real time was held, from the clock itself
+        pacing = (f"; pacing: {app.clock.late_chunks} of {app.chunks} chunks late, "
+                  f"max lag {app.clock.max_lag_s * 1e3:.1f} ms")
+    print(f"sitl: {reason}: {app.sim_s:.3f} s sim in {app.wall_s:.3f} s wall "
+          f"({rtf:.2f}x){pacing}" + (f"; logs in {app.run_dir}" if app.run_dir else ""),
+          file=sys.stderr, flush=True)
+    return 0
