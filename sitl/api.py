@@ -172,3 +172,7 @@ class VehicleState:
     f_actual: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  # [N] per motor
     lam: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)       # applied Lambda
     on_ground: bool = True
+
+
+# --- named MAVLink constants shared by the vehicle, the MAVLink layer and the clients (H5) ---
+FORCE_ARM_MAGIC = 21196  # p2 of MAV_CMD_COMPONENT_ARM_DISARM: arm/disarm bypassing checks (PX4)

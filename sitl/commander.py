@@ -30,7 +30,7 @@ OFFBOARD_FRESH_US = 500_000     # a setpoint stream (> 2 Hz) must be running to 
 MAX_ARM_TILT = math.radians(30.0)
 MAX_ARM_RATE = 0.5              # [rad/s]
 LIFTOFF_HEIGHT = 0.3            # [m] above the ground: in the air
-FORCE = 21196                   # MAVLink magic for forced arm/disarm
+from sitl.api import FORCE_ARM_MAGIC as FORCE  # noqa: E402 (forced arm/disarm; one copy)
 
 
 class Commander:

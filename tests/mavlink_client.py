@@ -1,12 +1,12 @@
-"""A small pymavlink client for the integration tests: it keeps the newest message of each
-type, tracks the vehicle's sim time (time_boot_ms of its messages) and waits on
-predicates in SIM time (with a wall-clock cap so a dead emulator fails fast)."""
+"""The integration tests' view of the shared MAVLink client (`sitl.client`): the newest
+message of each type, every message in order (``log``), the vehicle's sim time in ms and
+waits on predicates in SIM time (with a wall-clock cap so a dead emulator fails fast).
+A thin shape over `sitl.client.VehicleClient`: no pump or mode table of its own."""
 from __future__ import annotations
 
-import time
-
-from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mav
+
+from sitl.client import VehicleClient, WaitTimeout
 
 
 class SimTimeout(AssertionError):
@@ -15,51 +15,33 @@ class SimTimeout(AssertionError):
 
 class Client:
     def __init__(self, port: int, sysid_expected: int, source_system: int = 245):
-        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}",
-                                               source_system=source_system,
-                                               source_component=190, dialect="common")
+        self.link = VehicleClient(port, sysid_expected, source_system=source_system,
+                                  gcs_heartbeat=False)  # the tests send their own
+        self.link.keep_log = True
         self.sysid = sysid_expected
-        self.last: dict[str, object] = {}
-        self.t_ms = 0
-        self.texts: list[str] = []
-        self.log: list[object] = []       # every message of the vehicle, in order
-        self.keep_log = True
+        self.conn = self.link.conn
 
-    @property
-    def mav(self):
-        return self.conn.mav
+    mav = property(lambda self: self.link.mav)
+    last = property(lambda self: self.link.last)
+    log = property(lambda self: self.link.log)
+    t_ms = property(lambda self: self.link.t_ms)
+    texts = property(lambda self: [t for _, _, t in self.link.texts])
+    keep_log = property(lambda self: self.link.keep_log,
+                        lambda self, v: setattr(self.link, "keep_log", v))
 
     def close(self) -> None:
-        self.conn.close()
+        self.link.close()
 
-    def pump(self, timeout: float = 0.05):
-        # (pymavlink returns at once without reading when timeout is 0)
-        m = self.conn.recv_match(blocking=timeout > 0, timeout=timeout if timeout > 0 else None)
-        while m is not None:
-            if m.get_srcSystem() == self.sysid and m.get_type() != "BAD_DATA":
-                t = m.get_type()
-                self.last[t] = m
-                tb = getattr(m, "time_boot_ms", None)
-                if tb is not None and t != "SYSTEM_TIME":
-                    self.t_ms = max(self.t_ms, tb)
-                if t == "STATUSTEXT":
-                    self.texts.append(m.text)
-                if self.keep_log:
-                    self.log.append(m)
-            m = self.conn.recv_match(blocking=False)
+    def pump(self, timeout: float = 0.05) -> int:
+        return self.link.pump(timeout)
 
     def wait(self, pred, sim_s: float, wall_s: float | None = None, what: str = ""):
         """Pump until pred() is truthy; fail after sim_s of SIM time (or wall_s wall)."""
-        t_end = self.t_ms + sim_s * 1000
-        wall_end = time.monotonic() + (wall_s if wall_s is not None else max(10.0, sim_s * 2))
-        while True:
-            r = pred()
-            if r:
-                return r
-            if self.t_ms > t_end or time.monotonic() > wall_end:
-                raise SimTimeout(f"timed out after {sim_s} s sim waiting for {what or pred}; "
-                                 f"last texts: {self.texts[-5:]}")
-            self.pump()
+        try:
+            return self.link.wait(pred, sim_s, what,
+                                  wall_s=wall_s if wall_s is not None else max(10.0, sim_s * 2))
+        except WaitTimeout as e:
+            raise SimTimeout(str(e)) from None
 
     def sleep_sim(self, sim_s: float):
         t_end = self.t_ms + sim_s * 1000
@@ -79,22 +61,18 @@ class Client:
         self.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
 
     def command(self, cmd: int, *p: float, sim_s: float = 3.0) -> int:
-        p = list(p) + [0.0] * (7 - len(p))
-        start = len(self.log)
-        self.mav.command_long_send(self.sysid, 1, cmd, 0, *p)
-        ack = self.wait(lambda: next((m for m in self.log[start:]
-                                      if m.get_type() == "COMMAND_ACK" and m.command == cmd),
-                                     None), sim_s, what=f"ACK of {cmd}")
-        return ack.result
+        try:
+            return self.link.command(cmd, *p, check=False, sim_s=sim_s)
+        except WaitTimeout as e:
+            raise SimTimeout(str(e)) from None
 
     def command_int(self, cmd: int, frame: int, p1=0.0, p2=0.0, p3=0.0, p4=0.0, x=0, y=0,
                     z=0.0, sim_s: float = 3.0) -> int:
-        start = len(self.log)
-        self.mav.command_int_send(self.sysid, 1, frame, cmd, 0, 0, p1, p2, p3, p4, x, y, z)
-        ack = self.wait(lambda: next((m for m in self.log[start:]
-                                      if m.get_type() == "COMMAND_ACK" and m.command == cmd),
-                                     None), sim_s, what=f"ACK of {cmd}")
-        return ack.result
+        try:
+            return self.link.command(cmd, p1, p2, p3, p4, frame=frame, x=x, y=y, z=z,
+                                     check=False, sim_s=sim_s)
+        except WaitTimeout as e:
+            raise SimTimeout(str(e)) from None
 
     # --- convenience reads
     def rel_alt(self) -> float:
@@ -102,13 +80,10 @@ class Client:
         return g.relative_alt / 1000.0 if g else 0.0
 
     def armed(self) -> bool:
-        hb = self.last.get("HEARTBEAT")
-        return bool(hb and hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)
+        return "HEARTBEAT" in self.last and self.link.armed
 
     def custom_mode(self) -> int:
-        hb = self.last.get("HEARTBEAT")
-        return hb.custom_mode if hb else -1
+        return self.link.custom_mode if "HEARTBEAT" in self.last else -1
 
     def landed_state(self) -> int:
-        e = self.last.get("EXTENDED_SYS_STATE")
-        return e.landed_state if e else -1
+        return self.link.landed_state if "EXTENDED_SYS_STATE" in self.last else -1

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from sitl.scenario.client import LinkError, VehicleClient, latlon_to_ne, mavlink, ned_to_latlon
+from sitl.scenario.client import LinkError, VehicleClient, mavlink
 from sitl.scenario.expect import RunRecord
 from sitl.scenario.schema import EventSpec, Scenario, Step, Waypoint
 
@@ -53,18 +53,16 @@ class Timeline:
         """(n, e, alt above home) of a waypoint."""
         if wp.n is not None:
             return wp.n, wp.e, wp.alt
-        lat0, lon0, _ = self._home()
-        n, e = latlon_to_ne(lat0, lon0, wp.lat, wp.lon)
-        hn, he, _ = self.c.home_ned
-        return n + hn, e + he, wp.alt
+        self._home()
+        n, e = self.c.local_of(wp.lat, wp.lon)
+        return n, e, wp.alt
 
     def global_(self, wp: Waypoint) -> tuple[int, int, float]:
         """(lat degE7, lon degE7, alt above home) of a waypoint."""
         if wp.lat is not None:
             return round(wp.lat * 1e7), round(wp.lon * 1e7), wp.alt
-        lat0, lon0, _ = self._home()
-        hn, he, _ = self.c.home_ned
-        lat, lon = ned_to_latlon(lat0, lon0, wp.n - hn, wp.e - he)
+        self._home()
+        lat, lon = self.c.global_of(wp.n, wp.e)
         return round(lat * 1e7), round(lon * 1e7), wp.alt
 
     # ---- events -------------------------------------------------------------------

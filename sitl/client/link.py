@@ -1,0 +1,280 @@
+"""The receive side of the MAVLink client: one pymavlink connection to a vehicle's API
+link, one pump that reads what arrived and keeps the vehicle's state as heard, and waits
+on predicates in the vehicle's SIM time (time_boot_ms of its messages).
+
+Frames: LOCAL_POSITION_NED (north, east, down [m]), angles [rad]; ``t`` [s] / ``t_ms``
+[ms] is the vehicle's sim time since boot. Wall time appears only in guards (a vehicle
+that stopped talking fails a wait instead of hanging it).
+"""
+from __future__ import annotations
+
+import collections
+import os
+import select
+import socket
+import struct
+import threading
+import time
+from typing import Callable
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink import mavutil  # noqa: E402
+
+from sitl.api import LandedState, Mode  # noqa: E402
+
+mavlink = mavutil.mavlink
+GCS_SYSID, GCS_COMPID = 245, 190  # who we are on the link (as QGroundControl's defaults)
+STALL_S = 30.0                    # [s wall] no datagram for this long: the vehicle is gone
+_INT_TYPES = frozenset((mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_UINT32,
+                        mavlink.MAV_PARAM_TYPE_INT16, mavlink.MAV_PARAM_TYPE_UINT16,
+                        mavlink.MAV_PARAM_TYPE_INT8, mavlink.MAV_PARAM_TYPE_UINT8))
+
+
+class LinkError(Exception):
+    """The vehicle did not answer (no telemetry, no ACK), or refused a request."""
+
+
+class WaitTimeout(LinkError):
+    """A wait's sim-time (or wall-time) budget ran out before its predicate held."""
+
+
+def mode_name(custom_mode: int) -> str:
+    """PX4 custom_mode -> mode name (`sitl.api.Mode`), or UNKNOWN(<value>)."""
+    m = Mode.from_custom_mode(custom_mode)
+    return m.name if m is not None else f"UNKNOWN({custom_mode})"
+
+
+def decode_param(value: float, ptype: int) -> float | int:
+    """PARAM_VALUE's float -> the value: integers travel bytewise in the float (PX4)."""
+    if ptype in _INT_TYPES:
+        return struct.unpack("<i", struct.pack("<f", value))[0]
+    return value
+
+
+def encode_param(value: float, ptype: int) -> float:
+    return float(value) if ptype not in _INT_TYPES else \
+        struct.unpack("<f", struct.pack("<i", int(value)))[0]
+
+
+class Link:
+    """The vehicle ``sysid`` as heard on 127.0.0.1:``port`` (udpin; instance i sends to
+    14540+i). ``gcs_heartbeat``: send our GCS HEARTBEAT once per second of sim time, as a
+    ground station running at the vehicle's pace would. ``reader_thread``: a thread takes
+    datagrams off the socket at once (parsed in `pump`), so a stalled client does not
+    make the kernel drop telemetry (soak runs)."""
+
+    def __init__(self, port: int, sysid: int, source_system: int = GCS_SYSID,
+                 source_component: int = GCS_COMPID, gcs_heartbeat: bool = True,
+                 reader_thread: bool = False, rcvbuf: int | None = None):
+        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common",
+                                               source_system=source_system,
+                                               source_component=source_component)
+        self.sock = self.conn.port
+        if rcvbuf:
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
+        self.sysid, self.source_system = sysid, source_system
+        self.gcs_heartbeat = gcs_heartbeat
+        self.t_ms = 0                 # [ms sim] newest time_boot_ms heard
+        self.t_real_last_rx = time.monotonic()
+        self.received = 0             # datagrams' messages parsed, from anyone
+        self.last: dict[str, object] = {}   # newest message of each type
+        self.log: list[object] = []         # every message of the vehicle (keep_log)
+        self.keep_log = False
+        self.heartbeats = 0
+        self.hb_t_ms: list[int] = []        # [ms sim] when each HEARTBEAT came
+        self.armed = False
+        self.custom_mode = 0
+        self.landed_state = int(LandedState.UNDEFINED)
+        self.pos = (0.0, 0.0, 0.0)    # [m] NED
+        self.vel = (0.0, 0.0, 0.0)    # [m/s] NED
+        self.att = (0.0, 0.0, 0.0)    # roll, pitch, yaw [rad]
+        self.lat = self.lon = None    # [deg]
+        self.home: tuple[float, float, float] | None = None  # lat, lon [deg], alt AMSL [m]
+        # Home in the local frame [m]: the local frame's origin stays at the spawn point,
+        # home moves to wherever the vehicle is armed (as PX4).
+        self.home_ned = (0.0, 0.0, 0.0)
+        self.mission_seq, self.mission_state, self.mission_total = -1, 0, 0
+        self.reached: dict[int, float] = {}  # seq -> t [s sim]
+        self.texts: list[tuple[float, int, str]] = []  # (t, severity, text) STATUSTEXT
+        self.acks: list[tuple[int, int]] = []          # (command, result) COMMAND_ACK
+        self.params: dict[str, float | int] = {}       # decoded PARAM_VALUEs
+        self.param_types: dict[str, int] = {}
+        self.mission_requests: list[int] = []          # seqs the vehicle asked us for
+        self.mission_acks: list[int] = []              # MISSION_ACK types sent to us
+        self.last_hb_sent = 0.0       # [s sim] our last GCS HEARTBEAT
+        self._next_hb_ms = 0
+        # Hooks for a caller: a process check, a reason to stop waiting, work per wait step.
+        self.alive: Callable[[], bool] = lambda: True
+        self.abort: Callable[[], str | None] = lambda: None
+        self.on_pump: Callable[[], None] | None = None
+        self._queue: collections.deque | None = None
+        if reader_thread:
+            self._queue = collections.deque()
+            self.max_backlog = 0
+            self._arrived = threading.Event()
+            threading.Thread(target=self._read, daemon=True).start()
+
+    @property
+    def t(self) -> float:
+        """The vehicle's sim time [s] since boot, as last heard."""
+        return self.t_ms / 1000.0
+
+    @property
+    def mode(self) -> str:
+        return mode_name(self.custom_mode)
+
+    @property
+    def mav(self):
+        return self.conn.mav
+
+    def close(self) -> None:
+        try:
+            self.conn.close()
+        except OSError:
+            pass
+
+    def send_heartbeat(self) -> None:
+        self.conn.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID,
+                                     0, 0, mavlink.MAV_STATE_ACTIVE)
+
+    # ---- receive ----------------------------------------------------------------------
+    def _read(self) -> None:
+        q, recvfrom = self._queue, self.sock.recvfrom
+        self.sock.setblocking(True)
+        while True:
+            try:
+                data, addr = recvfrom(65535)
+            except OSError:
+                return
+            self.conn.last_address = addr  # where our sends go (pymavlink's udpin rule)
+            q.append(data)
+            self._arrived.set()
+
+    def _messages(self, wait: float, max_wall_s: float | None):
+        end = None if max_wall_s is None else time.monotonic() + max_wall_s
+        if self._queue is not None:
+            q = self._queue
+            if not q and wait > 0:
+                self._arrived.wait(wait)
+            self._arrived.clear()
+            self.max_backlog = max(self.max_backlog, len(q))
+            while q and (end is None or time.monotonic() < end):
+                yield from self.conn.mav.parse_buffer(q.popleft()) or ()
+            return
+        if wait > 0 and not select.select([self.sock], [], [], wait)[0]:
+            return
+        while end is None or time.monotonic() < end:
+            try:
+                m = self.conn.recv_msg()
+            except (ConnectionError, OSError):
+                m = None
+            if m is None:
+                return
+            yield m
+
+    def pump(self, wait: float = 0.0, max_wall_s: float | None = None) -> int:
+        """Handle every message waiting (at most ``max_wall_s`` [s wall] of them: at
+        --speed max a busy machine may never drain the socket); block up to ``wait``
+        [s wall] for the first. Then our GCS HEARTBEAT, if one is due. Returns how many
+        messages were read."""
+        n = 0
+        for m in self._messages(wait, max_wall_s):
+            n += 1
+            if m.get_srcSystem() == self.sysid and m.get_type() != "BAD_DATA":
+                self._handle(m)
+        self.received += n
+        if self.gcs_heartbeat and self.t_ms >= self._next_hb_ms:
+            self._next_hb_ms = self.t_ms + 1000
+            self.last_hb_sent = self.t
+            self.send_heartbeat()
+        return n
+
+    def _handle(self, m) -> None:
+        self.t_real_last_rx = time.monotonic()
+        tp = m.get_type()
+        tb = getattr(m, "time_boot_ms", None)
+        if tb is not None and tb > self.t_ms:
+            self.t_ms = tb
+        self.last[tp] = m
+        if self.keep_log:
+            self.log.append(m)
+        self.on_message(tp, m)
+        if tp == "HEARTBEAT":
+            if m.get_srcComponent() != 1:
+                return
+            self.heartbeats += 1
+            self.hb_t_ms.append(self.t_ms)
+            self.armed = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+            self.custom_mode = m.custom_mode
+        elif tp == "LOCAL_POSITION_NED":
+            self.pos, self.vel = (m.x, m.y, m.z), (m.vx, m.vy, m.vz)
+        elif tp == "ATTITUDE":
+            self.att = (m.roll, m.pitch, m.yaw)
+        elif tp == "GLOBAL_POSITION_INT":
+            self.lat, self.lon = m.lat / 1e7, m.lon / 1e7
+        elif tp == "EXTENDED_SYS_STATE":
+            self.landed_state = m.landed_state
+        elif tp == "HOME_POSITION":
+            self.home = (m.latitude / 1e7, m.longitude / 1e7, m.altitude / 1000.0)
+            self.home_ned = (m.x, m.y, m.z)
+        elif tp == "MISSION_CURRENT":
+            self.mission_seq = m.seq
+            self.mission_state = getattr(m, "mission_state", 0) or 0
+            self.mission_total = getattr(m, "total", 0) or 0
+        elif tp == "MISSION_ITEM_REACHED":
+            self.reached.setdefault(m.seq, self.t)
+        elif tp == "COMMAND_ACK":
+            self.acks.append((m.command, m.result))
+        elif tp == "PARAM_VALUE":
+            self.params[m.param_id] = decode_param(m.param_value, m.param_type)
+            self.param_types[m.param_id] = m.param_type
+        elif tp in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"):
+            if getattr(m, "mission_type", 0) == 0 and m.target_system == self.source_system:
+                if tp == "MISSION_ACK":
+                    self.mission_acks.append(m.type)
+                else:
+                    self.mission_requests.append(m.seq)
+        elif tp == "STATUSTEXT":
+            text = m.text if isinstance(m.text, str) else m.text.decode(errors="replace")
+            self.texts.append((self.t, m.severity, text.rstrip("\x00")))
+
+    def on_message(self, tp: str, m) -> None:
+        """Called with each message of the vehicle (``t`` already advanced) before the
+        state above is updated from it, so a subclass can record what changed."""
+
+    # ---- waiting ----------------------------------------------------------------------
+    def wait(self, pred: Callable[[], object], sim_s: float | None, what: str = "",
+             wall_s: float | None = None, stall_s: float = STALL_S):
+        """Pump until ``pred()`` is truthy and return its value. `WaitTimeout` once
+        ``sim_s`` [s sim] pass first (counted from the first telemetry if none came yet;
+        None: no sim limit) or ``wall_s`` [s wall]; `LinkError` when the vehicle sends
+        nothing for ``stall_s`` [s wall], its process exited or ``abort()`` gives a reason."""
+        end = None if sim_s is None or self.t_ms == 0 else self.t + sim_s
+        w_end = None if wall_s is None else time.monotonic() + wall_s
+        while True:
+            if self.on_pump is not None:
+                self.on_pump()
+            r = pred()
+            if r:
+                return r
+            if end is None and sim_s is not None and self.t_ms > 0:
+                end = self.t + sim_s
+            if (end is not None and self.t >= end) or \
+                    (w_end is not None and time.monotonic() > w_end):
+                raise WaitTimeout(f"timed out after {sim_s} s sim waiting for {what or pred}; "
+                                  f"t={self.t:.1f} mode={self.mode} armed={self.armed} "
+                                  f"pos={self.pos} texts={[x[2] for x in self.texts[-8:]]}")
+            self.pump(0.02)
+            why = self.abort()
+            if why:
+                raise LinkError(why)
+            quiet = time.monotonic() - self.t_real_last_rx
+            if quiet > 0.5 and not self.alive():
+                raise LinkError("the emulator process exited")
+            if quiet > stall_s:
+                raise LinkError(f"no telemetry for {stall_s:.0f} s (wall time)")
+
+    def sleep(self, sim_s: float) -> None:
+        """Let ``sim_s`` [s] of the vehicle's sim time pass (pumping)."""
+        end = self.t + sim_s
+        self.wait(lambda: self.t >= end, sim_s + 5.0, f"{sim_s} s of sim time")
