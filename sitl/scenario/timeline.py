@@ -91,7 +91,7 @@ class Timeline:
             if name == "arrived" and self.target is not None:
                 n, e, alt = self.target
                 if math.dist((c.n, c.e, -c.d), (n, e, alt)) <= val and \
-                        math.sqrt(c.vn ** 2 + c.ve ** 2 + c.vd ** 2) < ARRIVED_SPEED:
+                        math.hypot(*c.vel) < ARRIVED_SPEED:
                     return True
             if name == "time" and c.t >= self.t0 + val:
                 return True
@@ -118,8 +118,9 @@ class Timeline:
             self.rec.crash_reported_t = c.crashed_t
             return True
         h = -c.d
-        tilt = math.degrees(math.acos(max(-1.0, min(1.0, math.cos(c.roll) * math.cos(c.pitch)))))
-        return h < 0.5 and (tilt > 60.0 or c.vd > 4.0)
+        roll, pitch, _ = c.att
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, math.cos(roll) * math.cos(pitch)))))
+        return h < 0.5 and (tilt > 60.0 or c.vel[2] > 4.0)
 
     # ---- running ------------------------------------------------------------------
     def _tick(self) -> None:
