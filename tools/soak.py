@@ -26,9 +26,7 @@ no heartbeat gaps, the emulator still running, at least one mission per 200 s of
 from __future__ import annotations
 
 import argparse
-import collections
 import json
-import math
 import random
 import re
 import signal
@@ -36,7 +34,6 @@ import socket
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
@@ -45,11 +42,14 @@ sys.path.insert(0, str(REPO))
 
 from pymavlink.dialects.v20 import common as mav  # noqa: E402
 
+from sitl.api import FORCE_ARM_MAGIC, Mode  # noqa: E402
+from sitl.client import LinkError, VehicleClient  # noqa: E402
+from sitl.model.frames import Home  # noqa: E402
+
 HB_GAP_MS = 1500           # [ms sim] a heartbeat interval above this is a gap
 FAST_STREAMS = (30, 31, 32, 33, 36, 105, 375)  # ATTITUDE* .. ACTUATOR_OUTPUT_STATUS (50 Hz)
 MISSION_TIMEOUT_S = 400.0  # [s sim] one mission, takeoff to disarmed
 WALL_GUARD = 120.0         # [s wall] any single wait gives up after this
-EARTH_R = 6371000.0        # [m]
 _EXC_RE = re.compile(r"Traceback \(most recent call last\)|^mavlink .+?: \w*(Error|Exception)\b")
 
 
@@ -74,106 +74,6 @@ def rss_mb(pid: int) -> float:
             if line.startswith("VmRSS:"):
                 return int(line.split()[1]) / 1024.0
     return float("nan")
-
-
-class Udp:
-    """The client's UDP socket with a reader thread: datagrams are taken off the socket at
-    once and parsed later, so a busy machine that stalls the parser does not make the kernel
-    drop telemetry (which would show up as heartbeat gaps that the vehicle never had).
-    ``write`` is the file interface pymavlink sends through."""
-
-    def __init__(self, port: int, peer: tuple[str, int]):
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8 << 20)
-        self.sock.bind(("127.0.0.1", port))
-        self.peer = peer
-        self.queue: collections.deque[bytes] = collections.deque()
-        self.max_queue = 0
-        threading.Thread(target=self._read, daemon=True).start()
-
-    def _read(self) -> None:
-        recv, q = self.sock.recv, self.queue
-        while True:
-            try:
-                q.append(recv(65535))
-            except OSError:
-                return
-
-    def write(self, buf: bytes) -> None:
-        self.sock.sendto(buf, self.peer)
-
-    def close(self) -> None:
-        self.sock.close()
-
-
-class Client:
-    """pymavlink on the API link; tracks what the mission loop waits for."""
-
-    def __init__(self, instance: int):
-        self.sysid = 1 + instance
-        self.udp = Udp(14540 + instance, ("127.0.0.1", 14580 + instance))
-        self.mav = mav.MAVLink(self.udp, srcSystem=245, srcComponent=190)
-        self.mav.robust_parsing = True
-        self.sim_ms = 0
-        self.hb_sim_ms: list[int] = []
-        self.armed = False
-        self.custom_mode = 0
-        self.landed = 0
-        self.mission_state = 0
-        self.home: tuple[float, float] | None = None
-        self.acks: dict[int, int] = {}
-        self.requests: list[int] = []
-        self.mission_acks: list[int] = []
-        self.statustexts: list[str] = []
-        self.received = 0
-        self._next_hb_ms = 0
-
-    def _messages(self):
-        q = self.udp.queue
-        if len(q) > self.udp.max_queue:
-            self.udp.max_queue = len(q)
-        while q:
-            for m in self.mav.parse_buffer(q.popleft()) or ():
-                yield m
-
-    def pump(self) -> int:
-        n = 0
-        for m in self._messages():
-            n += 1
-            if m.get_srcSystem() != self.sysid:
-                continue
-            t = m.get_type()
-            tb = getattr(m, "time_boot_ms", None)
-            if tb is not None and tb > self.sim_ms:
-                self.sim_ms = tb
-            if t == "HEARTBEAT":
-                self.hb_sim_ms.append(self.sim_ms)
-                self.armed = bool(m.base_mode & 128)
-                self.custom_mode = m.custom_mode
-            elif t == "EXTENDED_SYS_STATE":
-                self.landed = m.landed_state
-            elif t == "MISSION_CURRENT":
-                self.mission_state = getattr(m, "mission_state", 0)
-            elif t == "GLOBAL_POSITION_INT" and self.home is None:
-                self.home = (m.lat / 1e7, m.lon / 1e7)
-            elif t == "COMMAND_ACK":
-                self.acks[m.command] = m.result
-            elif t == "MISSION_REQUEST_INT" and m.target_system == 245:
-                self.requests.append(m.seq)
-            elif t == "MISSION_ACK" and m.target_system == 245:
-                self.mission_acks.append(m.type)
-            elif t == "STATUSTEXT":
-                self.statustexts.append(m.text)
-        self.received += n
-        if self.sim_ms >= self._next_hb_ms:  # we are a GCS: 1 Hz in sim time
-            self._next_hb_ms = self.sim_ms + 1000
-            self.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 4)
-        return n
-
-    def command(self, cmd: int, *p: float) -> None:
-        p = list(p) + [0.0] * (7 - len(p))
-        self.acks.pop(cmd, None)
-        self.mav.command_long_send(self.sysid, 1, cmd, 0, *p)
 
 
 class Fuzzer:
@@ -256,10 +156,18 @@ class Fuzzer:
 
 
 class Soak:
+    """The mission loop over the shared client (`sitl.client`; a reader thread takes the
+    datagrams off the socket at once, so a busy machine that stalls the parser does not
+    make the kernel drop telemetry, which would show up as heartbeat gaps the vehicle
+    never had). The fuzzer runs on every step of every wait."""
+
     def __init__(self, args):
         self.args = args
-        self.client = Client(args.instance)
+        self.client = VehicleClient(14540 + args.instance, 1 + args.instance,
+                                    reader_thread=True, rcvbuf=8 << 20)
         self.fuzz = Fuzzer(args.instance, args.seed, args.fuzz_rate)
+        self.client.on_pump = lambda: self.fuzz.tick(self.flying)
+        self.origin: Home | None = None  # where the vehicle first was: the missions' centre
         self.flying = False
         self.missions = 0
         self.failed = 0
@@ -267,91 +175,67 @@ class Soak:
 
     def wait(self, pred, sim_s: float) -> bool:
         """Pump until ``pred()`` or ``sim_s`` of sim time passed (wall guard too)."""
-        c = self.client
-        end_ms = c.sim_ms + sim_s * 1000.0
-        w_end = time.monotonic() + WALL_GUARD
-        while True:
-            if c.pump() == 0:
-                time.sleep(0.0005)
-            self.fuzz.tick(self.flying)
-            if pred():
-                return True
-            if c.sim_ms >= end_ms or time.monotonic() > w_end:
-                return False
+        try:
+            self.client.wait(pred, sim_s, wall_s=WALL_GUARD, stall_s=WALL_GUARD)
+            return True
+        except LinkError:
+            return False
 
-    def items(self):
-        lat0, lon0 = self.client.home
-        def ll(n, e):
-            return (int(round((lat0 + math.degrees(n / EARTH_R)) * 1e7)),
-                    int(round((lon0 + math.degrees(e / (EARTH_R * math.cos(math.radians(lat0))))) * 1e7)))
+    def items(self) -> list[dict]:
+        """Takeoff 10 m, a 30 m square (2 s acceptance), land: MISSION_ITEM_INT fields."""
         pts = [(0, 0), (30, 0), (30, 30), (0, 30), (0, 0), (0, 0)]
-        cmds = [22, 16, 16, 16, 16, 21]
+        cmds = [mav.MAV_CMD_NAV_TAKEOFF] + [mav.MAV_CMD_NAV_WAYPOINT] * 4 + [mav.MAV_CMD_NAV_LAND]
         out = []
-        for seq, ((n, e), cmd) in enumerate(zip(pts, cmds)):
-            x, y = ll(n, e)
-            out.append(mav.MAVLink_mission_item_int_message(
-                self.client.sysid, 1, seq, 6, cmd, 0, 1, 0, 2.0 if cmd == 16 else 0, 0,
-                float("nan"), x, y, 10.0, 0))
+        for (n, e), cmd in zip(pts, cmds):
+            lat, lon, _ = self.origin.ned_to_lla(n, e, 0.0)
+            out.append({"frame": mav.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, "command": cmd,
+                        "p2": 2.0 if cmd == mav.MAV_CMD_NAV_WAYPOINT else 0.0,
+                        "x": int(round(lat * 1e7)), "y": int(round(lon * 1e7)), "z": 10.0})
         return out
 
     def upload(self) -> bool:
-        c, items = self.client, self.items()
-        for _ in range(5):
-            c.requests.clear()
-            c.mission_acks.clear()
-            c.mav.mission_count_send(c.sysid, 1, len(items), 0)
-            sent_ok = True
-            while sent_ok:
-                if not self.wait(lambda: c.requests or c.mission_acks, 5.0):
-                    sent_ok = False
-                    break
-                if c.mission_acks:
-                    if c.mission_acks[-1] == mav.MAV_MISSION_ACCEPTED:
-                        return True
-                    sent_ok = False
-                    break
-                seq = c.requests.pop(0)
-                if 0 <= seq < len(items):
-                    c.mav.send(items[seq])
-        return False
+        try:
+            self.client.upload_mission(self.items(), sim_s=25.0, resend_s=5.0)
+            return True
+        except LinkError:
+            return False
 
     def command_ok(self, cmd: int, *p: float) -> bool:
-        c = self.client
-        for _ in range(3):
-            c.command(cmd, *p)
-            if self.wait(lambda: cmd in c.acks, 3.0):
-                return c.acks[cmd] == mav.MAV_RESULT_ACCEPTED
-        return False
+        try:
+            return self.client.command(cmd, *p, check=False, retries=2,
+                                       sim_s=3.0) == mav.MAV_RESULT_ACCEPTED
+        except LinkError:
+            return False
 
     def one_mission(self) -> bool:
         c = self.client
         if not self.upload():
             return False
-        if not self.wait(lambda: not c.armed and c.landed in (0, 1), 30.0):
+        if not self.wait(lambda: not c.armed and c.landed_state in (0, 1), 30.0):
             return False
-        if not self.command_ok(400, 1):
+        if not self.command_ok(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1):
             return False
-        if not self.command_ok(176, 1, 4, 4):
+        if not self.command_ok(mav.MAV_CMD_DO_SET_MODE, 1, Mode.MISSION.main, Mode.MISSION.sub):
             return False
         self.flying = True
         try:
-            ok = self.wait(lambda: c.armed and c.landed == 2, 60.0)
-            ok = ok and self.wait(lambda: not c.armed and c.landed == 1 and c.mission_state == 5,
-                                  MISSION_TIMEOUT_S)
+            ok = self.wait(lambda: c.armed and c.landed_state == 2, 60.0)
+            ok = ok and self.wait(lambda: not c.armed and c.landed_state == 1
+                                  and c.mission_state == 5, MISSION_TIMEOUT_S)
         finally:
             self.flying = False
         return ok
 
     def recover(self) -> None:
         c = self.client
-        self.command_ok(21)
-        self.wait(lambda: c.landed == 1, 120.0)
-        self.command_ok(400, 0, 21196)
+        self.command_ok(mav.MAV_CMD_NAV_LAND)
+        self.wait(lambda: c.landed_state == 1, 120.0)
+        self.command_ok(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, FORCE_ARM_MAGIC)
 
     def run(self) -> None:
         c = self.client
         dur_ms = self.args.duration * 1000.0
-        while c.sim_ms < dur_ms:
+        while c.t_ms < dur_ms:
             if self.one_mission():
                 self.missions += 1
             else:
@@ -359,10 +243,10 @@ class Soak:
                 self.recover()
             if self.missions == 1 and self.rss0 is None:
                 self.rss0 = rss_mb(self.pid)
-                self.rss0_sim_s = c.sim_ms / 1000.0
-            if c.sim_ms >= self._next_report_ms:
-                self._next_report_ms = c.sim_ms + 600_000
-                print(f"soak: sim {c.sim_ms / 1000:.0f} s, missions {self.missions} "
+                self.rss0_sim_s = c.t_ms / 1000.0
+            if c.t_ms >= self._next_report_ms:
+                self._next_report_ms = c.t_ms + 600_000
+                print(f"soak: sim {c.t_ms / 1000:.0f} s, missions {self.missions} "
                       f"(failed {self.failed}), RSS {rss_mb(self.pid):.1f} MB, "
                       f"fuzz {self.fuzz.sent}", file=sys.stderr, flush=True)
 
@@ -402,11 +286,11 @@ def main(argv=None) -> int:
     report: dict = {}
     drops, alive, rss1 = -1, False, float("nan")
     try:
-        if not soak.wait(lambda: c.home is not None and len(c.hb_sim_ms) > 0, 30.0):
+        if not soak.wait(lambda: c.lat is not None and c.heartbeats > 0, 30.0):
             raise SystemExit(f"soak: no telemetry from the emulator; see {err_path}")
+        soak.origin = Home(c.lat, c.lon, 0.0)
         # a battery that outlasts the soak (the default 5000 mAh would not)
-        c.mav.param_set_send(c.sysid, 1, b"BAT1_CAPACITY", 100000.0,
-                                  mav.MAV_PARAM_TYPE_REAL32)
+        c.set_param("BAT1_CAPACITY", 100000.0, mav.MAV_PARAM_TYPE_REAL32, wait=False)
         # like MAVSDK, ask for what we use: the 50 Hz streams at 10 Hz on our link, so a
         # busy machine that stalls this client for a moment does not overflow its socket
         for mid in FAST_STREAMS:
@@ -426,19 +310,19 @@ def main(argv=None) -> int:
                 proc.wait()
     text = err_path.read_text(errors="replace")
     exceptions = sum(1 for line in text.splitlines() if _EXC_RE.search(line))
-    hb = c.hb_sim_ms
+    hb = c.hb_t_ms
     intervals = [b - a for a, b in zip(hb, hb[1:])]
     gaps = [(hb[k] / 1000.0, iv / 1000.0) for k, iv in enumerate(intervals) if iv > HB_GAP_MS]
     expected = int(round((hb[-1] - hb[0]) / 1000.0)) + 1 if hb else 0
     rss0 = soak.rss0 if soak.rss0 is not None else float("nan")
     report = {
-        "sim_s": round(c.sim_ms / 1000.0, 1), "wall_s": round(time.monotonic() - w0, 1),
+        "sim_s": round(c.t_ms / 1000.0, 1), "wall_s": round(time.monotonic() - w0, 1),
         "missions_completed": soak.missions, "missions_failed": soak.failed,
         "rss_start_mb": round(rss0, 2), "rss_start_at_sim_s": round(soak.rss0_sim_s, 1),
         "rss_end_mb": round(rss1, 2), "rss_growth_mb": round(rss1 - rss0, 2),
         "exceptions": exceptions, "heartbeats": len(hb), "heartbeats_expected": expected,
         "heartbeat_gaps": len(gaps), "gaps_at_sim_s": gaps[:10],
-        "client_socket_drops": drops, "client_max_backlog": c.udp.max_queue,
+        "client_socket_drops": drops, "client_max_backlog": c.max_backlog,
         "max_heartbeat_interval_s": round(max(intervals, default=0) / 1000.0, 3),
         "fuzz_datagrams": soak.fuzz.sent, "messages_received": c.received,
         "emulator_alive_at_end": alive, "emulator_exit": proc.returncode,

@@ -139,14 +139,16 @@ class Link:
 
     # ---- receive ----------------------------------------------------------------------
     def _read(self) -> None:
-        q, recvfrom = self._queue, self.sock.recvfrom
+        q, recvfrom, conn = self._queue, self.sock.recvfrom, self.conn
         self.sock.setblocking(True)
         while True:
             try:
                 data, addr = recvfrom(65535)
             except OSError:
                 return
-            self.conn.last_address = addr  # where our sends go (pymavlink's udpin rule)
+            if addr not in conn.clients:  # where our sends go (pymavlink's udpin rule)
+                conn.clients.add(addr)
+            conn.clients_last_alive[addr] = time.time()
             q.append(data)
             self._arrived.set()
 
