@@ -95,42 +95,26 @@ def connect(instance: int):
                                       source_system=245, source_component=190)
 
 
-def raw_command(m, sysid: int, cmd: int, params, tries: int = 20) -> bool:
-    """COMMAND_LONG until its COMMAND_ACK (matched on the raw MAVLink 2 header, so that a
-    client flooded by streams at --speed max still sees it) says ACCEPTED."""
-    sock = m.port
-    try:
-        return _raw_command(m, sock, sysid, cmd, params, tries)
-    finally:
-        sock.setblocking(False)  # as pymavlink expects it
-
-
-def _raw_command(m, sock, sysid, cmd, params, tries) -> bool:
-    for _ in range(tries):
-        m.mav.command_long_send(sysid, 1, cmd, 0, *params)
-        end = time.monotonic() + 0.2
-        sock.settimeout(0.05)
-        while time.monotonic() < end:
-            try:
-                data = sock.recv(65536)
-            except (socket.timeout, BlockingIOError):
-                continue
-            if data[:1] == b"\xfd" and data[7:10] == b"\x4d\x00\x00":
-                payload = data[10:10 + data[1]] + bytes(3)
-                if int.from_bytes(payload[0:2], "little") == cmd:
-                    if payload[2] == 0:
-                        return True
-                    break  # refused: ask again (e.g. not ready yet)
-    return False
-
-
 def takeoff(m, sysid: int, alt: float = 10.0, timeout: float = 10.0) -> bool:
-    """Takeoff then arm (as QGC does); True once both are ACCEPTED."""
-    if m.wait_heartbeat(timeout=timeout) is None:
+    """Takeoff then arm (as QGC does) over the shared client (`sitl.client`) on ``m``;
+    True once both are ACCEPTED (a refusal, e.g. not ready yet, is asked again)."""
+    from sitl.client import LinkError, VehicleClient, WaitTimeout
+    c = VehicleClient(0, sysid, conn=m, gcs_heartbeat=False)
+
+    def accepted(cmd: int, *params: float) -> bool:
+        for _ in range(20):
+            try:
+                if c.command(cmd, *params, check=False, sim_s=1.0) == 0:
+                    return True
+            except WaitTimeout:
+                pass  # no ACK: ask again
         return False
     nan = float("nan")
-    return (raw_command(m, sysid, 22, (0, 0, 0, nan, nan, nan, alt))
-            and raw_command(m, sysid, 400, (1, 0, 0, 0, 0, 0, 0)))
+    try:
+        c.wait(lambda: c.heartbeats, None, "a HEARTBEAT", wall_s=timeout)
+        return accepted(22, 0, 0, 0, nan, nan, nan, alt) and accepted(400, 1)
+    except LinkError:
+        return False
 
 
 class Drain(threading.Thread):

@@ -65,10 +65,11 @@ class Link:
 
     def __init__(self, port: int, sysid: int, source_system: int = GCS_SYSID,
                  source_component: int = GCS_COMPID, gcs_heartbeat: bool = True,
-                 reader_thread: bool = False, rcvbuf: int | None = None):
-        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common",
-                                               source_system=source_system,
-                                               source_component=source_component)
+                 reader_thread: bool = False, rcvbuf: int | None = None, conn=None):
+        # ``conn``: a pymavlink connection the caller already has (port is then unused)
+        self.conn = conn or mavutil.mavlink_connection(
+            f"udpin:127.0.0.1:{port}", dialect="common", source_system=source_system,
+            source_component=source_component)
         self.sock = self.conn.port
         if rcvbuf:
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
