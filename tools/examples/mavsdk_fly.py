@@ -20,6 +20,8 @@ from mavsdk.asyncio import Mavsdk
 from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 
+# A copy-paste user example: self-contained (no sitl import), so a small-offset sphere
+# here rather than sitl.model.frames.Home.
 EARTH_R = 6378137.0  # [m] WGS-84 equatorial radius (small offsets only)
 
 
