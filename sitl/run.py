@@ -16,9 +16,18 @@ EXIT_USAGE = 2
 EXIT_RUNTIME = 1
 MAX_SYSID = 255
 
-# The two ports of instance i (see sitl/mavlink and MAVLINK.md): GCS 18570+i -> 14550,
-# API 14580+i -> 14540+i. Zenoh listens on 7447+i.
-GCS_LOCAL, GCS_REMOTE, API_LOCAL, API_REMOTE, ZENOH = 18570, 14550, 14580, 14540, 7447
+
+def _port_plan() -> tuple[int, int, int, int]:
+    """The two links of instance i, from their declared defaults (sitl/paramdefs/mavlink.py,
+    MAVLINK.md): GCS 18570+i -> 14550, API 14580+i -> 14540+i."""
+    from sitl.paramdefs.mavlink import PARAMS
+    d = {p.name: p.default for p in PARAMS}
+    return d["gcs_local_base"], d["gcs_remote_port"], d["api_local_base"], d["api_remote_base"]
+
+
+GCS_LOCAL, GCS_REMOTE, API_LOCAL, API_REMOTE = _port_plan()
+ZENOH = 7447  # Zenoh listens on 7447+i (sitl.telemetry.zenoh_bridge.ZENOH_PORT_BASE; that
+#               module imports zenoh, which `sitl run --no-zenoh` must not pay for)
 
 
 class Parser(argparse.ArgumentParser):

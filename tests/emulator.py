@@ -15,17 +15,19 @@ import tempfile
 from pathlib import Path
 from typing import Iterator
 
+from sitl.client.link import api_port as _api_port, vehicle_ports
+
 REPO = Path(__file__).resolve().parent.parent
 
 
 def api_port(instance: int) -> int:
     """UDP port on 127.0.0.1 the vehicle's API link sends to (MAVSDK / pymavlink listen here)."""
-    return 14540 + instance
+    return _api_port(instance)
 
 
 def vehicle_api_port(instance: int) -> int:
     """Local UDP port of the vehicle's API link."""
-    return 14580 + instance
+    return vehicle_ports(instance)[0]
 
 
 @contextlib.contextmanager

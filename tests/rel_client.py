@@ -12,7 +12,7 @@ import struct
 from pymavlink.dialects.v20 import common as mav
 
 from sitl.api import Mode
-from sitl.client import LinkError, VehicleClient
+from sitl.client import LinkError, VehicleClient, api_port
 
 WALL_GUARD = 60.0  # [s wall] no single wait may take longer (the test fails instead)
 _STATE = ("t", "armed", "custom_mode", "pos", "vel", "att", "texts", "params", "acks",
@@ -21,7 +21,7 @@ _STATE = ("t", "armed", "custom_mode", "pos", "vel", "att", "texts", "params", "
 
 class Client:
     def __init__(self, instance: int, gcs_heartbeat: bool = True):
-        self.link = VehicleClient(14540 + instance, 1 + instance,
+        self.link = VehicleClient(api_port(instance), 1 + instance,
                                   gcs_heartbeat=gcs_heartbeat, rcvbuf=4 << 20)
 
     def __getattr__(self, name):  # the received state, read-only, as the link holds it

@@ -31,8 +31,8 @@ def measure(instance: int, n: int, timeout_s: float = 1.0) -> tuple[list[float],
     """``n`` round trips, one at a time, over the shared client (`sitl.client`) on the API
     link (listening on 14540+N, as MAVSDK does); [ms] wall each, and how many got no ACK
     within ``timeout_s`` [s sim]."""
-    from sitl.client import LinkError, VehicleClient
-    c = VehicleClient(14540 + instance, 1 + instance)
+    from sitl.client import LinkError, VehicleClient, api_port
+    c = VehicleClient(api_port(instance), 1 + instance)
     try:
         try:
             c.connect(home=False)

@@ -91,7 +91,8 @@ class Emu:
 
 
 def connect(instance: int):
-    return mavutil.mavlink_connection(f"udpin:127.0.0.1:{14540 + instance}",
+    from sitl.client import api_port
+    return mavutil.mavlink_connection(f"udpin:127.0.0.1:{api_port(instance)}",
                                       source_system=245, source_component=190)
 
 

@@ -43,7 +43,7 @@ sys.path.insert(0, str(REPO))
 from pymavlink.dialects.v20 import common as mav  # noqa: E402
 
 from sitl.api import FORCE_ARM_MAGIC, Mode  # noqa: E402
-from sitl.client import LinkError, VehicleClient  # noqa: E402
+from sitl.client import LinkError, VehicleClient, api_port, vehicle_ports  # noqa: E402
 from sitl.model.frames import Home  # noqa: E402
 
 HB_GAP_MS = 1500           # [ms sim] a heartbeat interval above this is a gap
@@ -81,7 +81,7 @@ class Fuzzer:
 
     def __init__(self, instance: int, seed: int, rate_hz: float):
         self.rng = random.Random(seed)
-        self.ports = (14580 + instance, 18570 + instance)
+        self.ports = vehicle_ports(instance)
         self.sysid = 1 + instance
         self.period = 1.0 / rate_hz if rate_hz > 0 else None
         self.next_t = time.monotonic()
@@ -163,7 +163,7 @@ class Soak:
 
     def __init__(self, args):
         self.args = args
-        self.client = VehicleClient(14540 + args.instance, 1 + args.instance,
+        self.client = VehicleClient(api_port(args.instance), 1 + args.instance,
                                     reader_thread=True, rcvbuf=8 << 20)
         self.fuzz = Fuzzer(args.instance, args.seed, args.fuzz_rate)
         self.client.on_pump = lambda: self.fuzz.tick(self.flying)
@@ -299,7 +299,7 @@ def main(argv=None) -> int:
         soak.run()
         alive = proc.poll() is None
         rss1 = rss_mb(proc.pid) if alive else float("nan")
-        drops = udp_drops(14540 + args.instance)
+        drops = udp_drops(api_port(args.instance))
     finally:
         if proc.poll() is None:
             proc.terminate()

@@ -21,6 +21,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
 from sitl.api import LandedState, Mode  # noqa: E402
+from sitl.paramdefs.mavlink import PARAMS as _MAVLINK_PARAMS  # noqa: E402
 
 mavlink = mavutil.mavlink
 GCS_SYSID, GCS_COMPID = 245, 190  # who we are on the link (as QGroundControl's defaults)
@@ -28,6 +29,21 @@ STALL_S = 30.0                    # [s wall] no datagram for this long: the vehi
 _INT_TYPES = frozenset((mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_UINT32,
                         mavlink.MAV_PARAM_TYPE_INT16, mavlink.MAV_PARAM_TYPE_UINT16,
                         mavlink.MAV_PARAM_TYPE_INT8, mavlink.MAV_PARAM_TYPE_UINT8))
+
+
+# The default port plan, from its declaration (mavlink.api_remote_base etc.).
+_PORT = {p.name: p.default for p in _MAVLINK_PARAMS if p.name.endswith(("_base", "_port"))}
+
+
+def api_port(instance: int) -> int:
+    """UDP port on 127.0.0.1 the vehicle of ``instance`` sends its API link to (a ground
+    station, MAVSDK or this client listens there)."""
+    return _PORT["api_remote_base"] + instance
+
+
+def vehicle_ports(instance: int) -> tuple[int, int]:
+    """The vehicle's own local UDP ports (API link, GCS link) for ``instance``."""
+    return _PORT["api_local_base"] + instance, _PORT["gcs_local_base"] + instance
 
 
 class LinkError(Exception):

@@ -20,7 +20,6 @@ from typing import Iterator
 REPO = Path(__file__).resolve().parent.parent.parent
 INSTANCE_POOL = tuple(range(18, 28))
 LOCK_DIR = Path(tempfile.gettempdir()) / "sitl-instance-locks"
-API_REMOTE_BASE = 14540
 
 
 @contextlib.contextmanager
@@ -54,7 +53,9 @@ def claim_instance(pool=INSTANCE_POOL, wait: float = 600.0) -> Iterator[int]:
 def ports_free(n: int) -> bool:
     """The UDP ports instance ``n`` needs (ours 14540+n; the vehicle's 14580+n, 18570+n)."""
     import socket
-    for port in (API_REMOTE_BASE + n, 14580 + n, 18570 + n):
+
+    from sitl.client.link import api_port, vehicle_ports
+    for port in (api_port(n), *vehicle_ports(n)):
         s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             s.bind(("127.0.0.1", port))

@@ -23,7 +23,7 @@ import yaml
 from sitl.config import DEFAULT_CONFIG, deep_merge, read_yaml
 from sitl.scenario.expect import (Check, Metrics, RunRecord, Trace, compute_metrics, evaluate,
                                   find_truth_csv, trace_from_telemetry, trace_from_truth_csv)
-from sitl.scenario.launch import (API_REMOTE_BASE, INSTANCE_POOL, ForkedEmulator, child_cpu,
+from sitl.scenario.launch import (INSTANCE_POOL, ForkedEmulator, child_cpu,
                                   claim_instance, spawn_emulator, stop_emulator)
 from sitl.scenario.schema import Scenario
 
@@ -93,6 +93,7 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
     says what went wrong). ``out_dir`` receives the logs, telemetry, plot and result.json.
     ``launcher``: "spawn" runs ``python -m sitl run`` (default); "fork" runs the same CLI
     in a forked child (`ForkedEmulator`; campaign workers)."""
+    from sitl.client import api_port
     from sitl.scenario.client import LinkError, VehicleClient
     from sitl.scenario.timeline import Timeline, TimelineError
 
@@ -116,7 +117,7 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
                     str(work / "logs"), "--no-zenoh", "--config", str(cfg),
                     "--state-dir", str(work / "state")]  # no saved params: reproducible
             # Bind our port before the vehicle starts so its first packets are not lost.
-            client = VehicleClient(API_REMOTE_BASE + inst, sysid=1 + inst)
+            client = VehicleClient(api_port(inst), sysid=1 + inst)
             so_path, se_path = work / "emulator-stdout.txt", work / "emulator-stderr.txt"
             with open(so_path, "wb") as so, open(se_path, "wb") as se:
                 if launcher == "fork":
