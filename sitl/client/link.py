@@ -194,15 +194,15 @@ class Link:
     def pump(self, wait: float = 0.0, max_wall_s: float | None = None) -> int:
         """Handle every message waiting (at most ``max_wall_s`` [s wall] of them: at
         --speed max a busy machine may never drain the socket); block up to ``wait``
-        [s wall] for the first. Then our GCS HEARTBEAT, if one is due. Returns how many
-        messages were read."""
+        [s wall] for the first. Then our GCS HEARTBEAT, if one is due (once the vehicle
+        was heard: before, there is no one to send to). Returns how many messages were read."""
         n = 0
         for m in self._messages(wait, max_wall_s):
             n += 1
             if m.get_srcSystem() == self.sysid and m.get_type() != "BAD_DATA":
                 self._handle(m)
         self.received += n
-        if self.gcs_heartbeat and self.t_ms >= self._next_hb_ms:
+        if self.gcs_heartbeat and self.heartbeats and self.t_ms >= self._next_hb_ms:
             self._next_hb_ms = self.t_ms + 1000
             self.last_hb_sent = self.t
             self.send_heartbeat()

@@ -1,0 +1,136 @@
+"""The shared MAVLink client (sitl/client) without an emulator: a fake vehicle on a
+loopback socket feeds it, so its pump, its sim-time waits, its mode names, parameter
+encoding and geodesy are checked on their own."""
+import math
+import os
+import socket
+import threading
+
+import pytest
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink.dialects.v20 import common as mav  # noqa: E402
+
+from sitl.api import FORCE_ARM_MAGIC, Mode  # noqa: E402
+from sitl.client import (LinkError, VehicleClient, WaitTimeout, api_port, decode_param,  # noqa: E402
+                         encode_param, mode_name, vehicle_ports)
+from sitl.model.frames import Home  # noqa: E402
+
+
+class FakeVehicle:
+    """sysid 7 sending to the client's port; answers COMMAND_LONG with an ACK."""
+
+    def __init__(self, port: int, result: int = 0):
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.settimeout(0.05)
+        self.dest = ("127.0.0.1", port)
+        self.enc = mav.MAVLink(None, srcSystem=7, srcComponent=1)
+        self.dec = mav.MAVLink(None)
+        self.result, self.t_ms, self.got = result, 0, []
+
+    def send(self, msg) -> None:
+        self.sock.sendto(msg.pack(self.enc), self.dest)
+
+    def beat(self, dt_ms: int = 100, custom_mode: int = Mode.HOLD.value, armed=True) -> None:
+        self.t_ms += dt_ms
+        base = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (128 if armed else 0)
+        self.send(mav.MAVLink_heartbeat_message(2, 12, base, custom_mode, 4, 3))
+        self.send(mav.MAVLink_local_position_ned_message(self.t_ms, 1.0, 2.0, -3.0, 0, 0, 0))
+
+    def serve(self) -> None:
+        try:
+            data = self.sock.recv(4096)
+        except socket.timeout:
+            return
+        for m in self.dec.parse_buffer(data) or ():
+            self.got.append(m)
+            if m.get_type() == "COMMAND_LONG":
+                self.send(mav.MAVLink_command_ack_message(m.command, self.result))
+
+
+@pytest.fixture
+def pair():
+    c = VehicleClient(0, 7)  # udpin on an ephemeral port
+    v = FakeVehicle(c.sock.getsockname()[1])
+    yield c, v
+    c.close()
+    v.sock.close()
+
+
+def test_pump_keeps_state_and_sim_time_and_answers_with_a_gcs_heartbeat(pair):
+    c, v = pair
+    v.beat(1500)
+    c.wait(lambda: c.heartbeats and "LOCAL_POSITION_NED" in c.last, None, wall_s=5.0)
+    assert (c.t_ms, c.t, c.armed, c.mode, c.pos) == (1500, 1.5, True, "HOLD", (1.0, 2.0, -3.0))
+    v.serve()
+    assert any(m.get_type() == "HEARTBEAT" and m.type == mav.MAV_TYPE_GCS for m in v.got)
+
+
+def test_waits_count_sim_time_not_wall_time(pair):
+    c, v = pair
+    v.beat()
+    c.wait(lambda: c.heartbeats, None, wall_s=5.0)
+    stop = threading.Event()
+
+    def clock():  # 10x faster than real time: 2 s of sim pass in ~0.2 s wall
+        while not stop.wait(0.01):
+            v.beat(100)
+    th = threading.Thread(target=clock, daemon=True)
+    th.start()
+    try:
+        t0 = c.t
+        with pytest.raises(WaitTimeout):
+            c.wait(lambda: False, 2.0, "never", wall_s=20.0)
+        assert 2.0 <= c.t - t0 < 2.5
+    finally:
+        stop.set()
+        th.join()
+
+
+def test_command_ack_result_and_refusal(pair):
+    c, v = pair
+    v.beat()
+    c.wait(lambda: c.heartbeats, None, wall_s=5.0)
+    th = threading.Thread(target=lambda: [v.serve() or v.beat() for _ in range(40)], daemon=True)
+    th.start()
+    assert c.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, FORCE_ARM_MAGIC, sim_s=2.0) == 0
+    th.join()
+    sent = next(m for m in v.got if m.get_type() == "COMMAND_LONG")
+    assert (sent.command, sent.param2, sent.target_system) == (400, FORCE_ARM_MAGIC, 7)
+    v.result = mav.MAV_RESULT_DENIED
+    th = threading.Thread(target=lambda: [v.serve() or v.beat() for _ in range(40)], daemon=True)
+    th.start()
+    with pytest.raises(LinkError, match="refused: DENIED"):
+        c.command(mav.MAV_CMD_NAV_LAND, sim_s=2.0)
+    th.join()
+
+
+def test_mode_names_are_api_mode():
+    for m in Mode:
+        assert mode_name(m.value) == m.name
+    assert mode_name(4 << 16) == "HOLD"  # AUTO without a sub mode (PX4)
+    assert mode_name(99 << 16) == f"UNKNOWN({99 << 16})"
+
+
+def test_param_encoding_round_trips():
+    for v in (0, 7, -3, 2**31 - 1):
+        assert decode_param(encode_param(v, mav.MAV_PARAM_TYPE_INT32), mav.MAV_PARAM_TYPE_INT32) == v
+    assert decode_param(encode_param(0.25, mav.MAV_PARAM_TYPE_REAL32),
+                        mav.MAV_PARAM_TYPE_REAL32) == 0.25
+
+
+def test_waypoint_geodesy_is_the_vehicles_wgs84(pair):
+    c, _ = pair
+    with pytest.raises(LinkError):
+        c.home_frame()
+    c.home, c.home_ned = (47.397742, 8.545594, 488.0), (5.0, -3.0, 0.0)
+    lat, lon = c.global_of(105.0, 197.0)
+    want = Home(47.397742, 8.545594, 488.0).ned_to_lla(100.0, 200.0, 0.0)
+    assert math.isclose(lat, want[0], abs_tol=1e-12) and math.isclose(lon, want[1], abs_tol=1e-12)
+    n, e = c.local_of(lat, lon)
+    assert math.isclose(n, 105.0, abs_tol=1e-6) and math.isclose(e, 197.0, abs_tol=1e-6)
+
+
+def test_port_plan():
+    assert api_port(3) == 14543 and vehicle_ports(3) == (14583, 18573)
