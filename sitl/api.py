@@ -337,3 +337,7 @@ class VehicleView(Protocol):
 
     @property
     def sensors(self) -> SensorView: ...          # the vehicle's sensors, sampled on demand
+
+
+# --- named MAVLink constants shared by the vehicle, the MAVLink layer and the clients ---
+FORCE_ARM_MAGIC = 21196  # p2 of MAV_CMD_COMPONENT_ARM_DISARM: arm/disarm bypassing checks (PX4)

@@ -16,7 +16,8 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mav
 
-from sitl.api import FRAME_GLOBAL_AMSL, FRAME_GLOBAL_REL, FRAME_GLOBAL_TERRAIN, Mode, Result, Severity
+from sitl.api import (FORCE_ARM_MAGIC, FRAME_GLOBAL_AMSL, FRAME_GLOBAL_REL, FRAME_GLOBAL_TERRAIN,
+                      Mode, Result, Severity)
 
 ACCEPTED = mav.MAV_RESULT_ACCEPTED
 TEMP_REJECTED = mav.MAV_RESULT_TEMPORARILY_REJECTED
@@ -24,7 +25,6 @@ DENIED = mav.MAV_RESULT_DENIED
 UNSUPPORTED = mav.MAV_RESULT_UNSUPPORTED
 FAILED = mav.MAV_RESULT_FAILED
 
-FORCE_MAGIC = 21196          # PX4's "force" value in p2 of 400
 FAILURE_UNIT_MOTOR = 101     # FAILURE_UNIT_SYSTEM_MOTOR
 FAILURE_OK, FAILURE_OFF, FAILURE_WRONG = 0, 1, 4
 N_MOTORS = 4
@@ -87,7 +87,7 @@ def cmd_arm_disarm(node, c: Cmd) -> int:
     if p1 not in (0.0, 1.0):
         raise Denied(f"param1 (arm) must be 0 or 1, got {p1:g}")
     p2 = c.p[2]
-    force = math.isfinite(p2) and int(p2) == FORCE_MAGIC
+    force = math.isfinite(p2) and int(p2) == FORCE_ARM_MAGIC
     v = node.vehicle
     return from_result(node, v.arm(force=force) if p1 == 1.0 else v.disarm(force=force))
 

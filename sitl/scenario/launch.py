@@ -1,7 +1,8 @@
 """Starting one emulator for a scenario run: a free instance number (a lock file per
 instance, so parallel runs in any process never collide, and a check that its UDP ports
-are free), the process itself (``python -m sitl run`` as a subprocess, or the same CLI in a
-child forked from an already-imported worker: `ForkedEmulator`), and stopping it.
+are free), the process itself (``python -m sitl run`` as a subprocess, or the same
+`sitl.run.main` in a child forked from an already-imported worker: `ForkedEmulator`), and
+stopping it.
 """
 from __future__ import annotations
 
@@ -19,7 +20,6 @@ from typing import Iterator
 REPO = Path(__file__).resolve().parent.parent.parent
 INSTANCE_POOL = tuple(range(18, 28))
 LOCK_DIR = Path(tempfile.gettempdir()) / "sitl-instance-locks"
-API_REMOTE_BASE = 14540
 
 
 @contextlib.contextmanager
@@ -53,7 +53,9 @@ def claim_instance(pool=INSTANCE_POOL, wait: float = 600.0) -> Iterator[int]:
 def ports_free(n: int) -> bool:
     """The UDP ports instance ``n`` needs (ours 14540+n; the vehicle's 14580+n, 18570+n)."""
     import socket
-    for port in (API_REMOTE_BASE + n, 14580 + n, 18570 + n):
+
+    from sitl.client.link import api_port, vehicle_ports
+    for port in (api_port(n), *vehicle_ports(n)):
         s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             s.bind(("127.0.0.1", port))
@@ -66,7 +68,7 @@ def ports_free(n: int) -> bool:
 
 class ForkedEmulator:
     """``sitl run`` in a child forked from this (already-imported) process: the same
-    ``sitl.cli.main(argv)`` as ``python -m sitl run``, without interpreter start-up and
+    ``sitl.run.main(argv)`` as ``python -m sitl run``, without interpreter start-up and
     imports (~0.2 s a run, see tools/bench_campaign.py). Popen-like: poll, wait,
     send_signal, kill, returncode. Only for single-threaded callers (campaign workers)."""
 
@@ -86,7 +88,7 @@ class ForkedEmulator:
                 signal.signal(signal.SIGTERM, signal.SIG_DFL)
                 from sitl.scenario.executors import set_pdeathsig
                 set_pdeathsig()  # never outlive the run that owns us
-                from sitl.cli import main
+                from sitl.run import main
                 code = main(argv)
             except SystemExit as e:
                 code = e.code if isinstance(e.code, int) else 1

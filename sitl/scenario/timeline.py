@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from sitl.scenario.client import LinkError, VehicleClient, latlon_to_ne, mavlink, ned_to_latlon
+from sitl.scenario.client import LinkError, VehicleClient, mavlink
 from sitl.scenario.expect import RunRecord
 from sitl.scenario.schema import EventSpec, Scenario, Step, Waypoint
 
@@ -53,18 +53,16 @@ class Timeline:
         """(n, e, alt above home) of a waypoint."""
         if wp.n is not None:
             return wp.n, wp.e, wp.alt
-        lat0, lon0, _ = self._home()
-        n, e = latlon_to_ne(lat0, lon0, wp.lat, wp.lon)
-        hn, he, _ = self.c.home_ned
-        return n + hn, e + he, wp.alt
+        self._home()
+        n, e = self.c.local_of(wp.lat, wp.lon)
+        return n, e, wp.alt
 
     def global_(self, wp: Waypoint) -> tuple[int, int, float]:
         """(lat degE7, lon degE7, alt above home) of a waypoint."""
         if wp.lat is not None:
             return round(wp.lat * 1e7), round(wp.lon * 1e7), wp.alt
-        lat0, lon0, _ = self._home()
-        hn, he, _ = self.c.home_ned
-        lat, lon = ned_to_latlon(lat0, lon0, wp.n - hn, wp.e - he)
+        self._home()
+        lat, lon = self.c.global_of(wp.n, wp.e)
         return round(lat * 1e7), round(lon * 1e7), wp.alt
 
     # ---- events -------------------------------------------------------------------
@@ -93,7 +91,7 @@ class Timeline:
             if name == "arrived" and self.target is not None:
                 n, e, alt = self.target
                 if math.dist((c.n, c.e, -c.d), (n, e, alt)) <= val and \
-                        math.sqrt(c.vn ** 2 + c.ve ** 2 + c.vd ** 2) < ARRIVED_SPEED:
+                        math.hypot(*c.vel) < ARRIVED_SPEED:
                     return True
             if name == "time" and c.t >= self.t0 + val:
                 return True
@@ -120,8 +118,9 @@ class Timeline:
             self.rec.crash_reported_t = c.crashed_t
             return True
         h = -c.d
-        tilt = math.degrees(math.acos(max(-1.0, min(1.0, math.cos(c.roll) * math.cos(c.pitch)))))
-        return h < 0.5 and (tilt > 60.0 or c.vd > 4.0)
+        roll, pitch, _ = c.att
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, math.cos(roll) * math.cos(pitch)))))
+        return h < 0.5 and (tilt > 60.0 or c.vel[2] > 4.0)
 
     # ---- running ------------------------------------------------------------------
     def _tick(self) -> None:
