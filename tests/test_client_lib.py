@@ -38,15 +38,32 @@ class FakeVehicle:
         self.send(mav.MAVLink_heartbeat_message(2, 12, base, custom_mode, 4, 3))
         self.send(mav.MAVLink_local_position_ned_message(self.t_ms, 1.0, 2.0, -3.0, 0, 0, 0))
 
-    def serve(self) -> None:
+    def serve(self) -> bool:
+        """Read one datagram; True if it held a COMMAND_LONG (answered with an ACK)."""
         try:
             data = self.sock.recv(4096)
         except socket.timeout:
-            return
+            return False
+        answered = False
         for m in self.dec.parse_buffer(data) or ():
             self.got.append(m)
             if m.get_type() == "COMMAND_LONG":
                 self.send(mav.MAVLink_command_ack_message(m.command, self.result))
+                answered = True
+        return answered
+
+    def answer_one_command(self, beats_after: int = 20, wall_s: float = 10.0) -> None:
+        """Serve until a command is answered, then keep time running for ``beats_after``
+        heartbeats. No heartbeat goes out before the answer: queued ones would count as sim
+        time spent waiting for the ACK (the client reads them first)."""
+        answered, n = False, 0
+        for _ in range(int(wall_s / 0.05)):
+            answered = self.serve() or answered
+            if answered:
+                self.beat()
+                n += 1
+                if n >= beats_after:
+                    return
 
 
 @pytest.fixture
@@ -92,14 +109,14 @@ def test_command_ack_result_and_refusal(pair):
     c, v = pair
     v.beat()
     c.wait(lambda: c.heartbeats, None, wall_s=5.0)
-    th = threading.Thread(target=lambda: [v.serve() or v.beat() for _ in range(40)], daemon=True)
+    th = threading.Thread(target=v.answer_one_command, daemon=True)
     th.start()
     assert c.command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, FORCE_ARM_MAGIC, sim_s=2.0) == 0
     th.join()
     sent = next(m for m in v.got if m.get_type() == "COMMAND_LONG")
     assert (sent.command, sent.param2, sent.target_system) == (400, FORCE_ARM_MAGIC, 7)
     v.result = mav.MAV_RESULT_DENIED
-    th = threading.Thread(target=lambda: [v.serve() or v.beat() for _ in range(40)], daemon=True)
+    th = threading.Thread(target=v.answer_one_command, daemon=True)
     th.start()
     with pytest.raises(LinkError, match="refused: DENIED"):
         c.command(mav.MAV_CMD_NAV_LAND, sim_s=2.0)

@@ -79,6 +79,9 @@ class VehicleClient(Link):
         raise LinkError unless ACCEPTED (with the STATUSTEXTs that explain it)."""
         n_texts = len(self.texts)
         for attempt in range(retries + 1):
+            # read what is queued first: the sim-time window starts at the vehicle's
+            # present, not at the time of the last message this client happened to read
+            self.pump(0.0, max_wall_s=0.05)
             n0 = len(self.acks)
             self.send_command(cmd, *p, frame=frame, x=x, y=y, z=z,
                               confirmation=min(attempt, 255))
