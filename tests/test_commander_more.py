@@ -2,7 +2,7 @@
 ALTCTL, reposition refusals, DO_CHANGE_SPEED on a reposition."""
 import math
 
-from sitl import mission as ms
+from sitl.mission import store as ms
 from sitl.api import MissionItem, Mode, OffboardSetpoint
 from tests.flight_helpers import hover_at, kinds, make_vehicle, run_for, wait_until
 from tests.test_flight_mission import wp

@@ -9,8 +9,9 @@ from dataclasses import replace
 
 import pytest
 
-from sitl import mission as ms
-from sitl import modes, paramdefs
+from sitl.mission import store as ms
+from sitl import paramdefs
+from sitl.commander import modes
 from sitl.api import MissionItem, Mode, OffboardSetpoint, VehicleState
 from sitl.commander import Commander
 from sitl.control import setpoint as spk
@@ -18,8 +19,8 @@ from sitl.control.flight_task import Limits, TaskContext, TaskEvent
 from sitl.control.setpoint import Setpoint
 from sitl.control.tasks import GotoTask, LandTask, ManualTask, OffboardTask, RtlTask
 from sitl.control.trajectory import Shaper
-from sitl.landing import GroundState
-from sitl.mission_executor import MissionProgress, MissionTask
+from sitl.commander.landing import GroundState
+from sitl.mission.executor import MissionProgress, MissionTask
 from sitl.model.frames import Home
 from sitl.params import ParamStore
 

@@ -2,7 +2,7 @@
 altitude): a 3-waypoint square flown from the ground, then DO_CHANGE_SPEED and RTL."""
 import math
 
-from sitl import mission as ms
+from sitl.mission import store as ms
 from sitl.api import MissionItem, Mode
 from tests.flight_helpers import kinds, make_vehicle, run_for, wait_until
 

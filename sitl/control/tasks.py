@@ -1,7 +1,7 @@
 """Flight tasks: how each commander mode turns the vehicle state (and sticks / offboard
 setpoints) into a `Setpoint` for the controller, at the outer-loop rate. The interface
 (context in, own setpoint and events out) is in sitl/control/flight_task.py; the mission
-task in sitl/mission_executor.py.
+task in sitl/mission/executor.py.
 
 Local NED [m], yaw [rad]. Heights are positive up (h = -z) above home.
 """

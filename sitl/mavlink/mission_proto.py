@@ -9,7 +9,7 @@ Download: MISSION_REQUEST_LIST -> MISSION_COUNT; MISSION_REQUEST(_INT)(seq) -> t
 Clear:    MISSION_CLEAR_ALL -> MISSION_ACK. Set current: MISSION_SET_CURRENT -> MISSION_CURRENT.
 
 The commander holds the one stored mission and decides which items it supports
-(``mission_check``, the rules of sitl/mission.py); refused items end the upload with the
+(``mission_check``, the rules of sitl/mission/store.py); refused items end the upload with the
 MAV_MISSION_RESULT of the field at fault. Only encoding and the exchange are here.
 """
 from __future__ import annotations
@@ -20,7 +20,7 @@ import time
 from pymavlink.dialects.v20 import common as mav
 
 from sitl.api import FRAME_GLOBAL_AMSL, FRAME_GLOBAL_REL, FRAME_GLOBAL_TERRAIN, MissionItem, Severity
-from sitl.mission import (MAX_ITEMS, MISSION_TYPE_MISSION, Rejection,  # noqa: F401 (MAX_ITEMS)
+from sitl.mission.store import (MAX_ITEMS, MISSION_TYPE_MISSION, Rejection,  # noqa: F401 (MAX_ITEMS)
                           check_count)
 
 REQUEST_RETRY_S = 0.5      # [s] wall time (clients time out and retry in wall time)

@@ -16,8 +16,8 @@ from sitl.api import Mode, VehicleState
 from sitl.control.flight_task import FlightTask, Limits, Sticks, stopping_point
 from sitl.control.tasks import GotoTask, LandTask, ManualTask, OffboardTask, RtlTask
 from sitl.control.trajectory import Shaper
-from sitl.mission import MissionStore
-from sitl.mission_executor import MissionTask
+from sitl.mission.store import MissionStore
+from sitl.mission.executor import MissionTask
 
 MODE_NAMES = {Mode.MANUAL: "Manual", Mode.ALTCTL: "Altitude", Mode.POSCTL: "Position",
               Mode.STABILIZED: "Stabilized", Mode.TAKEOFF: "Takeoff", Mode.HOLD: "Hold",

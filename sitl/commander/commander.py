@@ -1,14 +1,14 @@
-"""The commander: arming, PX4 flight modes by the table in sitl/modes.py, home, and the
-dispatch of each mode to a flight task (sitl/control/tasks.py, sitl/mission_executor.py)
+"""The commander: arming, PX4 flight modes by the table in sitl/commander/modes.py, home, and the
+dispatch of each mode to a flight task (sitl/control/tasks.py, sitl/mission/executor.py)
 whose setpoint becomes the controller's `sp`. Tasks read a `TaskContext` and return
 events, which the commander applies (`_apply`).
 
 One owner per state: arming, mode, home, inputs and the active task here; landed and
-auto-disarm in `GroundState` (sitl/landing.py); the stored mission in `MissionStore`
-(sitl/mission.py); mission progress in `MissionProgress` (sitl/mission_executor.py).
+auto-disarm in `GroundState` (sitl/commander/landing.py); the stored mission in `MissionStore`
+(sitl/mission/store.py); mission progress in `MissionProgress` (sitl/mission/executor.py).
 
 Driven by the MAVLink handlers through the methods below (mission requests in
-sitl/commander_missions.py); each request returns a `sitl.api.Result` with a readable
+sitl/commander/missions.py); each request returns a `sitl.api.Result` with a readable
 reason (refusals are also emitted as "refused" Events -> STATUSTEXT). `update` runs at the
 outer-loop rate from `Vehicle.tick`. No I/O here, no clock is read.
 """
@@ -17,18 +17,18 @@ from __future__ import annotations
 import math
 from typing import Callable
 
-from sitl import modes
+from sitl.commander import modes
 from sitl.api import LandedState, Mode, OffboardSetpoint, Result, Severity
-from sitl.commander_missions import MissionRequests
+from sitl.commander.missions import MissionRequests
 from sitl.control import setpoint as spk
 from sitl.control.flight_task import FlightTask, Limits, Sticks, TaskContext, TaskEvent
 from sitl.control.setpoint import Setpoint
 from sitl.control.tasks import GotoTask
 from sitl.control.trajectory import Shaper
-from sitl.landing import GroundState
-from sitl.mission import MissionStore
-from sitl.mission_executor import MissionProgress
-from sitl.modes import MODE_NAMES, OFFBOARD_FRESH_US, FailsafeView  # noqa: F401 (re-export)
+from sitl.commander.landing import GroundState
+from sitl.mission.store import MissionStore
+from sitl.mission.executor import MissionProgress
+from sitl.commander.modes import MODE_NAMES, OFFBOARD_FRESH_US, FailsafeView  # noqa: F401 (re-export)
 
 
 class Commander(MissionRequests):

@@ -1,5 +1,5 @@
 """The stored mission: what it may contain and how an item maps to the local frame
-(storage and validation only; executed by sitl/mission_executor.py, carried over MAVLink
+(storage and validation only; executed by sitl/mission/executor.py, carried over MAVLink
 by sitl/mavlink/mission_proto.py).
 
 Supported: NAV_WAYPOINT (16: p1 hold [s], p2 acceptance radius [m], p4 yaw [deg]),
@@ -22,7 +22,7 @@ FRAMES_AMSL, FRAMES_REL = FRAME_GLOBAL_AMSL, FRAME_GLOBAL_REL
 MAX_ITEMS = 1000
 MISSION_TYPE_MISSION = 0        # MAV_MISSION_TYPE: plain missions only (no fence, no rally)
 
-# MAV_MISSION_STATE (progress itself is kept by sitl.mission_executor.MissionProgress)
+# MAV_MISSION_STATE (progress itself is kept by sitl.mission.executor.MissionProgress)
 NO_MISSION, NOT_STARTED, ACTIVE, PAUSED, COMPLETE = 1, 2, 3, 4, 5
 
 

@@ -16,7 +16,7 @@ import math
 from sitl.api import Severity
 from sitl.control.flight_task import NO_EVENTS, LegTask, TaskContext, TaskEvent
 from sitl.control.tasks import GotoTask, LandTask, RtlTask
-from sitl.mission import (ACTIVE, COMPLETE, DO_CHANGE_SPEED, NAV_LAND, NAV_TAKEOFF,
+from sitl.mission.store import (ACTIVE, COMPLETE, DO_CHANGE_SPEED, NAV_LAND, NAV_TAKEOFF,
                           NAV_WAYPOINT, NO_MISSION, NOT_STARTED, PAUSED, item_ned)
 
 NAN = math.nan

@@ -1,14 +1,14 @@
 """The commander's mission requests (MISSION_COUNT/ITEM, CLEAR_ALL, SET_CURRENT,
 MAV_CMD_MISSION_START): what a request does to the stored mission (`MissionStore`,
-sitl/mission.py) and to its execution (`MissionProgress`, `MissionTask`,
-sitl/mission_executor.py). A part of `sitl.commander.Commander` (a mixin: the same
+sitl/mission/store.py) and to its execution (`MissionProgress`, `MissionTask`,
+sitl/mission/executor.py). A part of `sitl.commander.Commander` (a mixin: the same
 public methods, kept apart to keep the commander short).
 """
 from __future__ import annotations
 
 from sitl.api import MissionItem, Mode, Result
-from sitl.mission import Rejection, check_item
-from sitl.mission_executor import MissionTask
+from sitl.mission.store import Rejection, check_item
+from sitl.mission.executor import MissionTask
 
 
 class MissionRequests:
