@@ -111,7 +111,7 @@ class App:
                  state_dir: str | Path | None = None, wipe_params: bool = False,
                  signing_key: bytes | None = None):
         from sitl import persist
-        from sitl.vehicle import Vehicle  # noqa: deferred so `sitl --help` stays light
+        from sitl.vehicle import Vehicle  # deferred: `sitl --help` stays light
 
         self.cfg, self.clock, self.instance, self.count = cfg, clock, instance, count
         self.out = out

@@ -112,8 +112,8 @@ class FailsafeMonitor:
         self._rcl_fired = False
         self._bat_level = 0  # 0 ok, 1 low, 2 critical, 3 emergency (highest reported)
         self._gf_fired = False
-        self._roll_since: int | None = None
-        self._pitch_since: int | None = None
+        # [us] since when roll / pitch exceed FD_FAIL_R / FD_FAIL_P (None: within)
+        self._tilt_since: dict[str, int | None] = {"roll": None, "pitch": None}
         self._was_armed = False
         self.crashed = False       # latched until re-armed: the vehicle stays down
         self.crash_reason = ""
@@ -188,34 +188,33 @@ class FailsafeMonitor:
                      touchdown_speed: float, out: list[Failsafe]) -> None:
         p = self.p
         if self.crashed:
-            self._roll_since = self._pitch_since = None
+            self._tilt_since = {"roll": None, "pitch": None}
             return
         spd = p["SIM_CRASH_SPD"]
         if spd > 0.0 and touchdown_speed > spd:
             self._crash(out, "crash", f"crash detected: touchdown {touchdown_speed:.1f} m/s")
             return
         if not armed:
-            self._roll_since = self._pitch_since = None
+            self._tilt_since = {"roll": None, "pitch": None}
             return
         roll, pitch = abs(state.euler[0]), abs(state.euler[1])
         for axis, angle, lim, ttri in (("roll", roll, p["FD_FAIL_R"], p["FD_FAIL_R_TTRI"]),
                                        ("pitch", pitch, p["FD_FAIL_P"], p["FD_FAIL_P_TTRI"])):
-            attr = "_roll_since" if axis == "roll" else "_pitch_since"
             if lim > 0 and angle > math.radians(lim):
-                since = getattr(self, attr)
+                since = self._tilt_since[axis]
                 if since is None:
-                    setattr(self, attr, t_us)
+                    self._tilt_since[axis] = t_us
                 elif t_us - since >= ttri * 1e6:
                     self._crash(out, "flip",
                                 f"crash detected: flip, {axis} {math.degrees(angle):.0f} deg")
                     return
             else:
-                setattr(self, attr, None)
+                self._tilt_since[axis] = None
 
     def _crash(self, out: list[Failsafe], kind: str, text: str) -> None:
         self.crashed = True
         self.crash_reason = text
-        self._roll_since = self._pitch_since = None
+        self._tilt_since = {"roll": None, "pitch": None}
         out.append(Failsafe(kind, Action.DISARM, Severity.EMERGENCY, text))
 
     def _check_datalink(self, t_us: int, armed: bool, in_air: bool, mode: Mode,

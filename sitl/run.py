@@ -210,7 +210,7 @@ def _describe(app, args) -> str:
     for s in app.slots:
         i, sysid = s.vehicle.instance, s.vehicle.sysid
         links = []
-        for link in getattr(s.node, "links", ()):
+        for link in (s.node.links if s.node is not None else ()):
             sp = link.spec
             dest = f" -> {sp.remote[0]}:{sp.remote[1]}" if sp.remote else " (listening)"
             links.append(f"{sp.name} udp {sp.bind_host}:{sp.local_port}{dest}")

@@ -125,7 +125,8 @@ def test_junit_names_failed_expectation(tmp_path):
 
 
 def test_campaign_csv_truncated_row_ignored(tmp_path):
-    from sitl.scenario.campaign import FIELDS, read_rows
+    from sitl.scenario.campaign import FIELDS
+    from sitl.scenario.report import read_rows
     p = tmp_path / "r.csv"
     full = ",".join("1" if f != "run_id" else "a" for f in FIELDS)
     p.write_text(",".join(FIELDS) + "\n" + full + "\n" + "b,1,0.5")

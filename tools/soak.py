@@ -166,7 +166,7 @@ class Soak:
         self.client = VehicleClient(api_port(args.instance), 1 + args.instance,
                                     reader_thread=True, rcvbuf=8 << 20)
         self.fuzz = Fuzzer(args.instance, args.seed, args.fuzz_rate)
-        self.client.on_pump = lambda: self.fuzz.tick(self.flying)
+        self.client.watch(on_pump=lambda: self.fuzz.tick(self.flying))
         self.origin: Home | None = None  # where the vehicle first was: the missions' centre
         self.flying = False
         self.missions = 0

@@ -46,6 +46,14 @@ def vehicle_ports(instance: int) -> tuple[int, int]:
     return _PORT["api_local_base"] + instance, _PORT["gcs_local_base"] + instance
 
 
+
+def _always_alive() -> bool:
+    return True
+
+
+def _no_abort() -> str | None:
+    return None
+
 class LinkError(Exception):
     """The vehicle did not answer (no telemetry, no ACK), or refused a request."""
 
@@ -120,9 +128,10 @@ class Link:
         self.mission_acks: list[int] = []              # MISSION_ACK types sent to us
         self.last_hb_sent = 0.0       # [s sim] our last GCS HEARTBEAT
         self._next_hb_ms = 0
-        # Hooks for a caller: a process check, a reason to stop waiting, work per wait step.
-        self.alive: Callable[[], bool] = lambda: True
-        self.abort: Callable[[], str | None] = lambda: None
+        # Hooks for a caller (set with `watch`): a process check, a reason to stop
+        # waiting, work per wait step.
+        self.alive: Callable[[], bool] = _always_alive
+        self.abort: Callable[[], str | None] = _no_abort
         self.on_pump: Callable[[], None] | None = None
         self._queue: collections.deque | None = None
         if reader_thread:
@@ -190,6 +199,19 @@ class Link:
             if m is None:
                 return
             yield m
+
+    def watch(self, alive: Callable[[], bool] | None = None,
+              abort: Callable[[], str | None] | None = None,
+              on_pump: Callable[[], None] | None = None) -> None:
+        """Hooks every wait calls: ``alive()`` False once the vehicle's process exited,
+        ``abort()`` a reason to stop waiting (else None), ``on_pump()`` work per wait step.
+        None leaves a hook as it is."""
+        if alive is not None:
+            self.alive = alive
+        if abort is not None:
+            self.abort = abort
+        if on_pump is not None:
+            self.on_pump = on_pump
 
     def pump(self, wait: float = 0.0, max_wall_s: float | None = None) -> int:
         """Handle every message waiting (at most ``max_wall_s`` [s wall] of them: at

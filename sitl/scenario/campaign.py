@@ -33,13 +33,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from sitl.config import read_yaml
-from sitl.scenario.schema import Scenario, ScenarioError, _V, validate_scenario
+from sitl.scenario.report import OUTCOME_CODE, read_rows, summary_table
+from sitl.scenario.schema import Scenario, validate_scenario
+from sitl.scenario.validate import ScenarioError, Validator
 
 FIELDS = ("run_id", "motors", "lambda", "onset", "duration", "fault_t", "params", "outcome", "passed",
           "max_alt_err", "max_pos_err", "t_recover", "max_tilt", "crashed", "crash_t",
           "touchdown_speed", "final_dist_home", "sim_time", "wall_time", "startup_time", "emulator_cpu", "client_cpu",
           "instance", "worker", "failures")
-OUTCOME_CODE = {"pass": 0, "fail": 1, "error": 2, "crash": 3}
 UNITS = {"max_alt_err": "m", "max_pos_err": "m", "t_recover": "s", "max_tilt": "deg",
          "outcome_code": "0 pass 1 fail 2 error 3 crash"}
 
@@ -78,7 +79,7 @@ class CampaignSpec:
 def load_campaign(path: str | Path) -> CampaignSpec:
     """Read and validate a campaign spec (and its base scenario) before anything runs."""
     path = Path(path)
-    v = _V(str(path))
+    v = Validator(str(path))
     try:
         data = read_yaml(path)
     except Exception as e:  # ConfigError: already names the file
@@ -235,58 +236,6 @@ def _fmt(x) -> str:
     if isinstance(x, float):
         return "" if math.isnan(x) else f"{x:.4g}"
     return str(x)
-
-
-def read_rows(path: Path) -> list[dict]:
-    """Rows of a results CSV; a truncated last line (killed writer) is ignored."""
-    if not path.is_file():
-        return []
-    with open(path, newline="") as f:
-        r = csv.DictReader(f)
-        return [row for row in r if row.get("run_id") and None not in row.values()
-                and row.get("failures") is not None]
-
-
-def _row_key(r: dict, onsets: int, durations: int = 1) -> str:
-    key = r["motors"]
-    if r.get("params"):
-        key += " " + r["params"]
-    if onsets > 1:
-        key += f" t={r['onset']}"
-    if durations > 1:
-        key += f" d={r.get('duration', '')}"
-    return key
-
-
-def summary_table(rows: list[dict]) -> str:
-    """(motors, params, onset, duration) x lambda: worst max altitude error [m], or
-    CRASH / ERR."""
-    n_on = len({r["onset"] for r in rows})
-    n_dur = len({r.get("duration") for r in rows})
-    rows = [{**r, "motors": _row_key(r, n_on, n_dur)} for r in rows]
-    ms = sorted({r["motors"] for r in rows})
-    width = max([16] + [len(m) + 2 for m in ms])
-    ls = sorted({float(r["lambda"]) for r in rows}, reverse=True)
-    counts = {o: sum(r["outcome"] == o for r in rows) for o in OUTCOME_CODE}
-    lines = [f"{len(rows)} runs: " + ", ".join(f"{v} {k}" for k, v in counts.items()),
-             "worst altitude error after the fault [m] (CRASH / ERR / FAIL* = failed expectations)",
-             "motors \\ lambda".ljust(width) + "".join(f"{lam:>9g}" for lam in ls)]
-    for m in ms:
-        cells = []
-        for lam in ls:
-            rs = [r for r in rows if r["motors"] == m and float(r["lambda"]) == lam]
-            if not rs:
-                cells.append(f"{'-':>9}")
-            elif any(r["outcome"] == "crash" for r in rs):
-                cells.append(f"{'CRASH':>9}")
-            elif any(r["outcome"] == "error" for r in rs):
-                cells.append(f"{'ERR':>9}")
-            else:
-                errs = [float(r["max_alt_err"]) for r in rs if r["max_alt_err"] not in ("", "nan")]
-                star = "*" if any(r["outcome"] == "fail" for r in rs) else " "
-                cells.append(f"{max(errs):>8.2f}{star}" if errs else f"{'n/a':>9}")
-        lines.append(f"{m:<{width}}" + "".join(cells))
-    return "\n".join(lines)
 
 
 def make_heatmaps(spec: CampaignSpec, rows: list[dict], out: Path) -> list[Path]:

@@ -4,9 +4,13 @@ matplotlib runs with the Agg backend (no display needed).
 """
 from __future__ import annotations
 
+import csv
 import math
 import xml.etree.ElementTree as ET
 from pathlib import Path
+
+# campaign outcomes as numbers (heat maps, the summary table)
+OUTCOME_CODE = {"pass": 0, "fail": 1, "error": 2, "crash": 3}
 
 
 def write_junit(results, path: str | Path) -> None:
@@ -149,3 +153,56 @@ def _sort_key(v):
         return (0, float(v), "")
     except (TypeError, ValueError):
         return (1, 0.0, str(v))
+
+
+# --- campaign results ---------------------------------------------------------------
+def read_rows(path: Path) -> list[dict]:
+    """Rows of a results CSV; a truncated last line (killed writer) is ignored."""
+    if not path.is_file():
+        return []
+    with open(path, newline="") as f:
+        r = csv.DictReader(f)
+        return [row for row in r if row.get("run_id") and None not in row.values()
+                and row.get("failures") is not None]
+
+
+def _row_key(r: dict, onsets: int, durations: int = 1) -> str:
+    key = r["motors"]
+    if r.get("params"):
+        key += " " + r["params"]
+    if onsets > 1:
+        key += f" t={r['onset']}"
+    if durations > 1:
+        key += f" d={r.get('duration', '')}"
+    return key
+
+
+def summary_table(rows: list[dict]) -> str:
+    """(motors, params, onset, duration) x lambda: worst max altitude error [m], or
+    CRASH / ERR."""
+    n_on = len({r["onset"] for r in rows})
+    n_dur = len({r.get("duration") for r in rows})
+    rows = [{**r, "motors": _row_key(r, n_on, n_dur)} for r in rows]
+    ms = sorted({r["motors"] for r in rows})
+    width = max([16] + [len(m) + 2 for m in ms])
+    ls = sorted({float(r["lambda"]) for r in rows}, reverse=True)
+    counts = {o: sum(r["outcome"] == o for r in rows) for o in OUTCOME_CODE}
+    lines = [f"{len(rows)} runs: " + ", ".join(f"{v} {k}" for k, v in counts.items()),
+             "worst altitude error after the fault [m] (CRASH / ERR / FAIL* = failed expectations)",
+             "motors \\ lambda".ljust(width) + "".join(f"{lam:>9g}" for lam in ls)]
+    for m in ms:
+        cells = []
+        for lam in ls:
+            rs = [r for r in rows if r["motors"] == m and float(r["lambda"]) == lam]
+            if not rs:
+                cells.append(f"{'-':>9}")
+            elif any(r["outcome"] == "crash" for r in rs):
+                cells.append(f"{'CRASH':>9}")
+            elif any(r["outcome"] == "error" for r in rs):
+                cells.append(f"{'ERR':>9}")
+            else:
+                errs = [float(r["max_alt_err"]) for r in rs if r["max_alt_err"] not in ("", "nan")]
+                star = "*" if any(r["outcome"] == "fail" for r in rs) else " "
+                cells.append(f"{max(errs):>8.2f}{star}" if errs else f"{'n/a':>9}")
+        lines.append(f"{m:<{width}}" + "".join(cells))
+    return "\n".join(lines)

@@ -124,8 +124,7 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
                     proc = ForkedEmulator(argv, so_path, se_path, (client.sock.fileno(),))
                 else:
                     proc = spawn_emulator(argv, so, se)
-                client.alive = lambda: proc.poll() is None
-                client.abort = _abort_reason
+                client.watch(alive=lambda: proc.poll() is None, abort=_abort_reason)
                 try:
                     try:
                         client.connect(timeout_real=START_TIMEOUT)

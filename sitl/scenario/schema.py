@@ -22,21 +22,18 @@ one line naming the file, the key path and the reason.
 from __future__ import annotations
 
 import copy
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from sitl.api import Mode
 from sitl.config import DEFAULT_CONFIG, ConfigError, load_config, read_yaml, validate
 from sitl.scenario.expect import parse_expect
+from sitl.scenario.validate import ScenarioError, Validator
 
 
-class ScenarioError(ConfigError):
-    """A scenario problem: ``str(e)`` = ``file: key: reason``."""
 
-
-MODES = ("MANUAL", "ALTCTL", "POSCTL", "STABILIZED", "TAKEOFF", "HOLD", "MISSION", "RTL",
-         "LAND", "OFFBOARD")
+MODES = tuple(m.name for m in Mode)     # sitl.api.Mode: the one PX4 mode table
 # event name -> kind of its value (None: takes no value)
 EVENTS: dict[str, str | None] = {
     "armed": None, "disarmed": None, "in_air": None, "landed": None,
@@ -106,47 +103,8 @@ class Scenario:
     raw: dict                    # the validated source mapping (campaigns derive from it)
 
 
-class _V:
-    """Validation helpers bound to one file."""
-
-    def __init__(self, path: str):
-        self.path = path
-
-    def err(self, key: str, reason: str) -> ScenarioError:
-        return ScenarioError(self.path, key, reason)
-
-    def num(self, key: str, v: Any, lo: float | None = None, hi: float | None = None,
-            open_lo: bool = False) -> float:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise self.err(key, f"expected a number, got {v!r}")
-        if lo is not None and (v < lo or (open_lo and v == lo)):
-            raise self.err(key, f"{v!r} must be {'>' if open_lo else '>='} {lo:g}")
-        if hi is not None and v > hi:
-            raise self.err(key, f"{v!r} must be <= {hi:g}")
-        return float(v)
-
-    def int_(self, key: str, v: Any, lo: int, hi: int) -> int:
-        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
-            raise self.err(key, f"expected an integer in {lo}..{hi}, got {v!r}")
-        return v
-
-    def mapping(self, key: str, v: Any, allowed: tuple[str, ...],
-                required: tuple[str, ...] = ()) -> dict:
-        if not isinstance(v, dict):
-            raise self.err(key, f"expected a mapping, got {type(v).__name__} {v!r}")
-        for k in v:
-            if k not in allowed:
-                raise self.err(f"{key}.{k}", f"unknown key (known: {', '.join(allowed)})")
-        for k in required:
-            if k not in v:
-                raise self.err(f"{key}.{k}", "required key missing")
-        return v
-
-    def motors(self, key: str, v: Any) -> tuple[int, ...]:
-        items = v if isinstance(v, list) else [v]
-        if not items:
-            raise self.err(key, "expected a motor number 1..4 or a list of them")
-        return tuple(self.int_(key, m, 1, 4) for m in items)
+class _V(Validator):
+    """The scenario checks: events and positions (the generic ones are `Validator`'s)."""
 
     # ---- events -------------------------------------------------------------------
     def event(self, key: str, v: Any) -> EventSpec:
