@@ -12,6 +12,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
+from sitl.model.frames import Home
 from tests.emulator import REPO, api_port, emulator, output, vehicle_api_port
 
 
@@ -151,9 +152,9 @@ def test_several_vehicles_in_one_process():
             # a few metres apart, not on top of each other
             for a in range(count):
                 for b in range(a + 1, count):
-                    dlat = (pos[a][0] - pos[b][0]) * 1e-7 * 111_320
-                    dlon = (pos[a][1] - pos[b][1]) * 1e-7 * 111_320 * 0.67
-                    assert 1.0 < (dlat ** 2 + dlon ** 2) ** 0.5 < 50.0, pos
+                    n, e, _ = Home(pos[a][0] * 1e-7, pos[a][1] * 1e-7, 0.0).lla_to_ned(
+                        pos[b][0] * 1e-7, pos[b][1] * 1e-7, 0.0)
+                    assert 1.0 < (n ** 2 + e ** 2) ** 0.5 < 50.0, pos
     finally:
         for m in conns:
             m.close()

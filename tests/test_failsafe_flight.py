@@ -7,6 +7,7 @@ import time
 
 import pytest
 
+from sitl.model.frames import Home
 from tests.emulator import emulator, output
 from tests.rel_client import Client
 
@@ -108,7 +109,8 @@ def test_geofence_horizontal_holds(fly):
     c.set_param("GF_ACTION", 2)
     c.takeoff(5.0)
     home = c.last["HOME_POSITION"]
-    lat = home.latitude / 1e7 + math.degrees(60.0 / 6371000.0)
+    frame = Home(home.latitude / 1e7, home.longitude / 1e7, home.altitude / 1000.0)
+    lat, _, _ = frame.ned_to_lla(60.0, 0.0, 0.0)   # 60 m north of home
     t0 = c.t
     c.command(192, -1, 1, 0, float("nan"), frame_int=True, x=int(lat * 1e7),
               y=home.longitude, z=home.altitude / 1000.0 + 5.0)

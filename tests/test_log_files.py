@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 from pymavlink import mavutil
 
+from sitl.client import VehicleClient
 from sitl.telemetry.flightlog import COLUMNS, read_truth
 from tests.emulator import REPO, api_port, emulator, output
 
@@ -21,14 +22,13 @@ DURATION = 12.0
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
     logs = tmp_path_factory.mktemp("logs")
-    m = mavutil.mavlink_connection(f"udpin:127.0.0.1:{api_port(INST)}",
-                                   source_system=245, source_component=190)
+    m = VehicleClient(api_port(INST), SYSID)
     try:
         with emulator(INST, "--duration", str(DURATION), speed="5", log_dir=str(logs)) as proc:
-            assert m.wait_heartbeat(timeout=10) is not None, output(proc)
-            m.mav.command_long_send(SYSID, 1, 22, 0, 0, 0, 0, float("nan"), float("nan"),
-                                    float("nan"), 3.0)   # takeoff to 3 m
-            m.mav.command_long_send(SYSID, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)  # arm
+            m.connect(timeout_real=10, home=False)
+            nan = float("nan")
+            m.send_command(22, 0, 0, 0, nan, nan, nan, 3.0)   # takeoff to 3 m
+            m.send_command(400, 1)                             # arm
             rc = proc.wait(30)   # --duration ends the run by itself
             assert rc == 0, output(proc)
     finally:

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 import zenoh
-from pymavlink import mavutil
 
+from sitl.client import VehicleClient, mavlink
 from tests.emulator import api_port, emulator, output
 
 INST = 15
@@ -73,8 +73,7 @@ def test_zenoh_keys_rates_and_payloads():
         with lock:
             got[str(s.key_expr)].append((time.monotonic(), json.loads(s.payload.to_string())))
 
-    m = mavutil.mavlink_connection(f"udpin:127.0.0.1:{api_port(INST)}",
-                                   source_system=245, source_component=190)
+    m = VehicleClient(api_port(INST), SYSID)
     with emulator(INST, speed="1", zenoh=True) as proc:
         session = None
         try:
@@ -103,11 +102,10 @@ def test_zenoh_keys_rates_and_payloads():
             assert _wait(lambda: sim_span() >= 3.0, 15), output(proc)   # a 3 s window
             with lock:
                 snap = {k: list(v) for k, v in got.items()}
-            assert m.wait_heartbeat(timeout=5) is not None
+            m.connect(timeout_real=5, home=False)
             # arm and fault motor 2: status, events and faults must follow
-            m.mav.command_long_send(SYSID, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)
-            m.mav.param_set_send(SYSID, 1, b"SIM_MOT2_LAMBDA", 0.5,
-                                 mavutil.mavlink.MAV_PARAM_TYPE_REAL32)
+            m.send_command(400, 1)
+            m.set_param("SIM_MOT2_LAMBDA", 0.5, mavlink.MAV_PARAM_TYPE_REAL32, wait=False)
             key = f"sitl/{SYSID}/"
             assert _wait(lambda: any(p["armed"] for _, p in got[key + "status"]), 5), output(proc)
             assert _wait(lambda: any(p["lam"][1] == 0.5 for _, p in got[key + "faults"]), 5)
