@@ -26,6 +26,13 @@ from sitl.sensors import Sensors
 
 _LAMBDA = {f"SIM_MOT{i}_LAMBDA": i for i in (1, 2, 3, 4)}
 _NEVER = 1 << 62        # [us] no timed fault pending
+# Controller monitors -> events: (severity, text, data key, value) when a motor is named,
+# then when it is cleared.
+_FTC_REPORT = ((Severity.CRITICAL, "motor {} lost: spinning, yaw given up", "ftc", True),
+               (Severity.INFO, "rotor-loss mode off", "ftc", False))
+_YAW_REPORT = ((Severity.CRITICAL, "motor {} saturated: yaw authority lost", "yaw_authority",
+                False),
+               (Severity.INFO, "yaw authority regained", "yaw_authority", True))
 
 
 def _reads(path: str) -> property:
@@ -179,22 +186,18 @@ class Vehicle:
                                      home_ned=c.home_ned, last_sticks_us=c.sticks.t_us):
             self.emit(fs.severity, fs.text, fs.event_kind, failsafe=fs.kind)
             apply_failsafe(fs, c)
-        ftc = self.controller.ftc_engaged_motor
-        if ftc != self._ftc_motor:
-            if ftc:
-                self.emit(Severity.CRITICAL, f"motor {ftc} lost: spinning, yaw given up",
-                          "fault", motor=ftc, ftc=True)
-            else:
-                self.emit(Severity.INFO, "rotor-loss mode off", "fault", ftc=False)
-            self._ftc_motor = ftc
-        lost = self.controller.yaw_lost_motor if c.armed else 0
-        if lost != self._yaw_lost:
-            if lost:
-                self.emit(Severity.CRITICAL, f"motor {lost} saturated: yaw authority lost",
-                          "fault", motor=lost, yaw_authority=False)
-            else:
-                self.emit(Severity.INFO, "yaw authority regained", "fault", yaw_authority=True)
-            self._yaw_lost = lost
+        self._ftc_motor = self._report_motor(self._ftc_motor,
+                                             self.controller.ftc_engaged_motor, _FTC_REPORT)
+        self._yaw_lost = self._report_motor(
+            self._yaw_lost, self.controller.yaw_lost_motor if c.armed else 0, _YAW_REPORT)
+
+    def _report_motor(self, was: int, now: int, report) -> int:
+        """One "fault" event when a controller monitor's motor (0: none) changes."""
+        if now != was:
+            sev, text, key, value = report[0] if now else report[1]
+            data = {"motor": now, key: value} if now else {key: value}
+            self.emit(sev, text.format(now), "fault", **data)
+        return now
 
     # === VehicleView (sitl.api): what the I/O layers may read and call ===================
     # Delegations only, to the commander (commands, modes, mission storage and progress),
