@@ -6,7 +6,7 @@ declared only once across all areas (checked at import).
 from __future__ import annotations
 
 from sitl.params import Param
-from sitl.paramdefs import app, commander, control, failsafe, mavlink, model
+from sitl.paramdefs import app, commander, control, failsafe, mavlink, model, sensors
 
 AREAS = {
     "model": model.PARAMS,
@@ -14,6 +14,7 @@ AREAS = {
     "commander": commander.PARAMS,
     "failsafe": failsafe.PARAMS,
     "mavlink": mavlink.PARAMS,
+    "sensors": sensors.PARAMS,
     "app": app.PARAMS,
 }
 
