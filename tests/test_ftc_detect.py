@@ -40,7 +40,7 @@ def _flight(mode: int):
     assert v.commander.land().ok
     wait_until(v, lambda v: not v.commander.armed, 40.0)
     ftc = v.controller.ftc
-    return v.model._s, (ftc.detected if ftc is not None else None)
+    return v.model.state_vector(), (ftc.detected if ftc is not None else None)
 
 
 def test_partial_losses_and_ordinary_flight_do_not_trigger():

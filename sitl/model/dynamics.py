@@ -117,11 +117,11 @@ def full_equations(af: Airframe, general: bool = False) -> Equations:
     # omega_dot = I_g^-1 (...): one term per rate in principal axes
     rows = [[(k, v) for k, v in enumerate(row) if general or v != 0.0] for row in inv]
     if all(len(row) == 1 for row in rows):
-        body += [f"d_{n} = ({c[k]}) * {_lit(v)}" for n, ((k, v),) in zip("pqr", rows)]
+        rot = [f"d_{n} = ({c[k]}) * {_lit(v)}" for n, ((k, v),) in zip("pqr", rows)]
     else:
-        body += [f"c{k} = {c[k]}" for k in range(3)]
-        body += [f"d_{n} = " + " + ".join(f"{_lit(v)} * c{k}" for k, v in row)
-                 for n, row in zip("pqr", rows)]
+        rot = [f"c{k} = {c[k]}" for k in range(3)]
+        rot += [f"d_{n} = " + " + ".join(f"{_lit(v)} * c{k}" for k, v in row)
+                for n, row in zip("pqr", rows)]
     # velocity of the CG, body frame
     vc = ("u", "v", "w")
     if cg:
@@ -130,12 +130,15 @@ def full_equations(af: Airframe, general: bool = False) -> Equations:
                  "vcz = w" + terms((yg, " + p * {}"), (xg, " - q * {}"))]
         vc = ("vcx", "vcy", "vcz")
     vx, vy, vz = vc
-    body += [f"d_u = r * {vy} - q * {vz} - {ktm} * u - {g} * r31"
-             + terms((yg, " + {} * d_r"), (zg, " - {} * d_q")),
-             f"d_v = p * {vz} - r * {vx} - {ktm} * v - {g} * r32"
-             + terms((zg, " + {} * d_p"), (xg, " - {} * d_r")),
-             f"d_w = q * {vx} - p * {vy} + (fz * {m_inv} - {ktm} * w) - {g} * r33"
-             + terms((xg, " + {} * d_q"), (yg, " - {} * d_p"))]
+    lin = [f"d_u = r * {vy} - q * {vz} - {ktm} * u - {g} * r31"
+           + terms((yg, " + {} * d_r"), (zg, " - {} * d_q")),
+           f"d_v = p * {vz} - r * {vx} - {ktm} * v - {g} * r32"
+           + terms((zg, " + {} * d_p"), (xg, " - {} * d_r")),
+           f"d_w = q * {vx} - p * {vy} + (fz * {m_inv} - {ktm} * w) - {g} * r33"
+           + terms((xg, " + {} * d_q"), (yg, " - {} * d_p"))]
+    # with a CG offset the velocity rates use the angular accelerations: those first;
+    # else velocity first (the order measured ~1.5 % faster in the fused step)
+    body += rot + lin if cg else lin + rot
     post = ["n = 1.0 / sqrt(qw * qw + qx * qx + qy * qy + qz * qz)",
             "qw = qw * n", "qx = qx * n", "qy = qy * n", "qz = qz * n"]
     return Equations("full" if not general else "full-general", FULL_STATE, FULL_STATE[3:],

@@ -92,11 +92,11 @@ def source(eq: Equations, rotor: bool = True) -> str:
         if rotor and rho:
             src.append(_lines("b1, b2, b3, b4 = " + ", ".join(f"w{i} + e{i} * {rho}"
                                                               for i in _MOTOR)))
-        if rotor:
-            src.append(_lines(_thrust(eq, "b" if rho else "a")))
         if prev:
             src.append(_lines(*(f"{n}_s = {n} + {hname} * {prev}_{n}"
                                 for n in eq.args if n in read)))
+        if rotor:   # after the stage state: this order measured ~1 % faster
+            src.append(_lines(_thrust(eq, "b" if rho else "a")))
         src.append(_lines(_stage(eq, k, prev is not None)))
         prev = k
     # s + h/6 (K1 + 2 (K2 + K3) + K4): assigned where the post-step reads it, else returned
