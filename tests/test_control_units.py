@@ -144,8 +144,9 @@ def test_gains_come_from_the_declarations_only():
 
 def test_core_modules_import_no_io_libraries():
     root = pathlib.Path(__file__).resolve().parent.parent / "sitl"
-    files = list((root / "control").glob("*.py")) + [root / "commander.py", root / "mission.py",
-                                                      root / "vehicle.py"]
+    files = [*(root / "control").glob("*.py"), *(root / "commander").glob("*.py"),
+             *(root / "mission").glob("*.py"), root / "vehicle.py"]
+    assert len(files) > 10
     for f in files:
         for n in imported_modules(f):
             assert n.split(".")[0] not in ("asyncio", "pymavlink", "zenoh"), f"{f}: {n}"

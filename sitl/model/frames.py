@@ -201,12 +201,13 @@ class LiveState(VehicleState):
 
     def bind(self, model, home: Home) -> "LiveState":
         self._model, self._home = model, home
+        self._snapshot = model.snapshot     # bound once: refresh runs every tick
         return self
 
     def refresh(self, t_us: int) -> None:
         """Take the model's state at sim time t_us [us] (NED/FRD as `update_state`)."""
         m = self._model
-        self._s, x, y, z, qw, qx, qy, qz, p, q, r = m.snapshot()
+        self._s, x, y, z, qw, qx, qy, qz, p, q, r = self._snapshot()
         self.t_us = t_us
         self.pos_ned = (x, -y, -z)
         self.q_frd_ned = (qw, qx, -qy, -qz)
