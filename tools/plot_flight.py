@@ -2,6 +2,7 @@
 """Plot a run's ground-truth log: position, attitude, motor thrusts and lambda vs sim time.
 
     python tools/plot_flight.py logs/20260101-120000-i0          # every vehicle in the run
+    python tools/plot_flight.py logs/                            # the newest run in logs/
     python tools/plot_flight.py RUN_DIR --out plots/ --sysid 1
 
 Reads ``RUN_DIR/sysid<N>.csv`` (written by ``sitl run``) and writes
@@ -18,46 +19,70 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+from sitl.scenario.plotting import mode_colors, mode_spans, unwrap_deg  # noqa: E402
 from sitl.telemetry.flightlog import read_truth  # noqa: E402
 
 
-def _mode_changes(cols):
-    """(t, mode) at every mode change, to shade the plots."""
-    out, last = [], None
-    for t, m in zip(cols["t_s"], cols["mode"]):
-        if m != last:
-            out.append((t, m))
-            last = m
-    return out
+class NoRun(Exception):
+    """The path names no run (one line for the user)."""
 
 
-def _annotate(ax, changes) -> None:
-    for t, m in changes[1:]:
-        ax.axvline(t, color="0.6", lw=0.6, ls=":")
-        ax.annotate(m, (t, 1.0), xycoords=("data", "axes fraction"), fontsize=6,
-                    rotation=90, va="top", ha="right", color="0.4")
+def _truth_csvs(folder: Path, pattern: str) -> list[Path]:
+    return sorted(p for p in folder.glob(pattern) if not p.stem.endswith("-events"))
+
+
+def find_run(path: Path, pattern: str = "sysid*.csv") -> tuple[Path, list[Path]]:
+    """The run folder and its truth CSVs: ``path`` itself if it holds them, else the
+    newest run folder inside it (the log dir, e.g. ``logs/``: newest by the time its truth
+    CSVs were last written). Raises `NoRun` saying why not."""
+    if not path.exists():
+        raise NoRun(f"{path} does not exist (give a run folder such as logs/<run>, or logs/)")
+    if not path.is_dir():
+        raise NoRun(f"{path} is not a folder (give a run folder such as logs/<run>, or logs/)")
+    csvs = _truth_csvs(path, pattern)
+    if csvs:
+        return path, csvs
+    runs = [(max(p.stat().st_mtime for p in c), d.name, d, c) for d in path.iterdir()
+            if d.is_dir() and (c := _truth_csvs(d, pattern))]
+    if not runs:
+        raise NoRun(f"no run in {path}: no {pattern} in it or in a folder inside it")
+    _, _, run, csvs = max(runs, key=lambda r: r[:2])
+    return run, csvs
+
+
+def _mode_bands(ax, spans, colors) -> None:
+    """Shade each mode's stretch of time (named once, in the figure's mode legend)."""
+    for t0, t1, m in spans:
+        ax.axvspan(t0, t1, color=colors[m], alpha=0.35, lw=0, zorder=0)
 
 
 def plot_vehicle(csv_path: Path, out_dir: Path, plt) -> list[Path]:
+    from matplotlib.patches import Patch
     c = read_truth(csv_path)
     t = c["t_s"]
     stem = csv_path.stem
-    changes = _mode_changes(c)
+    spans = mode_spans(t, c["mode"])
+    colors = mode_colors(spans)
+    mode_handles = [Patch(facecolor=col, alpha=0.6, label=m) for m, col in colors.items()]
     written = []
 
     def fig(name, rows, title):
-        f, axes = plt.subplots(len(rows), 1, sharex=True, figsize=(9, 2.2 * len(rows)),
-                               squeeze=False)
+        f, axes = plt.subplots(len(rows), 1, sharex=True, figsize=(10, 0.9 + 2.1 * len(rows)),
+                               squeeze=False, layout="constrained")
         for ax, (ylabel, series) in zip(axes[:, 0], rows):
+            _mode_bands(ax, spans, colors)
             for label, ys in series:
-                ax.plot(t, ys, lw=1.0, label=label)
+                ax.plot(t, ys, lw=1.1, label=label)
             ax.set_ylabel(ylabel)
             ax.grid(True, lw=0.3)
-            ax.legend(loc="upper right", fontsize=7, ncol=4)
-            _annotate(ax, changes)
+            # outside the plot, right: never over the data or the mode legend
+            ax.legend(loc="upper left", bbox_to_anchor=(1.005, 1.0), fontsize=8,
+                      borderaxespad=0.0)
         axes[-1, 0].set_xlabel("sim time [s]")
+        axes[0, 0].set_xlim(t[0], t[-1])
         f.suptitle(f"{stem}: {title}")
-        f.tight_layout()
+        f.legend(handles=mode_handles, loc="outside lower center", ncol=min(len(colors), 8),
+                 fontsize=8, title="flight mode (shaded)", title_fontsize=8, frameon=False)
         p = out_dir / f"{stem}-{name}.png"
         f.savefig(p, dpi=110)
         plt.close(f)
@@ -70,7 +95,8 @@ def plot_vehicle(csv_path: Path, out_dir: Path, plt) -> list[Path]:
         ("altitude AMSL [m]", [("alt", c["alt"])]),
     ], "position")
     fig("attitude", [
-        ("Euler [deg]", [(k, [x * deg for x in c[k]]) for k in ("roll", "pitch", "yaw")]),
+        ("roll, pitch [deg]", [(k, [x * deg for x in c[k]]) for k in ("roll", "pitch")]),
+        ("yaw [deg]\n(unwrapped)", [("yaw", unwrap_deg(c["yaw"]))]),
         ("body rates FRD [deg/s]", [(k, [x * deg for x in c[k]]) for k in ("p", "q", "r")]),
     ], "attitude")
     fig("motors", [
@@ -83,30 +109,42 @@ def plot_vehicle(csv_path: Path, out_dir: Path, plt) -> list[Path]:
     return written
 
 
+def _error(msg: str) -> int:
+    print(f"plot_flight: error: {msg}", file=sys.stderr)
+    return 2
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description="Plot a sitl run's ground-truth CSV logs.")
-    ap.add_argument("run_dir", metavar="RUN_DIR", help="a run folder under the log dir")
+    ap.add_argument("run_dir", metavar="RUN_DIR",
+                    help="a run folder under the log dir, or the log dir (its newest run)")
     ap.add_argument("--out", metavar="DIR", default=None, help="write PNGs here (default RUN_DIR)")
     ap.add_argument("--sysid", type=int, default=None, help="only this vehicle")
     a = ap.parse_args(argv)
-    run = Path(a.run_dir)
     pattern = f"sysid{a.sysid}.csv" if a.sysid is not None else "sysid*.csv"
-    csvs = sorted(p for p in run.glob(pattern) if not p.stem.endswith("-events"))
-    if not csvs:
-        print(f"plot_flight: error: no {pattern} in {run}", file=sys.stderr)
-        return 2
+    try:
+        run, csvs = find_run(Path(a.run_dir), pattern)
+    except NoRun as e:
+        return _error(str(e))
+    if run != Path(a.run_dir):
+        print(f"plotting the newest run in {a.run_dir}: {run}")
     try:
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
-        print("plot_flight: error: matplotlib is not installed (pip install -e '.[plot]')",
-              file=sys.stderr)
-        return 2
+        return _error("matplotlib is not installed (pip install -e '.[plot]')")
     out = Path(a.out) if a.out else run
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        return _error(f"--out {out}: {e.strerror}")
     for p in csvs:
-        for w in plot_vehicle(p, out, plt):
+        try:
+            written = plot_vehicle(p, out, plt)
+        except (ValueError, KeyError, IndexError) as e:  # truncated or foreign CSV
+            return _error(f"{p}: not a complete truth log ({type(e).__name__}: {e})")
+        for w in written:
             print(w)
     return 0
 
