@@ -37,6 +37,8 @@ def find_run(path: Path, pattern: str = "sysid*.csv") -> tuple[Path, list[Path]]
     CSVs were last written). Raises `NoRun` saying why not."""
     if not path.exists():
         raise NoRun(f"{path} does not exist (give a run folder such as logs/<run>, or logs/)")
+    if path.is_file() and path.match(pattern) and not path.stem.endswith("-events"):
+        return path.parent, [path]
     if not path.is_dir():
         raise NoRun(f"{path} is not a folder (give a run folder such as logs/<run>, or logs/)")
     csvs = _truth_csvs(path, pattern)

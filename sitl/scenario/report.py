@@ -171,15 +171,14 @@ def heatmap_figure(g: HeatGrid, title: str, unit: str = ""):
     handles = []
     if g.categorical:
         names = list(OUTCOME_CODE)
-        cmap = ListedColormap([OUTCOME_COLORS[o] for o in names], name="outcome")
-        cmap.set_bad("white")
+        cmap = ListedColormap([OUTCOME_COLORS[o] for o in names],
+                              name="outcome").with_extremes(bad="white")
         norm = BoundaryNorm([c - 0.5 for c in range(len(names) + 1)], cmap.N)
         im = ax.imshow(data, cmap=cmap, norm=norm, aspect="auto", origin="lower")
         handles = [Patch(facecolor=OUTCOME_COLORS[o], edgecolor="0.3",
                          label=f"{o} ({_runs(g.counts.get(o, 0))})") for o in names]
     else:
-        cmap = plt.get_cmap("viridis_r").copy()
-        cmap.set_bad("white")
+        cmap = plt.get_cmap("viridis_r").with_extremes(bad="white")
         lim = g.limits() or (0.0, 1.0)
         im = ax.imshow(data, cmap=cmap, vmin=lim[0], vmax=lim[1], aspect="auto",
                        origin="lower")
