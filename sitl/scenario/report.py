@@ -90,9 +90,10 @@ def plot_run(res, path: str | Path) -> None:
     yaw = unwrap_deg(tr.yaw)
     yaw_ax.plot(tr.t, yaw, lw=1.2)
     yaw_ax.set_ylabel("heading [deg]\n(unwrapped)")
-    if yaw and 180 < max(yaw) - min(yaw) <= 1440:  # whole quarter turns read best
+    span = max(yaw) - min(yaw) if yaw else 0.0
+    if 180 < span <= 1440:  # ticks at whole quarter / half turns read best
         from matplotlib.ticker import MultipleLocator
-        yaw_ax.yaxis.set_major_locator(MultipleLocator(90))
+        yaw_ax.yaxis.set_major_locator(MultipleLocator(90 if span <= 540 else 180))
     yaw_ax.set_xlabel("sim time [s]")
     for sub in (h_ax, tilt_ax, yaw_ax):
         sub.grid(alpha=0.3)
