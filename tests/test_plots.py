@@ -18,8 +18,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.colors import BoundaryNorm, ListedColormap, to_hex  # noqa: E402
 
 from sitl.scenario.expect import Metrics, RunRecord, Trace  # noqa: E402
-from sitl.scenario.plotting import (OUTCOME_CODE, OUTCOME_COLORS, heat_grid, label_lanes,  # noqa: E402
-                                    mode_spans, unwrap_deg)
+from sitl.scenario.plotting import (OUTCOME_CODE, OUTCOME_COLORS, heat_grid,  # noqa: E402
+                                    label_lanes, mode_spans, unwrap_deg)
 from sitl.scenario.report import heatmap, heatmap_figure, plot_run  # noqa: E402
 from sitl.scenario.runner import ScenarioResult  # noqa: E402
 from sitl.telemetry.flightlog import COLUMNS  # noqa: E402

@@ -194,7 +194,7 @@ def heatmap_figure(g: HeatGrid, title: str, unit: str = ""):
                 ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, facecolor=face,
                                        edgecolor="white", hatch="//", lw=0.0))
                 ax.text(j, i, text, ha="center", va="center", fontsize=8, fontweight="bold",
-                        color=ink, bbox=dict(boxstyle="round,pad=0.15", fc=face, ec="none"))
+                        color=ink, bbox={"boxstyle": "round,pad=0.15", "fc": face, "ec": "none"})
                 continue
             if math.isnan(v):
                 continue
