@@ -120,7 +120,8 @@ class Commander(MissionRequests):
             self._apply(events)
         self.landed_state = (LandedState.ON_GROUND if landed else
                              LandedState.TAKEOFF if self.task.taking_off else
-                             LandedState.LANDING if sp.landing else LandedState.IN_AIR)
+                             LandedState.LANDING if sp.landing and self.task.reports_landing
+                             else LandedState.IN_AIR)
         why = self.ground.disarm_reason(t_us)
         if why:
             self._disarm(why)

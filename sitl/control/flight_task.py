@@ -144,6 +144,10 @@ NO_EVENTS: tuple[TaskEvent, ...] = ()
 class FlightTask:
     """Base of the tasks: its own trajectory state ``traj`` and setpoint record ``sp``."""
     taking_off = False       # MAV_LANDED_STATE_TAKEOFF while this task runs
+    # sp.landing also means MAV_LANDED_STATE_LANDING: true of the auto landings (Land, the
+    # land legs of Return and missions); PX4 reports IN_AIR in the manual modes and in
+    # Offboard, whose descents the land detector watches all the same
+    reports_landing = True
     keeps_trajectory = True  # its traj is a shaped trajectory the next task may continue
 
     def __init__(self) -> None:

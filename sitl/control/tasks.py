@@ -16,6 +16,7 @@ from sitl.control.flight_task import (NO_EVENTS, FlightTask, LegTask, Limits,  #
 from sitl.control.trajectory import wrap_pi
 
 NAN = math.nan
+GROUND_SP_D = 0.02      # [m] an offboard position this close above the ground (D) is on it
 
 
 def expo(x: float, e: float, dz: float = 0.0) -> float:
@@ -174,6 +175,8 @@ class ManualTask(FlightTask):
     throttle -> climb rate, altitude held when centred), POSCTL (sticks -> horizontal
     velocity in the heading frame, position held when centred). Yaw stick -> yaw rate."""
 
+    reports_landing = False
+
     def __init__(self, kind: str) -> None:
         super().__init__()
         self.kind = kind         # "stab", "alt", "pos"
@@ -254,9 +257,11 @@ class OffboardTask(FlightTask):
     controllers unshaped); its trajectory state only tracks the vehicle, so the next task
     starts from the vehicle's state (keeps_trajectory False)."""
     keeps_trajectory = False
+    reports_landing = False
 
     def update(self, ctx) -> tuple[TaskEvent, ...]:
         o, sp, s, st = ctx.offboard, self.sp, self.traj, ctx.st
+        sp.landing = False
         if o.q_frd_ned is not None or o.body_rates_frd is not None:
             t = o.thrust if o.thrust is not None and math.isfinite(o.thrust) else 0.5
             thrust = min(max(t, 0.0), 1.0) * 4.0 * ctx.lim.f_max      # [0, 1] of 4 f_max
@@ -272,6 +277,8 @@ class OffboardTask(FlightTask):
                 sp.p, sp.q, sp.r = (x if math.isfinite(x) else 0.0 for x in o.body_rates_frd)
             sp.thrust = thrust
             sp.yawspeed = 0.0
+            # no climb-rate control: as in PX4, low thrust and no motion alone mean landed
+            sp.landing = True
             return NO_EVENTS
         p = _finite3(o.position_ned)
         v = _finite3(o.velocity_ned)
@@ -283,6 +290,14 @@ class OffboardTask(FlightTask):
             s.yaw = wrap_pi(o.yaw)
         else:
             s.yaw = wrap_pi(s.yaw + yr * ctx.dt)
+        if p[2] >= -GROUND_SP_D and math.isnan(v[2]):
+            # A position on (or below) the ground: PX4's land detector needs low thrust,
+            # which a real vehicle gets pressing on the ground; this noise-free one would
+            # creep down at hover thrust for ever. So it is flown down as Land flies it
+            # (a descent rate, the commanded descent the detector looks for).
+            p = (p[0], p[1], NAN)
+            v = (v[0], v[1], LandTask.descent_speed(ctx.lim, -st.pos_ned[2]))
+            sp.landing = True
         sp.trajectory(*p, *v, *a, s.yaw, yr)
         s.x, s.y, s.z = st.pos_ned
         return NO_EVENTS
