@@ -332,6 +332,8 @@ class VehicleView(Protocol):
     def geofence_status(self) -> tuple[bool, bool]: ...   # (enabled, breached)
     @property
     def f_max(self) -> float: ...                # [N] one motor's maximum thrust
+    @property
+    def touchdown_speed(self) -> float: ...      # [m/s] worst ground contact since in the air
     def battery_reading(self) -> BatteryReading: ...
     def injected_failures(self) -> tuple[str, ...]: ...   # beyond motor effectiveness
 

@@ -16,6 +16,7 @@ from sitl import paramdefs
 from sitl.api import BatteryReading, Event, MissionItem, Mode, OffboardSetpoint, Result, Severity
 from sitl.battery import Battery
 from sitl.commander import Commander
+from sitl.commander.landing import LIFTOFF_HEIGHT
 from sitl.control.controller import Controller
 from sitl.failsafe import FailsafeMonitor, apply as apply_failsafe
 from sitl.model.frames import Home, LiveState
@@ -87,6 +88,7 @@ class Vehicle:
         self._restoring = False
         self._yaw_lost = 0
         self._ftc_motor = 0
+        self._td_worst = 0.0    # [m/s] worst touchdown since last above LIFTOFF_HEIGHT
         self.params.subscribe(self._on_param)
         for name, i in _LAMBDA.items():
             if self.params[name] != 1.0:
@@ -179,9 +181,14 @@ class Vehicle:
     def _outer_checks(self) -> None:
         c, st = self.commander, self.state
         self.battery.step(st.f_actual, self._dt_outer)
+        td = self.model.take_touchdown_peak()
+        if td > self._td_worst:
+            self._td_worst = td
+        elif -st.pos_ned[2] > LIFTOFF_HEIGHT:
+            self._td_worst = 0.0
         for fs in self.failsafe.step(self.t_us, st, c.armed, c.mode, c.landed_state,
                                      battery_remaining=self.battery.remaining,
-                                     touchdown_speed=self.model.take_touchdown_peak(),
+                                     touchdown_speed=td,
                                      last_setpoint_us=c.last_setpoint_us,
                                      home_ned=c.home_ned, last_sticks_us=c.sticks.t_us):
             self.emit(fs.severity, fs.text, fs.event_kind, failsafe=fs.kind)
@@ -282,6 +289,9 @@ class Vehicle:
     crashed = _reads("failsafe.crashed")                   # bool, latched until re-armed
     crash_reason = _reads("failsafe.crash_reason")         # str
     f_max = _reads("model.f_max")                          # [N] per motor
+    # [m/s] the worst vertical speed at ground contact as the model saw it (a bounce or a
+    # hop cannot hide it) since the vehicle was last above LIFTOFF_HEIGHT; 0 in the air
+    touchdown_speed = _reads("_td_worst")
 
     def geofence_status(self) -> tuple[bool, bool]:
         return self.failsafe.geofence_status()

@@ -24,3 +24,8 @@ def test_shipped_scenarios_pass(tmp_path):
         assert f"PASS {n}" in r.stdout, r.stdout
     loss = json.loads((tmp_path / "motor-loss-20m" / "result.json").read_text())
     assert loss["metrics"]["crashed"] and loss["metrics"]["touchdown_speed"] > 5.0
+    # the gentle landings read the model's touchdown speed (a hop right after the contact
+    # made these read 0.0 m/s: issue 16)
+    for name in ("motor-loss-20m-ftc", "motor-loss-20m-ftc-detect", "takeoff-hover-land"):
+        res = json.loads((tmp_path / name / "result.json").read_text())
+        assert 0.5 < res["metrics"]["touchdown_speed"] < 1.0, (name, res["metrics"])

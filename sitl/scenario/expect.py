@@ -34,6 +34,7 @@ class Trace:
     yaw: list = field(default_factory=list)    # [rad]
     on_ground: list = field(default_factory=list)
     lam: list = field(default_factory=list)    # (l1..l4) per sample, or empty
+    td: list = field(default_factory=list)     # [m/s] the model's touchdown speed, or empty
 
     def __len__(self) -> int:
         return len(self.t)
@@ -68,7 +69,7 @@ def trace_from_truth_csv(path: str | Path) -> Trace | None:
         if any(k not in col for k in need):
             return None
         tr = Trace(source=str(path))
-        ivd, ig = col.get("vd"), col.get("on_ground")
+        ivd, ig, itd = col.get("vd"), col.get("on_ground"), col.get("touchdown_speed")
         il = [col.get(f"lam{i}") for i in (1, 2, 3, 4)]
         for row in r:
             if len(row) != len(header):
@@ -86,6 +87,8 @@ def trace_from_truth_csv(path: str | Path) -> Trace | None:
                                     else -tr.d[-1] < GROUND_ALT)
                 if None not in il:
                     tr.lam.append(tuple(float(row[i]) for i in il))
+                if itd is not None:
+                    tr.td.append(float(row[itd]))
             except ValueError:
                 break
     return tr if len(tr) else None
@@ -147,22 +150,30 @@ def crash_check(tr: Trace, crash_speed: float = CRASH_TOUCHDOWN_SPEED
                 ) -> tuple[float | None, str, float]:
     """(time of the first crash or None, why, worst touchdown speed [m/s]). A crash is a
     ground contact faster than ``crash_speed`` [m/s] or a tilt beyond CRASH_GROUND_TILT
-    while on the ground (judged from the trace, not from what the vehicle reports)."""
+    while on the ground (judged from the trace, not from what the vehicle reports).
+
+    The contact speed is the model's (truth log ``touchdown_speed``, rising at each harder
+    contact); from telemetry, the fastest descent in the last metre above the ground."""
     worst = 0.0
     crash_t, why = None, ""
-    vmax_air = 0.0
+    v_near = 0.0        # [m/s] fastest descent near the ground since the last contact
     for i in range(len(tr)):
-        if not tr.on_ground[i]:
-            vmax_air = tr.vd[i] if -tr.d[i] < 1.0 else 0.0  # descent speed just above ground
-            continue
-        if i > 0 and not tr.on_ground[i - 1]:  # touchdown
-            v = max(vmax_air, tr.vd[i - 1], tr.vd[i])
+        v = None
+        if tr.td:
+            if tr.td[i] > (tr.td[i - 1] if i else 0.0):
+                v = tr.td[i]
+        elif not tr.on_ground[i]:
+            v_near = max(v_near, tr.vd[i]) if -tr.d[i] < 1.0 else 0.0
+        elif i > 0 and not tr.on_ground[i - 1]:  # touchdown
+            v, v_near = max(v_near, tr.vd[i - 1], tr.vd[i]), 0.0
+        if v is not None:
             worst = max(worst, v)
             if crash_speed > 0 and v > crash_speed and crash_t is None:
                 crash_t, why = tr.t[i], f"touchdown at {v:.1f} m/s"
-        tilt = tr.tilt_deg(i)
-        if tilt > CRASH_GROUND_TILT and crash_t is None and tr.t[i] > 0.5:
-            crash_t, why = tr.t[i], f"on the ground tilted {tilt:.0f} deg"
+        if tr.on_ground[i]:
+            tilt = tr.tilt_deg(i)
+            if tilt > CRASH_GROUND_TILT and crash_t is None and tr.t[i] > 0.5:
+                crash_t, why = tr.t[i], f"on the ground tilted {tilt:.0f} deg"
     return crash_t, why, worst
 
 

@@ -207,7 +207,7 @@ def _clip(tr: Trace, t_end: float) -> Trace:
     k = tr.index_at(t_end + 1e-9)
     if k >= len(tr):
         return tr
-    for name in ("t", "n", "e", "d", "vd", "roll", "pitch", "yaw", "on_ground", "lam"):
+    for name in ("t", "n", "e", "d", "vd", "roll", "pitch", "yaw", "on_ground", "lam", "td"):
         col = getattr(tr, name)
         if col:
             setattr(tr, name, col[:k])
