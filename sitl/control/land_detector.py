@@ -6,6 +6,11 @@ stays below LNDMC_Z_VEL_MAX and the collective is below hover; maybe landed: add
 almost no horizontal motion and the collective well below hover; landed: maybe landed
 held. Works on the controller's view (state + commanded thrust), not on the physics'
 contact flag, as PX4 cannot see the ground either.
+
+It runs in every mode, as PX4's: "wants to descend" is the commanded descent of PX4's
+climb-rate controlled modes (Land and the land legs, the manual modes' throttle low, an
+Offboard position on the ground flown down), and always true where no climb rate is
+controlled (Offboard attitude or rates: low thrust and no motion alone mean landed).
 """
 from __future__ import annotations
 
