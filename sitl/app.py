@@ -133,6 +133,8 @@ class App:
                 if state_dir is not None:  # saved values go in before the vehicle is built
                     vcfg, saved, ppath = persist.prepare(cfg, instance + k, state_dir,
                                                          wipe_params, self._warn)
+                    if saved:  # state is per user, not per clone: say what came from it
+                        self._warn(persist.loaded_line(instance + k, ppath, saved, cfg))
                 v = Vehicle(vcfg, instance=instance + k, seed=seed + k,
                             offset_ne=placement(k, cfg["fleet.spacing"]))
                 self.slots.append(Slot(v))

@@ -167,6 +167,30 @@ def prepare(cfg: Any, instance: int, state_dir: str | Path | None = None, wipe_p
     return cfg, saved, path
 
 
+#: How many differing saved values the start-up line names before "and N more".
+SHOWN = 4
+
+
+def _fmt(value: Any) -> str:
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def loaded_line(instance: int, path: Path, saved: dict[str, Any], cfg: Any) -> str:
+    """The start-up line for saved values applied to ``instance`` (from `prepare`): how many,
+    from where, the ones that differ from the config's values (``cfg.params``: its file or
+    the declared defaults), and the way back to the config."""
+    differ = [f"{k}={_fmt(v)}" for k, v in sorted(saved.items()) if cfg.params.get(k) != v]
+    if not differ:
+        which = "all equal to the config's values"
+    else:
+        more = len(differ) - SHOWN
+        which = ("not the config's: " + ", ".join(differ[:SHOWN])
+                 + (f" and {more} more" if more > 0 else ""))
+    n = len(saved)
+    return (f"sitl: instance {instance}: loaded {n} saved parameter{'s' if n != 1 else ''} "
+            f"from {path} ({which}); --wipe-params starts on the config's values")
+
+
 class ParamPersist:
     """Keeps the saved file of one instance in step with a `sitl.params.ParamStore`.
 

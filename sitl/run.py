@@ -10,11 +10,13 @@ run-time failures (a port in use) exit with 1; a clean stop exits with 0. Heavy 
 from __future__ import annotations
 
 import argparse
+import errno
+import re
 import sys
 
 EXIT_USAGE = 2
 EXIT_RUNTIME = 1
-MAX_SYSID = 255
+MAX_SYSID = 250  # MAV_SYS_ID's range is 1..250 (255 is a GCS's own default)
 
 
 def _port_plan() -> tuple[int, int, int, int]:
@@ -154,8 +156,16 @@ def check_run_args(args: argparse.Namespace):
 
     last = args.instance + args.count - 1
     if 1 + last > MAX_SYSID:
+        if args.count == 1:
+            return None, (f"--instance {args.instance}: sysid {1 + last} is outside MAV_SYS_ID's "
+                          f"1..{MAX_SYSID} (use --instance 0..{MAX_SYSID - 1})")
         return None, (f"--instance {args.instance} --count {args.count}: the last vehicle would "
-                      f"get sysid {1 + last}, above {MAX_SYSID}")
+                      f"get sysid {1 + last}, outside MAV_SYS_ID's 1..{MAX_SYSID} (use at most "
+                      f"--instance {MAX_SYSID - args.count} with --count {args.count})")
+    if not args.no_log:
+        err = _check_log_dir(args.log_dir)
+        if err:
+            return None, err
     overrides = None
     if args.home is not None:
         lat, lon, alt = args.home
@@ -166,6 +176,13 @@ def check_run_args(args: argparse.Namespace):
         if args.home is not None and e.key.startswith("home."):
             return None, f"--home: {e.key}: {e.reason}"
         return None, f"config {e}"
+    from sitl.model.airframe import Airframe
+    try:  # cross-entry checks before any port opens; what merely cannot fly is a warning
+        af = Airframe.from_config(cfg)
+    except ConfigError as e:
+        return None, f"config {e}"
+    for key, reason in af.warnings():
+        print(f"sitl run: warning: config {cfg.path}: {key}: {reason}", file=sys.stderr)
     args.signing_key_bytes = None
     if getattr(args, "signing_key", None) is not None:
         from sitl.mavlink.signing import SigningKeyError, load_key
@@ -183,6 +200,71 @@ def check_run_args(args: argparse.Namespace):
         except ValueError as e:
             return None, f"--zenoh-config {' '.join(str(e).split())}"
     return cfg, None
+
+
+def _check_log_dir(log_dir: str) -> str | None:
+    """None when ``log_dir`` is (or could be made) a writable folder, else the error line.
+    Creates the folder (the run would create it anyway)."""
+    import os
+    from pathlib import Path
+
+    d = Path(log_dir)
+    why = None
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        why = "not a folder"
+    except OSError as e:
+        why = e.strerror or str(e)
+    if why is None and not os.access(d, os.W_OK | os.X_OK):
+        why = "not writable"
+    if why is None:
+        return None
+    return f"--log-dir {log_dir}: {why} (choose a writable folder, or --no-log)"
+
+
+def _ports_free(instance: int, zenoh: bool) -> bool:
+    """True when the UDP ports (and the Zenoh TCP port) of ``instance`` can be bound now."""
+    import socket
+
+    ports = [(socket.SOCK_DGRAM, GCS_LOCAL + instance), (socket.SOCK_DGRAM, API_LOCAL + instance)]
+    if zenoh:
+        ports.append((socket.SOCK_STREAM, ZENOH + instance))
+    for kind, port in ports:
+        with socket.socket(socket.AF_INET, kind) as s:
+            try:
+                s.bind(("127.0.0.1", port))
+            except OSError:
+                return False
+    return True
+
+
+def _other_instance(args: argparse.Namespace) -> str:
+    """``--instance N`` with the first N above this run whose ports are all free (10 is
+    skipped: its API port is the GCS port), for the port-in-use messages."""
+    n = args.instance + args.count
+    for _ in range(50):
+        span = range(n, n + args.count)
+        if 1 + span[-1] > MAX_SYSID:
+            break
+        if 10 not in span and all(_ports_free(i, not args.no_zenoh) for i in span):
+            return f"--instance {n}"
+        n += 1
+    return "another --instance N"
+
+
+def _zenoh_error(e: Exception, args: argparse.Namespace) -> str:
+    """One line for a failed Zenoh session: no Rust source paths; for a port in use, the
+    way out (another instance, or no Zenoh)."""
+    text = " ".join(re.sub(r"\s+at\s+\S+\.rs:\d+\.?", "", str(e)).split())
+    if "Address already in use" in text or "os error 98" in text:
+        if args.zenoh_config is not None:
+            return (f"Zenoh: an endpoint of --zenoh-config {args.zenoh_config} is in use "
+                    "(another Zenoh peer on it?): change the file, or --no-zenoh")
+        return (f"Zenoh port tcp/127.0.0.1:{ZENOH + args.instance} is in use (another emulator "
+                f"on instance {args.instance}?): use {_other_instance(args)}, or --no-zenoh "
+                "to run without telemetry")
+    return f"Zenoh: {text} (--no-zenoh runs without telemetry)"
 
 
 def _state_dir(args: argparse.Namespace):
@@ -254,15 +336,21 @@ async def _run(args: argparse.Namespace, cfg) -> int:
         print(f"sitl run: error: {e}", file=sys.stderr)
         return EXIT_RUNTIME
     except Exception as e:  # zenoh.ZError and the like: one line, not a traceback
-        print(f"sitl run: error: {type(e).__name__}: {e}", file=sys.stderr)
+        line = (_zenoh_error(e, args) if type(e).__name__ == "ZError"
+                else f"{type(e).__name__}: {' '.join(str(e).split())}")
+        print(f"sitl run: error: {line}", file=sys.stderr)
         return EXIT_RUNTIME
     try:
         until = None if args.duration is None else int(round(args.duration * 1e6))
         try:
             await app.start()
         except OSError as e:
+            hint = ""
+            if e.errno == errno.EADDRINUSE:
+                hint = (f" (another emulator on instance {args.instance}?): use "
+                        f"{_other_instance(args)}")
             print(f"sitl run: error: cannot open the MAVLink ports of instance "
-                  f"{args.instance}: {e.strerror or e}", file=sys.stderr)
+                  f"{args.instance}: {e.strerror or e}{hint}", file=sys.stderr)
             return EXIT_RUNTIME
         print(_describe(app, args), file=sys.stderr, flush=True)
         reason = await app.run(stop, until_us=until)

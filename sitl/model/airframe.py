@@ -140,6 +140,14 @@ class Airframe:
             if dt * self.k_r / i_min > RK4_STABLE:
                 out.append(("vehicle.k_r", f"rotational drag {self.k_r:g} N m s/rad on "
                             f"{i_min:g} kg m^2 is too stiff for the {rate_hz:g} Hz RK4 step"))
+        if self.simplified:  # eq. 52 has no CG offset and a diagonal inertia: refuse, not drop
+            for key, value in (("vehicle.cg_x", self.r_g[0]), ("vehicle.cg_y", self.r_g[1]),
+                               ("vehicle.cg_z", self.r_g[2]), ("vehicle.ixy", self.ixy),
+                               ("vehicle.ixz", self.ixz), ("vehicle.iyz", self.iyz)):
+                if value != 0.0:
+                    out.append((key, f"{value:g} is not 0: physics.model simplified (eq. 52) "
+                                "assumes the CG at the body origin and no products of inertia "
+                                "(set it to 0, or use physics.model: full)"))
         tie = self.c_q * self.radius / self.c_t
         if abs(tie - self.d) > D_TIE_RTOL * self.d:
             want = self.d * self.c_t / self.radius
@@ -152,6 +160,19 @@ class Airframe:
             if c > a + b + 1e-12 * c:
                 out.append(("vehicle.izz", "principal moments violate the triangle "
                             f"inequality ({a:.3g} + {b:.3g} < {c:.3g}): not a rigid body"))
+        return out
+
+    def warnings(self) -> list[tuple[str, str]]:
+        """Entries that are valid but make a vehicle that cannot fly as configured, as
+        (config key, reason): thrust-to-weight below 1, no gravity."""
+        out: list[tuple[str, str]] = []
+        if self.g == 0.0:
+            out.append(("vehicle.g", "0 m/s^2: no gravity, the vehicle never comes down"))
+        elif 4.0 * self.f_max < self.m * self.g:
+            tw = 4.0 * self.f_max / (self.m * self.g)
+            out.append(("motor.f_max", f"thrust-to-weight {tw:.2f} < 1: 4 x {self.f_max:g} N "
+                        f"cannot lift vehicle.mass {self.m:g} kg at {self.g:g} m/s^2 "
+                        "(it cannot take off)"))
         return out
 
     @classmethod
