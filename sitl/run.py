@@ -52,21 +52,24 @@ def speed_arg(text: str) -> float | None:
     return v
 
 
-def _nonneg_int(text: str) -> int:
+def _int_at_least(text: str, low: int) -> int:
     try:
         v = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {v}")
+    if v < low:
+        raise argparse.ArgumentTypeError(f"must be >= {low}, got {v}")
     return v
 
 
-def _pos_int(text: str) -> int:
-    v = _nonneg_int(text)
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
-    return v
+def nonneg_int(text: str) -> int:
+    """An argparse type: an integer >= 0 (also used by `sitl test` and `sitl campaign`)."""
+    return _int_at_least(text, 0)
+
+
+def pos_int(text: str) -> int:
+    """An argparse type: an integer >= 1."""
+    return _int_at_least(text, 1)
 
 
 def _home(text: str) -> tuple[float, float, float]:
@@ -109,9 +112,9 @@ def add_run_parser(sub) -> None:
     p.add_argument("--speed", type=speed_arg, default=1.0, metavar="X|max",
                    help="sim time / wall time factor, or 'max' for as fast as possible "
                         "(default 1; all timing is sim time, so results do not depend on it)")
-    p.add_argument("--instance", type=_nonneg_int, default=0, metavar="N",
+    p.add_argument("--instance", type=nonneg_int, default=0, metavar="N",
                    help="instance number: offsets the ports by N and sets sysid 1+N (default 0)")
-    p.add_argument("--count", type=_pos_int, default=1, metavar="N",
+    p.add_argument("--count", type=pos_int, default=1, metavar="N",
                    help="run N vehicles in this process: instances N0..N0+N-1 (N0 = --instance), "
                         "each with its own links and sysid, placed a few metres apart (default 1)")
     p.add_argument("--home", type=_home, default=None, metavar="LAT,LON,ALT",
@@ -125,7 +128,7 @@ def add_run_parser(sub) -> None:
     p.add_argument("--zenoh-config", metavar="FILE", default=None,
                    help="Zenoh config file (JSON5) used as is instead of the loopback-only "
                         "default peer on tcp/127.0.0.1:7447+instance")
-    p.add_argument("--seed", type=_nonneg_int, default=0, metavar="N",
+    p.add_argument("--seed", type=nonneg_int, default=0, metavar="N",
                    help="random seed (vehicle k of --count gets N+k) (default 0)")
     p.add_argument("--duration", type=_duration, default=None, metavar="SEC",
                    help="stop after SEC seconds of sim time (default: run until stopped)")

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from sitl.config import read_yaml
+from sitl.scenario.extras import missing
 from sitl.scenario.report import OUTCOME_CODE, read_rows, summary_table
 from sitl.scenario.schema import Scenario, validate_scenario
 from sitl.scenario.validate import ScenarioError, Validator
@@ -266,6 +267,28 @@ def _preload(emulator: bool) -> None:
                 pass
 
 
+def _check_args(args, spec: CampaignSpec, csv_path: Path) -> str | None:
+    """The error line for arguments that cannot work here, before any work; else None."""
+    force = getattr(args, "force", False)
+    if args.resume and force:
+        return "--resume continues the results in the folder, --force replaces them: pick one"
+    if not args.resume and not force and csv_path.is_file() and csv_path.stat().st_size > 0:
+        return (f"{csv_path} holds the results of an earlier run: --resume to continue it, "
+                "--force to replace it, or --out DIR for a new folder")
+    if args.cluster:
+        why = missing("distributed")
+        if why:
+            return f"--cluster needs Dask: {why}"
+    return None
+
+
+def _note(what: str, why: str | None) -> bool:
+    """Print "note: <what>: <why>" when an extra is missing; True if it is."""
+    if why:
+        print(f"sitl campaign: note: {what}: {why}", file=sys.stderr, flush=True)
+    return why is not None
+
+
 def main_campaign(args) -> int:
     from sitl.scenario.executors import make_executor
     try:
@@ -274,10 +297,16 @@ def main_campaign(args) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     out = Path(args.out or f"campaign-{spec.name}")
-    out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "results.csv"
+    err = _check_args(args, spec, csv_path)
+    if err:
+        print(f"sitl campaign: error: {err}", file=sys.stderr)
+        return 2
+    bar_off = args.no_progress or _note("no progress bar", missing("tqdm"))
+    maps_off = bool(spec.heatmaps) and _note("no heat maps", missing("matplotlib"))
+    out.mkdir(parents=True, exist_ok=True)
     done = {r["run_id"] for r in read_rows(csv_path)} if args.resume else set()
-    if not args.resume and csv_path.exists():
+    if not args.resume and csv_path.exists():  # --force, or an empty file
         csv_path.unlink()
     runs = spec.runs()
     if getattr(args, "limit", None):
@@ -312,7 +341,7 @@ def main_campaign(args) -> int:
     print(f"campaign {spec.name}: {len(runs)} runs, {len(done)} already done, "
           f"{len(todo)} to run on {ex.describe()}", flush=True)
     bar = None
-    if not args.no_progress and todo:
+    if not bar_off and todo:
         from tqdm import tqdm
         tqdm.monitor_interval = 0
         bar = tqdm(total=len(todo), unit="run", dynamic_ncols=True)
@@ -348,7 +377,7 @@ def main_campaign(args) -> int:
     print(summary_table(rows))
     if n_ok:
         print(f"{n_ok} runs in {wall:.1f} s wall: {60.0 * n_ok / wall:.1f} runs/min")
-    for p in make_heatmaps(spec, rows, out):
+    for p in [] if maps_off else make_heatmaps(spec, rows, out):
         print(f"heatmap: {p}")
     print(f"results: {csv_path}")
     if interrupted:

@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from sitl.run import speed_arg
+from sitl.run import nonneg_int, pos_int, speed_arg
 
 
 def _speed(text: str) -> str:
@@ -40,9 +40,9 @@ def register(subparsers) -> None:
                    help="sim speed factor or 'max' (default max; all timing is sim time)")
     p.add_argument("--report-dir", metavar="DIR", default="sitl-test-report",
                    help="per-scenario plot and logs go to DIR/<name>/ (default sitl-test-report)")
-    p.add_argument("--instance", type=int, default=None,
+    p.add_argument("--instance", type=nonneg_int, default=None,
                    help="first emulator instance number (default: a free one of 18-27)")
-    p.add_argument("--jobs", type=int, default=1, help="scenarios run in parallel (default 1)")
+    p.add_argument("--jobs", type=pos_int, default=1, help="scenarios run in parallel (default 1)")
     p.add_argument("--no-plot", action="store_true", help="skip the PNG plots")
     p.set_defaults(func=_cmd_test)
 
@@ -51,10 +51,12 @@ def register(subparsers) -> None:
         description="Run the cross product of a campaign's sweep axes, each run an isolated "
                     "emulator, N in parallel; results in DIR/results.csv and heatmap PNGs.")
     c.add_argument("spec", metavar="SPEC.yaml")
-    c.add_argument("--jobs", type=int, default=None, help="parallel runs (default: cores)")
+    c.add_argument("--jobs", type=pos_int, default=None, help="parallel runs (default: cores)")
     c.add_argument("--out", metavar="DIR", default=None,
                    help="output directory (default campaign-<spec name>)")
     c.add_argument("--resume", action="store_true", help="skip runs already in the CSV")
+    c.add_argument("--force", action="store_true",
+                   help="start over: replace the results of an earlier run in DIR")
     c.add_argument("--speed", type=_speed, default="max", help="sim speed factor or 'max'")
     c.add_argument("--cluster", metavar="ADDRESS", default=None,
                    help="Dask scheduler address (tcp://host:port): spread runs over that cluster")
@@ -65,7 +67,7 @@ def register(subparsers) -> None:
                    help="how each run's emulator starts: spawn = `python -m sitl run` child; "
                         "fork = the same `sitl run` in a child forked from the preloaded worker "
                         "(default fork locally, spawn on a cluster)")
-    c.add_argument("--limit", type=int, default=None, metavar="N",
+    c.add_argument("--limit", type=pos_int, default=None, metavar="N",
                    help="only the first N runs of the cross product (trials, benchmarks)")
     c.add_argument("--keep-runs", action="store_true",
                    help="keep every run's logs and telemetry in DIR/runs/<run id>/")

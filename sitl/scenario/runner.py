@@ -285,6 +285,8 @@ def _save(res: ScenarioResult, sc: Scenario, work: Path, out: Path, client, plot
             plot_run(res, out / f"{res.name}.png")
         except Exception as e:  # noqa: BLE001 - a plot must not turn a pass into a crash
             (out / "plot-error.txt").write_text(f"{type(e).__name__}: {e}\n")
+            print(f"{res.name}: no plot ({type(e).__name__}: {' '.join(str(e).split())}); "
+                  f"see {out / 'plot-error.txt'}", file=sys.stderr, flush=True)
 
 
 def main_test(args) -> int:
@@ -298,6 +300,13 @@ def main_test(args) -> int:
         except ScenarioError as e:
             print(f"error: {e}", file=sys.stderr)
             return 2
+    plot = not args.no_plot
+    if plot:
+        from sitl.scenario.extras import missing
+        why = missing("matplotlib")
+        if why:  # the verdicts do not need it: say so once, then run without plots
+            print(f"sitl test: note: no PNG plots: {why}", file=sys.stderr, flush=True)
+            plot = False
     names = [s.name for s in scenarios]
     dup = {n for n in names if names.count(n) > 1}
     report_dir = Path(args.report_dir)
@@ -310,7 +319,7 @@ def main_test(args) -> int:
         k, sc = k_sc
         sub = re.sub(r"[^A-Za-z0-9._-]+", "_", sc.name if sc.name not in dup else f"{sc.name}-{k}")
         return run_scenario(sc, speed=args.speed, out_dir=report_dir / sub, pool=pool,
-                            plot=not args.no_plot)
+                            plot=plot)
 
     if args.jobs > 1:
         from concurrent.futures import ThreadPoolExecutor  # each run is a child process
