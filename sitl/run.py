@@ -165,10 +165,6 @@ def check_run_args(args: argparse.Namespace):
         return None, (f"--instance {args.instance} --count {args.count}: the last vehicle would "
                       f"get sysid {1 + last}, outside MAV_SYS_ID's 1..{MAX_SYSID} (use at most "
                       f"--instance {MAX_SYSID - args.count} with --count {args.count})")
-    if not args.no_log:
-        err = _check_log_dir(args.log_dir)
-        if err:
-            return None, err
     overrides = None
     if args.home is not None:
         lat, lon, alt = args.home
@@ -202,6 +198,10 @@ def check_run_args(args: argparse.Namespace):
             load_zenoh_config(args.zenoh_config)
         except ValueError as e:
             return None, f"--zenoh-config {' '.join(str(e).split())}"
+    if not args.no_log:  # last: a run refused for another reason creates no folder
+        err = _check_log_dir(args.log_dir)
+        if err:
+            return None, err
     return cfg, None
 
 

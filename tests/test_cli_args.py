@@ -16,6 +16,13 @@ BAD = [
     (["run", "--instance", "x"], "--instance"),
     (["run", "--count", "0"], "--count"),
     (["run", "--instance", "250", "--count", "10"], "sysid"),
+    (["run", "--instance", "254"], "1..250"),            # sysid 255: a GCS's own default
+    (["run", "--instance", "249", "--count", "2"], "1..250"),
+    (["run", "--log-dir", "/proc/nope"], "--log-dir"),
+    (["campaign", "spec.yaml", "--jobs", "0"], "--jobs"),
+    (["campaign", "spec.yaml", "--jobs", "-1"], "--jobs"),
+    (["campaign", "spec.yaml", "--limit", "0"], "--limit"),
+    (["test", "s.yaml", "--jobs", "0"], "--jobs"),
     (["run", "--home", "47.3,8.5"], "--home"),
     (["run", "--home", "a,b,c"], "--home"),
     (["run", "--home", "95,8.5,400"], "home_lat"),
@@ -99,3 +106,26 @@ def test_bad_zenoh_config_file(tmp_path, capsys):
     assert main(["run", "--zenoh-config", str(f), "--no-log"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and str(f) in err, err
+
+
+def test_highest_instances_that_fit_mav_sys_id(capsys):
+    # sysid 1 + instance must stay in MAV_SYS_ID's 1..250, for the last vehicle of --count too
+    from sitl.run import Parser, add_run_parser, check_run_args
+    ap = Parser(prog="sitl")
+    add_run_parser(ap.add_subparsers(dest="command"))
+    for argv, ok in ((["--instance", "249"], True), (["--instance", "250"], False),
+                     (["--instance", "245", "--count", "5"], True),
+                     (["--instance", "245", "--count", "6"], False)):
+        cfg, err = check_run_args(ap.parse_args(["run", *argv, "--no-log", "--no-zenoh"]))
+        assert (err is None) == ok, (argv, err)
+        assert ok or ("--instance" in err and "1..250" in err), err
+
+
+def test_log_dir_that_is_a_file_names_the_option(tmp_path, capsys):
+    f = tmp_path / "afile"
+    f.write_text("x")
+    assert main(["run", "--log-dir", str(f), "--no-zenoh", "--state-dir", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert err.startswith("sitl run: error: --log-dir") and "not a folder" in err, err
+    assert "Errno" not in err and "--no-log" in err, err
