@@ -120,3 +120,41 @@ def test_exponent_floats_without_dot_are_numbers(tmp_path):
     f.write_text("vehicle:\n  ixx: 6e-3\n  iyy: 6.0e-3\n")
     cfg = load_config(f)
     assert cfg["vehicle.ixx"] == 6e-3 and cfg["vehicle.iyy"] == 6e-3
+
+
+@pytest.mark.parametrize("key", ["cg_x", "cg_y", "cg_z", "ixy", "ixz", "iyz"])
+def test_simplified_model_refuses_what_eq52_drops(tmp_path, key):
+    # eq. 52 assumes r_g = 0 and a diagonal inertia: a value it would drop is refused
+    text = f"physics:\n  model: simplified\nvehicle:\n  {key}: 0.0001\n"
+    path = write(tmp_path, text)
+    with pytest.raises(ConfigError) as e:
+        plant_from_config(load_config(path))
+    assert e.value.key == f"vehicle.{key}" and e.value.file == str(path)
+    assert "simplified" in e.value.reason and "physics.model: full" in e.value.reason
+    full = write(tmp_path, text.replace("simplified", "full"))  # the full model takes it
+    plant_from_config(load_config(full))
+
+
+@pytest.mark.parametrize("text,key", [
+    ("vehicle:\n  mass: 100\n", "motor.f_max"),              # thrust-to-weight 0.01
+    ("motor:\n  f_max: 1.2\n", "motor.f_max"),               # 4.8 N < 0.5 kg x 9.81
+    ("vehicle:\n  g: 0\n", "vehicle.g"),
+])
+def test_vehicle_that_cannot_fly_is_warned_about(tmp_path, text, key, capsys):
+    from sitl.model.airframe import Airframe
+    from sitl.run import Parser, add_run_parser, check_run_args
+    path = write(tmp_path, text)
+    assert [k for k, _ in Airframe.from_config(load_config(path)).warnings()] == [key]
+    ap = Parser(prog="sitl")
+    add_run_parser(ap.add_subparsers(dest="command"))
+    cfg, err = check_run_args(ap.parse_args(["run", "--config", str(path), "--no-log"]))
+    assert err is None and cfg is not None  # a warning, not a refusal
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("sitl run: warning: config "), lines
+    assert str(path) in lines[0] and key in lines[0]
+
+
+def test_default_and_flyable_configs_give_no_warning():
+    from sitl.model.airframe import Airframe
+    assert Airframe.from_config(load_config()).warnings() == []
+    assert Airframe(f_max=0.5 * 9.81 / 4.0).warnings() == []  # exactly hover at full thrust

@@ -9,6 +9,8 @@ import textwrap
 import time
 from pathlib import Path
 
+import pytest
+
 from sitl import paramdefs
 from sitl.params import ParamStore
 from sitl.persist import ParamPersist, params_path, read_saved, wipe
@@ -224,3 +226,47 @@ def test_prepare_puts_saved_values_into_a_config_copy(tmp_path):
     assert saved == {} and vcfg.params["GF_ACTION"] == 3
     assert len(lines) == 1 and "wiped" in lines[0]
     assert not path.exists()
+
+
+def test_loaded_line_names_count_path_and_what_differs(tmp_path):
+    from sitl.config import validate
+    from sitl.persist import SHOWN, loaded_line
+    cfg = validate({"params": {"GF_ACTION": 3}}, "t.yaml")
+    path = params_path(0, tmp_path)
+    line = loaded_line(0, path, {"GF_ACTION": 3}, cfg)
+    assert "loaded 1 saved parameter from" in line and str(path) in line
+    assert "all equal to the config's values" in line and "--wipe-params" in line
+    names = [p.name for p in paramdefs.MAVLINK if p.persist and p.kind == "float"
+             and p.section is None][:SHOWN + 2]
+    saved = {n: cfg.params[n] + 1.5 for n in names}
+    line = loaded_line(0, path, saved, cfg)
+    assert f"loaded {SHOWN + 2} saved parameters" in line and "and 2 more" in line
+    assert sum(f"{n}=" in line for n in names) == SHOWN
+    assert len(line.splitlines()) == 1
+
+
+@pytest.mark.parametrize("saved", [{}, {"CTL_FTC_MODE": 2}])
+def test_app_says_at_start_what_it_loaded(tmp_path, saved):
+    import io
+
+    from sitl.app import App
+    from sitl.clock import make_clock
+    from sitl.config import load_config
+    if saved:
+        pp = ParamPersist(store(), params_path(3, tmp_path))
+        pp.mark("CTL_FTC_MODE", 2)
+        assert pp.close()
+    out = io.StringIO()
+    app = App(load_config(), make_clock(None), instance=3, mavlink=False, out=out,
+              state_dir=tmp_path)
+    try:
+        lines = out.getvalue().splitlines()
+        if not saved:
+            assert lines == []  # nothing saved: nothing said
+        else:
+            assert len(lines) == 1 and "loaded 1 saved parameter" in lines[0], lines
+            assert "CTL_FTC_MODE=2" in lines[0] and str(params_path(3, tmp_path)) in lines[0]
+            assert "--wipe-params" in lines[0]
+            assert app.slots[0].vehicle.params["CTL_FTC_MODE"] == 2
+    finally:
+        app.close()
