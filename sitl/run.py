@@ -199,19 +199,20 @@ def check_run_args(args: argparse.Namespace):
         except ValueError as e:
             return None, f"--zenoh-config {' '.join(str(e).split())}"
     if not args.no_log:  # last: a run refused for another reason creates no folder
-        err = _check_log_dir(args.log_dir)
+        err = check_out_dir(args.log_dir, "--log-dir", "choose a writable folder, or --no-log")
         if err:
             return None, err
     return cfg, None
 
 
-def _check_log_dir(log_dir: str) -> str | None:
-    """None when ``log_dir`` is (or could be made) a writable folder, else the error line.
-    Creates the folder (the run would create it anyway)."""
+def check_out_dir(path, option: str, way_out: str = "choose a writable folder") -> str | None:
+    """None when ``path`` is (or could be made) a writable folder, else the error line
+    naming ``option`` (also for `sitl test --report-dir`, `sitl campaign --out`). Creates
+    the folder (the command would create it anyway)."""
     import os
     from pathlib import Path
 
-    d = Path(log_dir)
+    d = Path(path)
     why = None
     try:
         d.mkdir(parents=True, exist_ok=True)
@@ -223,7 +224,7 @@ def _check_log_dir(log_dir: str) -> str | None:
         why = "not writable"
     if why is None:
         return None
-    return f"--log-dir {log_dir}: {why} (choose a writable folder, or --no-log)"
+    return f"{option} {path}: {why} ({way_out})"
 
 
 def _ports_free(instance: int, zenoh: bool) -> bool:

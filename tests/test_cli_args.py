@@ -23,6 +23,7 @@ BAD = [
     (["campaign", "spec.yaml", "--jobs", "-1"], "--jobs"),
     (["campaign", "spec.yaml", "--limit", "0"], "--limit"),
     (["test", "s.yaml", "--jobs", "0"], "--jobs"),
+    (["campaign", "spec.yaml", "--instances", "240-255"], "--instances"),   # sysid 256
     (["run", "--home", "47.3,8.5"], "--home"),
     (["run", "--home", "a,b,c"], "--home"),
     (["run", "--home", "95,8.5,400"], "home_lat"),

@@ -152,3 +152,14 @@ def test_sitl_test_without_matplotlib_says_there_is_no_plot(camp):
     assert (rep / "mini" / "result.json").is_file()
     assert not (rep / "mini" / "plot-error.txt").exists()
     assert not list((rep / "mini").glob("*.png"))
+
+
+def test_output_folder_that_is_a_file_names_the_option(camp, capsys):
+    f = camp / "afile"
+    f.write_text("x")
+    for argv, option in ((["campaign", str(camp / "spec.yaml"), "--out", str(f)], "--out"),
+                         (["test", str(camp / "base.yaml"), "--report-dir", str(f)],
+                          "--report-dir")):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and f"error: {option} {f}: not a folder" in err, err

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from sitl.config import read_yaml
+from sitl.run import check_out_dir
 from sitl.scenario.extras import missing
 from sitl.scenario.report import OUTCOME_CODE, read_rows, summary_table
 from sitl.scenario.schema import Scenario, validate_scenario
@@ -279,7 +280,7 @@ def _check_args(args, spec: CampaignSpec, csv_path: Path) -> str | None:
         why = missing("distributed")
         if why:
             return f"--cluster needs Dask: {why}"
-    return None
+    return check_out_dir(csv_path.parent, "--out")
 
 
 def _note(what: str, why: str | None) -> bool:

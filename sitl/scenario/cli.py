@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from sitl.run import nonneg_int, pos_int, speed_arg
+from sitl.run import MAX_SYSID, nonneg_int, pos_int, speed_arg
 
 
 def _speed(text: str) -> str:
@@ -25,6 +25,9 @@ def _pool(text: str) -> tuple[int, ...]:
         raise argparse.ArgumentTypeError(f"expected A-B (instance numbers), got {text!r}") from None
     if not 0 <= lo <= hi or lo <= 10 <= hi:
         raise argparse.ArgumentTypeError(f"bad instance range {text!r} (10 is never used)")
+    if hi > MAX_SYSID - 1:
+        raise argparse.ArgumentTypeError(f"instance {hi} would get sysid {hi + 1}, outside "
+                                         f"MAV_SYS_ID's 1..{MAX_SYSID}")
     return tuple(range(lo, hi + 1))
 
 

@@ -307,6 +307,11 @@ def main_test(args) -> int:
         if why:  # the verdicts do not need it: say so once, then run without plots
             print(f"sitl test: note: no PNG plots: {why}", file=sys.stderr, flush=True)
             plot = False
+    from sitl.run import check_out_dir
+    err = check_out_dir(args.report_dir, "--report-dir")
+    if err:
+        print(f"sitl test: error: {err}", file=sys.stderr)
+        return 2
     names = [s.name for s in scenarios]
     dup = {n for n in names if names.count(n) > 1}
     report_dir = Path(args.report_dir)
