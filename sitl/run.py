@@ -113,7 +113,8 @@ def add_run_parser(sub) -> None:
                    help="sim time / wall time factor, or 'max' for as fast as possible "
                         "(default 1; all timing is sim time, so results do not depend on it)")
     p.add_argument("--instance", type=nonneg_int, default=0, metavar="N",
-                   help="instance number: offsets the ports by N and sets sysid 1+N (default 0)")
+                   help="instance number: offsets the ports by N and sets sysid 1+N, 0..249 "
+                        "(MAV_SYS_ID 1..250) (default 0)")
     p.add_argument("--count", type=pos_int, default=1, metavar="N",
                    help="run N vehicles in this process: instances N0..N0+N-1 (N0 = --instance), "
                         "each with its own links and sysid, placed a few metres apart (default 1)")
