@@ -268,7 +268,7 @@ def _preload(emulator: bool) -> None:
                 pass
 
 
-def _check_args(args, spec: CampaignSpec, csv_path: Path) -> str | None:
+def _check_args(args, csv_path: Path) -> str | None:
     """The error line for arguments that cannot work here, before any work; else None."""
     force = getattr(args, "force", False)
     if args.resume and force:
@@ -299,7 +299,7 @@ def main_campaign(args) -> int:
         return 2
     out = Path(args.out or f"campaign-{spec.name}")
     csv_path = out / "results.csv"
-    err = _check_args(args, spec, csv_path)
+    err = _check_args(args, csv_path)
     if err:
         print(f"sitl campaign: error: {err}", file=sys.stderr)
         return 2
