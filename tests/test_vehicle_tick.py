@@ -65,3 +65,22 @@ def test_deterministic():
         run_for(v, 3.0)
         return v.state.pos_ned, v.state.q_frd_ned
     assert fly() == fly()
+
+
+# CPython (3.11, 3.12) keeps an instance's attributes inline, read by the fast specialised
+# LOAD_ATTR_INSTANCE_VALUE, only while it has fewer than 30; from 30 on they live in a
+# dict and every attribute read and write on the tick is slower (the Controller at 31 cost
+# about 0.45 % of a tick).
+_INLINE_ATTRS_MAX = 29
+
+
+def test_tick_objects_keep_their_attributes_inline():
+    v = Vehicle(load_config())
+    v.commander.arm()
+    v.commander.takeoff(3.0)
+    run_for(v, 4.0)     # attributes set on the way (take-off, hover) count too
+    c = v.controller
+    for obj in (v, v.state, v.model, c, c.rate, c.att, c.pos, c.alloc, v.commander,
+                v.commander.sp, v.failsafe, v.battery):
+        n = len(vars(obj)) if hasattr(obj, "__dict__") else 0
+        assert n <= _INLINE_ATTRS_MAX, f"{type(obj).__name__} has {n} instance attributes"

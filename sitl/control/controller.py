@@ -76,7 +76,6 @@ class Controller:
         self.dt, self.dt_outer = dt, dt_outer
         self.att_div, self.rate_div = att_div, rate_div
         self.dt_rate = dt * rate_div      # [s] rate-loop period
-        self.m, self.g, self.f_max = af.m, af.g, af.f_max
         self.alloc = Allocator(mixer, af.f_max, af.l, af.d)
         self.rate = RateController(rate_gains(params))
         self.att = AttitudeController(attitude_gains(params))
@@ -95,7 +94,6 @@ class Controller:
         self.q_sp = (1.0, 0.0, 0.0, 0.0)
         self.thrust = 0.0                 # [N] collective
         self.rate_sp = (0.0, 0.0, 0.0)    # [rad/s] FRD
-        self.torque = (0.0, 0.0, 0.0)     # [N m] FRD
         self.yaw_sp = 0.0
         self._yaw_valid = False
         self.f = (0.0, 0.0, 0.0, 0.0)
@@ -118,7 +116,7 @@ class Controller:
         self.rate.set_gains(rate_gains(p))
         self.att.set_gains(attitude_gains(p))
         self.pos.set_gains(position_gains(p), adaptive_gains(p))
-        self.thr_min = p["MPC_THR_MIN"] * 4.0 * self.f_max     # [N] armed ground idle
+        self.thr_min = p["MPC_THR_MIN"] * 4.0 * self.af.f_max     # [N] armed ground idle
         mode = p["CTL_FTC_MODE"]
         if mode in (1, 2):
             if self._ftc_built is None:
@@ -172,7 +170,7 @@ class Controller:
                 tn, te, td = self.pos.update(x, y, z, vx, vy, vz, sp, r33, self.dt_outer,
                                              sp.in_air)
                 if not (math.isfinite(tn) and math.isfinite(te) and math.isfinite(td)):
-                    tn, te, td = 0.0, 0.0, -self.m * self.g   # never pass NaN downstream
+                    tn, te, td = 0.0, 0.0, -self.af.m * self.af.g   # never pass NaN downstream
                     self.pos.reset()
                 if math.isfinite(sp.yaw):
                     self.yaw_sp = sp.yaw
@@ -238,7 +236,7 @@ class Controller:
         a = self.alloc
         f = a.f
         top = max(f)
-        if a.sat & (SAT_YAW_POS | SAT_YAW_NEG) and a.yaw_scale < 0.5 and top >= 0.999 * self.f_max:
+        if a.sat & (SAT_YAW_POS | SAT_YAW_NEG) and a.yaw_scale < 0.5 and top >= 0.999 * a.f_max:
             self._yaw_good_t = 0.0
             self._yaw_bad_t += self.dt_outer
             if self._yaw_bad_t >= _YAW_LOST_T and not self.yaw_lost_motor:
