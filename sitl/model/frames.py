@@ -201,13 +201,14 @@ class LiveState(VehicleState):
 
     def bind(self, model, home: Home) -> "LiveState":
         self._model, self._home = model, home
-        self._snapshot = model.snapshot     # bound once: refresh runs every tick
         return self
 
     def refresh(self, t_us: int) -> None:
         """Take the model's state at sim time t_us [us] (NED/FRD as `update_state`)."""
         m = self._model
-        self._s, x, y, z, qw, qx, qy, qz, p, q, r = self._snapshot()
+        # m.snapshot(), not a bound method kept on self: CPython 3.11 specialises a method
+        # call on the model, not the call of an attribute holding a bound method
+        self._s, x, y, z, qw, qx, qy, qz, p, q, r = m.snapshot()
         self.t_us = t_us
         self.pos_ned = (x, -y, -z)
         self.q_frd_ned = (qw, qx, -qy, -qz)
