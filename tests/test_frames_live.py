@@ -60,3 +60,21 @@ def test_assigned_fields_hold_until_the_next_refresh():
     # and a LiveState built like a VehicleState keeps what it was given
     s = frames.LiveState(lat_deg=1.0, v_ned=(1.0, 2.0, 3.0), accel_frd=(0.0, 0.0, 1.0))
     assert (s.lat_deg, s.v_ned, s.accel_frd) == (1.0, (1.0, 2.0, 3.0), (0.0, 0.0, 1.0))
+
+
+@pytest.mark.parametrize("model", ["full", "simplified"])
+def test_snapshot_gives_the_pose_where_the_full_state_has_it(model):
+    """snapshot() = (state_vector(), a 13-tuple with the pose at the places of FULL_STATE):
+    what LiveState unpacks its pose from, whatever the model integrates."""
+    from sitl.model.plant import plant_from_config
+    m = plant_from_config(load_config(overrides={"physics": {"model": model}}))
+    quat = (0.9, 0.1, -0.3, 0.2)
+    m.set_state(pos_nwu=(1.0, -2.0, 30.0), quat=quat, v_b=(1.5, -0.5, 0.25),
+                omega_b=(0.1, -0.2, 0.3))
+    s, pose = m.snapshot()
+    assert s == m.state_vector() and len(pose) == 13
+    n = sum(c * c for c in quat) ** 0.5
+    want = (1.0, -2.0, 30.0, *(c / n for c in quat), 0.1, -0.2, 0.3)
+    assert pose[:7] + pose[10:] == pytest.approx(want, abs=1e-12)
+    if model == "full":     # the state vector itself: nothing built on the tick
+        assert pose is s

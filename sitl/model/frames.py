@@ -208,7 +208,7 @@ class LiveState(VehicleState):
         m = self._model
         # m.snapshot(), not a bound method kept on self: CPython 3.11 specialises a method
         # call on the model, not the call of an attribute holding a bound method
-        self._s, x, y, z, qw, qx, qy, qz, p, q, r = m.snapshot()
+        self._s, (x, y, z, qw, qx, qy, qz, _, _, _, p, q, r) = m.snapshot()
         self.t_us = t_us
         self.pos_ned = (x, -y, -z)
         self.q_frd_ned = (qw, qx, -qy, -qz)

@@ -9,8 +9,8 @@ generated from the model's equations (`sitl.model.dynamics`, `sitl.model.rk4`).
 
 Read API (for `sitl.model.frames.LiveState` and other readers that keep a snapshot):
 `state_vector()` is the state as an immutable tuple in the order of ``STATE``;
-`snapshot()` gives it with the pose read from it; `v_nwu_of` and `specific_force_of`
-read such a tuple later.
+`snapshot()` gives it with the pose where ``FULL_STATE`` has it; `v_nwu_of` and
+`specific_force_of` read such a tuple later.
 """
 from __future__ import annotations
 
@@ -206,12 +206,14 @@ class Quadrotor:
         return self._s
 
     def snapshot(self):
-        """``(s, x, y, z, qw, qx, qy, qz, p, q, r)``: the `state_vector()` s and the pose
-        read from it, position of O_B [m] N-W-Up, attitude quaternion (F-L-U -> N-W-Up)
-        and body rates [rad/s] F-L-U: one call for a reader that takes the pose every
-        tick and the rest from s later (`v_nwu_of`, `specific_force_of`)."""
-        x, y, z, qw, qx, qy, qz, _, _, _, p, q, r = s = self._s
-        return s, x, y, z, qw, qx, qy, qz, p, q, r
+        """``(s, pose)``: the `state_vector()` s, and a 13-tuple with the pose where
+        ``FULL_STATE`` has it: x, y, z [m] of O_B N-W-Up, qw, qx, qy, qz (F-L-U -> N-W-Up)
+        and, after three entries that are no part of it, p, q, r [rad/s] F-L-U. One call
+        for a reader that unpacks the pose every tick and reads the rest from s later
+        (`v_nwu_of`, `specific_force_of`). Here the pose tuple is s itself (the three are
+        u, v, w): nothing is built on the tick (a pose tuple built here cost ~600
+        instructions per tick)."""
+        return self._s, self._s
 
     @staticmethod
     def v_nwu_of(s) -> tuple[float, float, float]:
@@ -280,7 +282,7 @@ class Quadrotor:
     def readout(self):
         """(pos_nwu, v_nwu, quat, omega_b, specific_force_b) in one pass, for the per-tick
         state update."""
-        s, x, y, z, qw, qx, qy, qz, p, q, r = self.snapshot()
+        s, (x, y, z, qw, qx, qy, qz, _, _, _, p, q, r) = self.snapshot()
         return ((x, y, z), self.v_nwu_of(s), (qw, qx, qy, qz), (p, q, r),
                 self.specific_force_of(s, self.f_actual, self.on_ground))
 

@@ -15,6 +15,7 @@ from sitl.model.dynamics import SIMPLE_STATE, simplified_equations
 from sitl.model.physics import Quadrotor, euler_to_quat, quat_to_rotation, rotation_to_euler
 
 _PI = math.pi
+_NAN = math.nan
 
 
 def _wrap(a: float) -> float:
@@ -48,9 +49,12 @@ class SimplifiedQuadrotor(Quadrotor):
 
     # --- read-outs ----------------------------------------------------------------------
     def snapshot(self):
+        """The pose tuple's three entries that are no part of the pose are NaN here (the
+        velocity is s[3:6], `v_nwu_of`): a body velocity computed on every tick for no
+        reader would add ~9 k instructions (~7 %) to this model's tick."""
         x, y, z, _, _, _, phi, theta, psi, p, q, r = s = self._s
         qw, qx, qy, qz = euler_to_quat(phi, theta, psi)
-        return s, x, y, z, qw, qx, qy, qz, p, q, r
+        return s, (x, y, z, qw, qx, qy, qz, _NAN, _NAN, _NAN, p, q, r)
 
     @staticmethod
     def v_nwu_of(s):
