@@ -107,6 +107,10 @@ def test_interrupt_then_resume(camp):
     so, se = p.communicate(timeout=60)
     assert p.returncode == 0 and "4 already done, 0 to run" in so, so + se
     assert rows(out / "results.csv") == second
+    # the summary printed is also saved beside results.csv, and the last line says where
+    summary = (out / "summary.txt").read_text()
+    assert summary.startswith("4 runs: ") and summary.strip() in so, summary
+    assert f"summary: {out / 'summary.txt'}" in so.splitlines()[-1], so
 
 
 def test_results_and_heatmaps(camp):

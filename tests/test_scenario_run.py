@@ -59,11 +59,13 @@ def run(tmp_path_factory):
 
 
 def test_exit_code_and_lines(run):
-    r, _, _ = run
+    r, _, rep = run
     out = r.stdout
     assert r.returncode == 1, out + r.stderr  # one scenario fails
     assert "PASS short-hover" in out, out
     assert "FAIL impossible" in out, out
+    # one line says where the report went
+    assert out.splitlines()[-1].startswith(f"report: {rep}/ (a folder per scenario"), out
     # which expectation, measured value vs limit
     line = next(ln for ln in out.splitlines() if ln.startswith("FAIL impossible"))
     assert "heading:" in line, line  # names the failed expectation on the scenario's line

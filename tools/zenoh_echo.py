@@ -7,11 +7,13 @@
 
 Connects as a Zenoh peer to the emulator's listening endpoint (multicast scouting off, so
 nothing leaves loopback). Keys and payloads are described in README.md ("Zenoh telemetry").
+A closed output (``| head``) ends it quietly.
 """
 from __future__ import annotations
 
 import argparse
 import collections
+import os
 import signal
 import sys
 import threading
@@ -43,6 +45,17 @@ def main(argv=None) -> int:
     n = [0]
     lock = threading.Lock()
 
+    closed = [False]  # stdout's reader went away (`| head`): stop, say nothing
+
+    def out(*text) -> None:
+        if closed[0]:
+            return
+        try:
+            print(*text, flush=True)
+        except BrokenPipeError:
+            closed[0] = True
+            done.set()
+
     def on_sample(sample) -> None:
         key = str(sample.key_expr)
         with lock:
@@ -50,7 +63,7 @@ def main(argv=None) -> int:
             if a.stats:
                 counts[key] += 1
             else:
-                print(key, sample.payload.to_string(), flush=True)
+                out(key, sample.payload.to_string())
             if a.count and n[0] >= a.count:
                 done.set()
 
@@ -66,8 +79,10 @@ def main(argv=None) -> int:
                 with lock:
                     snap, _ = dict(counts), counts.clear()
                 line = "  ".join(f"{k}={v / (now - last):.1f}/s" for k, v in sorted(snap.items()))
-                print(line or "(nothing yet)", flush=True)
+                out(line or "(nothing yet)")
                 last = now
+    if closed[0]:  # the interpreter's final flush of stdout would fail again: point it away
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     return 0
 
 

@@ -345,12 +345,14 @@ def main_campaign(args) -> int:
                 pass
     wall = time.monotonic() - t0
     rows = read_rows(csv_path)
-    print(summary_table(rows))
+    summary = summary_table(rows)
+    print(summary)
+    (out / "summary.txt").write_text(summary + "\n")  # beside results.csv, as printed
     if n_ok:
         print(f"{n_ok} runs in {wall:.1f} s wall: {60.0 * n_ok / wall:.1f} runs/min")
     for p in make_heatmaps(spec, rows, out):
         print(f"heatmap: {p}")
-    print(f"results: {csv_path}")
+    print(f"results: {csv_path}, summary: {out / 'summary.txt'}")
     if interrupted:
         print("interrupted: the CSV holds the finished runs; rerun with --resume", file=sys.stderr)
         return 130

@@ -325,7 +325,11 @@ def main_test(args) -> int:
             results.append(r)
     failed = sum(not r.passed for r in results)
     print(f"{len(results) - failed} passed, {failed} failed")
+    what = "result.json, logs" + ("" if args.no_plot else ", plot")
+    where = f"report: {report_dir}/ (a folder per scenario: {what})"
     if args.junit:
         from sitl.scenario.report import write_junit
         write_junit(results, args.junit)
+        where += f", JUnit XML: {args.junit}"
+    print(where)
     return 1 if failed else 0
