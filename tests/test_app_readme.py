@@ -51,6 +51,7 @@ def test_every_parameter_is_documented_with_unit_and_range():
 def test_readme_links_its_documents():
     for target in ("docs/PARAMETERS.md", "configs/scenarios/README.md", "docs/ARCHITECTURE.md"):
         assert f"]({target})" in README, target
+    for target in re.findall(r"\]\(([^)#:]+)\)", README):  # every file linked or shown exists
         assert (REPO / target).is_file(), target
     assert gen_param_docs.BEGIN not in README  # the table lives in docs/ only
     heads = {re.sub(r"[^a-z0-9 -]", "", h.lower()).replace(" ", "-")
