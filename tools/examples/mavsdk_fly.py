@@ -65,7 +65,9 @@ async def fly(instance: int, alt: float, dist: float, timeout: float | None) -> 
         await mavsdk.add_any_connection(f"udpin://0.0.0.0:{14540 + instance}")
         system = await mavsdk.first_autopilot(timeout_s=10)
         if system is None:
-            raise SystemExit("mavsdk_fly: no vehicle found (is `sitl run` running?)")
+            hint = "sitl run" + (f" --instance {instance}" if instance else "")
+            raise SystemExit(f"mavsdk_fly: no vehicle found on udp port {14540 + instance} "
+                             f"within 10 s (is `{hint}` running?)")
         tel, action = TelemetryAsync(system), ActionAsync(system)
         step = timeout or STEP_TIMEOUT
         print("connected; waiting for a global position and home")
