@@ -47,6 +47,12 @@ def vehicle_ports(instance: int) -> tuple[int, int]:
 
 
 
+# [bytes] receive buffer asked for: the default (~200 KB) holds ~0.3 s of telemetry at
+# --speed 10, so a client starved that long by a busy machine lost one-shot messages
+# (MISSION_ITEM_REACHED); 4 MB holds several seconds.
+RCVBUF = 4 << 20
+
+
 def _always_alive() -> bool:
     return True
 
@@ -89,13 +95,13 @@ class Link:
 
     def __init__(self, port: int, sysid: int, source_system: int = GCS_SYSID,
                  source_component: int = GCS_COMPID, gcs_heartbeat: bool = True,
-                 reader_thread: bool = False, rcvbuf: int | None = None, conn=None):
+                 reader_thread: bool = False, rcvbuf: int = RCVBUF, conn=None):
         # ``conn``: a pymavlink connection the caller already has (port is then unused)
         self.conn = conn or mavutil.mavlink_connection(
             f"udpin:127.0.0.1:{port}", dialect="common", source_system=source_system,
             source_component=source_component)
         self.sock = self.conn.port
-        if rcvbuf:
+        if rcvbuf:   # the kernel caps it at net.core.rmem_max
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
         self.sysid, self.source_system = sysid, source_system
         self.gcs_heartbeat = gcs_heartbeat
