@@ -215,6 +215,18 @@ AttitudeEstimate = tuple[Vec3, tuple[float, float, float, float], Vec3]
 z), omega_frd [rad/s]); truth, or noisy with ``noise_on_state``."""
 
 
+
+class MotorDiagnosis(NamedTuple):
+    """What the vehicle believes about its motors (issue 14's online estimator): per motor
+    1..4 in the model's numbering, lam_hat the estimated effectiveness [1] (1 = healthy),
+    sigma its 1-sigma uncertainty [1], degraded the isolation flag; held is True while the
+    estimator holds its last estimate (a bad sample, the vehicle on the ground)."""
+    lam_hat: tuple[float, float, float, float]
+    sigma: tuple[float, float, float, float]
+    degraded: tuple[bool, bool, bool, bool]
+    held: bool
+
+
 class BaroSample(NamedTuple):
     """A barometer reading alone (SCALED_PRESSURE)."""
 
@@ -339,6 +351,12 @@ class VehicleView(Protocol):
 
     @property
     def sensors(self) -> SensorView: ...          # the vehicle's sensors, sampled on demand
+
+    # --- the world and the diagnosis (issues 13, 14); defaults until those land
+    @property
+    def wind_ned(self) -> Vec3: ...               # [m/s] true wind at the vehicle, NED
+    @property
+    def diagnosis(self) -> MotorDiagnosis | None: ...   # None: no motor estimator running
 
 
 # --- named MAVLink constants shared by the vehicle, the MAVLink layer and the clients ---

@@ -303,6 +303,16 @@ class Vehicle:
                                                                p["BAT_CRIT_THR"],
                                                                p["BAT_EMERGEN_THR"]))
 
+    @property
+    def wind_ned(self) -> tuple[float, float, float]:
+        """[m/s] true wind at the vehicle, NED: still air until the wind model exists."""
+        return (0.0, 0.0, 0.0)
+
+    @property
+    def diagnosis(self):
+        """The motor estimator's belief (sitl.api.MotorDiagnosis); None: none runs yet."""
+        return None
+
     def injected_failures(self) -> tuple[str, ...]:
         """Active injected failures other than motor effectiveness (that is `state.lam`):
         none are modelled yet."""
