@@ -13,6 +13,7 @@ import sys
 import tomllib
 
 import pytest
+from pymavlink import mavutil
 
 from sitl.client import VehicleClient
 from tests.emulator import REPO, api_port, emulator, output
@@ -254,7 +255,8 @@ def test_pymavlink_lines_run_as_pasted(tmp_path):
 
 def test_mavproxy_recipe(tmp_path):
     """The piped MAVProxy recipe as pasted (port moved to instance 64's API link): arms,
-    takes off, lands with `long NAV_LAND`, disarms. Needs MAVProxy (not in the extras)."""
+    takes off, lands with `long NAV_LAND`, disarms. Needs MAVProxy (not in the extras: it
+    pulls in vtk and opencv, hundreds of MB)."""
     mavproxy = subprocess.run(["bash", "-c", "command -v mavproxy.py"],
                               capture_output=True, text=True).stdout.strip()
     if not mavproxy:
@@ -270,7 +272,13 @@ def test_mavproxy_recipe(tmp_path):
         assert p.returncode in (0, 1), p.stdout[-3000:] + p.stderr[-3000:] + output(proc)
     kinds = [e["kind"] for e in _events(logs)]
     assert "arm" in kinds and "landed" in kinds and kinds[-1] in ("disarm", "mode"), kinds
-    assert "NAV_LAND: ACCEPTED" in p.stdout, p.stdout[-3000:]
+    # MAVProxy's console sometimes drops the ACK line when it exits; its own tlog keeps
+    # every frame it received, so the accepted NAV_LAND is judged there
+    acks = []
+    mlog = mavutil.mavlink_connection(str(tmp_path / "mav.tlog"))
+    while (m := mlog.recv_match(type="COMMAND_ACK")) is not None:
+        acks.append((m.command, m.result))
+    assert (21, 0) in acks or "NAV_LAND: ACCEPTED" in p.stdout, (acks, p.stdout[-3000:])
 
 
 # ---- small things ----------------------------------------------------------------------
