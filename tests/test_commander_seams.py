@@ -278,7 +278,7 @@ def test_item_rules_live_in_the_store_and_name_the_field():
            (MissionItem(seq=0, frame=1, command=16, x=1, y=1), "frame"),
            (MissionItem(seq=0, frame=6, command=16, x=1, y=1, z=math.nan), "z"),
            (MissionItem(seq=0, frame=6, command=16, x=0, y=0), "x"),
-           (MissionItem(seq=0, frame=6, command=31, x=1, y=1), "command")]
+           (MissionItem(seq=0, frame=6, command=82, x=1, y=1), "command")]
     for item, field in bad:
         # WHEN checked THEN refused, naming the field; the store keeps its old mission
         why = ms.check_item(item)

@@ -74,10 +74,10 @@ def test_mission_speed_change_and_rtl_lands_at_home():
 def test_mission_check_refuses_unsupported():
     v = make_vehicle()
     c = v.commander
-    assert c.mission_check(MissionItem(seq=0, frame=6, command=31, x=1, y=1)) is not None
+    assert c.mission_check(MissionItem(seq=0, frame=6, command=82, x=1, y=1)) is not None
     assert "frame" in c.mission_check(MissionItem(seq=0, frame=1, command=16, x=1, y=1))
-    r = c.mission_set([MissionItem(seq=0, frame=6, command=183)])
-    assert not r.ok and "183" in r.reason
+    r = c.mission_set([MissionItem(seq=0, frame=6, command=18, x=1, y=1, z=5.0)])
+    assert not r.ok and "NAV_LOITER_TURNS" in r.reason
     assert c.mission_state == ms.NO_MISSION
     r = c.set_mode(Mode.MISSION)
     assert not r.ok and "mission" in r.reason

@@ -18,7 +18,8 @@ LAYERS = (
     ("model", ("sitl.model",)),
     ("sensors", ("sitl.sensors",)),
     ("control", ("sitl.control",)),
-    ("commander", ("sitl.commander", "sitl.mission", "sitl.failsafe", "sitl.battery")),
+    ("commander", ("sitl.commander", "sitl.mission", "sitl.failsafe", "sitl.battery",
+                   "sitl.payload")),     # issue 11: camera, gimbal, spare outputs
     ("vehicle", ("sitl.vehicle",)),
     ("io", ("sitl.mavlink", "sitl.telemetry")),
     ("app", ("sitl.app", "sitl.clock", "sitl.persist")),

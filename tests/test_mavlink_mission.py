@@ -94,7 +94,7 @@ def test_last_item_resent_after_lost_ack_is_acked_again(rig):
 
 def test_unsupported_item_refused_with_reason(rig):
     items = _items(rig)
-    items[1].command = mav.MAV_CMD_DO_SET_SERVO
+    items[1].command = mav.MAV_CMD_NAV_LOITER_TURNS  # PX4 refuses it (unsupported)
     r = rig.send(mav.MAVLink_mission_count_message(rig.sysid, 1, len(items), 0))
     r = rig.send(items[0])
     r = rig.send(items[1])

@@ -28,6 +28,7 @@ from sitl.control.trajectory import Shaper
 from sitl.commander.landing import GroundState
 from sitl.mission.store import MissionStore
 from sitl.mission.executor import MissionProgress
+from sitl.payload import Payload
 from sitl.commander.modes import MODE_NAMES, OFFBOARD_FRESH_US, FailsafeView  # noqa: F401 (re-export)
 
 
@@ -44,6 +45,7 @@ class Commander(MissionRequests):
         self.ground = GroundState(params, m * g)
         self.mission = MissionStore()
         self.progress = MissionProgress()
+        self.payload = Payload(params, home, emit)     # camera, gimbal, spare outputs
         params.subscribe(self._on_param)
         self.armed = False
         self.mode = Mode.HOLD
@@ -79,6 +81,7 @@ class Commander(MissionRequests):
             self.offboard
         c.speed_override = self.progress.speed_override
         c.mission_items, c.mission_seq = self.mission.items, self.progress.resume_seq
+        c.mission_jumps = self.progress.jumps
         return c
 
     # --- the outer-loop step ----------------------------------------------------------
@@ -86,6 +89,7 @@ class Commander(MissionRequests):
         """st: VehicleState (NED/FRD); t_us: sim time; thrust_cmd: the controller's last
         collective [N] (for the land detector)."""
         self.t_us, self.state = t_us, st
+        self.payload.step(t_us, st, self.home_ned, self.dt)
         sp = self.sp
         if self.task is None:
             self._enter(self.mode)
@@ -132,6 +136,9 @@ class Commander(MissionRequests):
         for ev in events:
             if ev.kind == "done":
                 self._enter(Mode.HOLD, GotoTask(*ev.target))
+                continue
+            if ev.kind == "action":
+                self.mission_action(self.mission.items[ev.seq])
                 continue
             note = self.progress.apply(ev, len(self.mission.items))
             if note is not None:

@@ -92,10 +92,11 @@ class TaskContext:
     home [m, local NED]; landed: the commander's land detector; sticks: `Sticks`;
     offboard: the latest OffboardSetpoint; speed_override: DO_CHANGE_SPEED [m/s] (NaN:
     MPC_XY_CRUISE); mission_items: the stored mission; mission_seq: the item a mission task
-    starts at; sp: the setpoint the controller got last (a new task starts its own record
+    starts at; mission_jumps: DO_JUMP item -> jumps made so far; sp: the setpoint the controller got last (a new task starts its own record
     from it)."""
     __slots__ = ("st", "dt", "lim", "params", "home", "home_ned", "landed", "sticks",
-                 "offboard", "speed_override", "mission_items", "mission_seq", "sp")
+                 "offboard", "speed_override", "mission_items", "mission_seq", "mission_jumps",
+                 "sp")
 
     def __init__(self, lim: Limits, params, home, dt: float, sp: Setpoint) -> None:
         self.st = None
@@ -108,6 +109,7 @@ class TaskContext:
         self.speed_override = NAN
         self.mission_items: list = []
         self.mission_seq = 0
+        self.mission_jumps: dict = {}
 
     @property
     def speed(self) -> float:
@@ -131,6 +133,8 @@ class TaskContext:
 class TaskEvent:
     """What a task asks the commander to apply. kind: "item_reached" (a NAV item, seq),
     "item_done" (a DO item, seq), "speed" (value [m/s]), "mission_started" (seq),
+    "jump" (DO_JUMP seq taken, to item ``value``), "action" (carry out DO item seq: home,
+    camera, gimbal, outputs),
     "mission_complete", "done" (the task is finished: hold at ``target`` = (n, e, d, yaw))."""
     kind: str
     seq: int = -1

@@ -174,7 +174,8 @@ class MissionProtocol:
             return
         self.upload = None
         r = self.node.vehicle.mission_set(up.items)
-        result = mav.MAV_MISSION_ACCEPTED if r.ok else mav.MAV_MISSION_ERROR
+        result = mav.MAV_MISSION_ACCEPTED if r.ok else (
+            _error_code(r.reason) if isinstance(r.reason, Rejection) else mav.MAV_MISSION_ERROR)
         if not r.ok:
             self.node.explain_refusal(r.reason)
         self._ack(ctx, result)
