@@ -358,6 +358,37 @@ class VehicleView(Protocol):
     @property
     def diagnosis(self) -> MotorDiagnosis | None: ...   # None: no motor estimator running
 
+    # --- issue 11: camera, gimbal, outputs; the landing sequence ---
+    @property
+    def payload(self) -> "PayloadView": ...       # the simulated camera and gimbal
+    def mission_land_start(self) -> Result: ...   # MAV_CMD_DO_LAND_START
+
+
+class PayloadView(Protocol):
+    """The vehicle's camera, gimbal and spare output channels (`sitl.payload.Payload`).
+    Angles in deg as MAVLink gives them (pitch + up, yaw + right, relative to the heading
+    unless ``yaw_lock``); each photo is a "camera_image" `Event` (data: the Photo's
+    fields: index, t_us, lat_deg, lon_deg, alt_amsl, alt_rel, pos_ned, q_ned, trigger)."""
+
+    def capture(self, interval_s: float, count: int) -> Result: ...
+    def stop_capture(self) -> Result: ...
+    def trigger_distance(self, dist_m: float, now: bool) -> Result: ...
+    def trigger_interval(self, interval_s: float) -> Result: ...
+    def video(self, on: bool) -> Result: ...
+    def camera_setting(self, mode: float | None = None, zoom: float | None = None,
+                       focus: float | None = None) -> Result: ...
+    def gimbal_angles(self, pitch_deg: float | None, yaw_deg: float | None,
+                      yaw_lock: bool = False) -> Result: ...
+    def gimbal_roi(self, ned: Sequence[float] | None) -> Result: ...
+    def set_servo(self, n: int, pwm: float) -> Result: ...
+    def set_actuators(self, values: Sequence[float]) -> Result: ...
+    @property
+    def camera(self): ...       # .status(t_us) -> CameraStatus (count, interval, video ...)
+    @property
+    def gimbal(self): ...       # .pitch, .yaw_rel [rad], .rate, .q_rel(), .limits(), .yaw_lock
+    @property
+    def outputs(self) -> list[int]: ...   # [us] PWM of output channels 5..16 (0: unset)
+
 
 # --- named MAVLink constants shared by the vehicle, the MAVLink layer and the clients ---
 FORCE_ARM_MAGIC = 21196  # p2 of MAV_CMD_COMPONENT_ARM_DISARM: arm/disarm bypassing checks (PX4)

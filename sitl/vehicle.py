@@ -317,3 +317,9 @@ class Vehicle:
         """Active injected failures other than motor effectiveness (that is `state.lam`):
         none are modelled yet."""
         return ()
+
+    # --- issue 11: camera, gimbal, outputs; the landing sequence ---
+    payload = _reads("commander.payload")                  # sitl.payload.Payload
+
+    def mission_land_start(self) -> Result:
+        return self.commander.mission_land_start()

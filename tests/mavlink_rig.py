@@ -110,8 +110,11 @@ class Rig:
             self.sysid, 1, frame, command, 0, 0, p1, p2, p3, p4, x, y, z))
 
 
-def of_type(msgs, name: str) -> list:
-    return [m for m in msgs if m.get_type() == name]
+def of_type(msgs, name: str, compid: int | None = 1) -> list:
+    """The messages of type ``name`` from component ``compid`` (1: the autopilot; the
+    camera is 100; None: any)."""
+    return [m for m in msgs if m.get_type() == name and
+            (compid is None or m.get_srcComponent() == compid)]
 
 
 def acks(msgs) -> list:

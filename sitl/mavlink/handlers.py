@@ -12,8 +12,10 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mav
 
 from sitl.api import Mode, Severity
-from sitl.mavlink import commands, offboard, params_proto
+from sitl.mavlink import camera, commands, offboard, params_proto
 from sitl.mavlink.commands import Cmd, Denied
+
+commands.TABLE.update(camera.COMMANDS)   # issue 11: camera, gimbal, ROI, servo, land start
 
 MAV_TYPE_GCS = mav.MAV_TYPE_GCS
 
@@ -41,6 +43,9 @@ def _cmd_from_msg(msg, ctx: Ctx) -> Cmd:
 
 def handle_command(node, msg, ctx: Ctx) -> None:
     """Exactly one COMMAND_ACK per COMMAND_LONG / COMMAND_INT addressed to us."""
+    if msg.target_component == camera.COMPID:     # the camera component answers itself
+        camera.handle_command(node, msg, ctx)
+        return
     if not node.for_us(msg, ctx):
         return
     c = _cmd_from_msg(msg, ctx)

@@ -17,7 +17,7 @@ from typing import Callable
 from pymavlink.dialects.v20 import common as mav
 
 from sitl.api import Event, Severity, VehicleView
-from sitl.mavlink import handlers
+from sitl.mavlink import camera, handlers
 from sitl.mavlink.codec import Decoder, Encoder
 from sitl.mavlink.links import link_specs
 from sitl.mavlink.mission_proto import MissionProtocol
@@ -60,6 +60,7 @@ class MavlinkNode:
         for link in self.links:
             self.streams.add_link(link, vehicle.t_us)
         self.mission = MissionProtocol(self)
+        self.camera = camera.CameraLink(self)       # the camera component (compid 100)
         self.table = handlers.table(self.mission)
         self._taps: list[Callable[[bytes, int], None]] = []
         self._events: collections.deque[Event] = collections.deque(maxlen=MAX_EVENTS_QUEUED)
@@ -127,6 +128,7 @@ class MavlinkNode:
             for name in names:
                 self.broadcast(param_value(self.vehicle.params, name))
         self.streams.poll(self.vehicle.t_us, self._send_links)
+        self.camera.poll()      # after the autopilot's first HEARTBEAT
 
     def _send_links(self, data: bytes, links: list) -> None:
         # One frame per datagram, on purpose. PX4 packs several, but pymavlink's
@@ -233,6 +235,7 @@ class MavlinkNode:
     def _send_event(self, ev: Event) -> None:
         if ev.text:
             self.statustext(ev.severity, ev.text)
+        camera.on_event(self, ev)
         if ev.kind == "mission_item_reached" and "seq" in ev.data:
             self.broadcast(mav.MAVLink_mission_item_reached_message(int(ev.data["seq"])))
             self.broadcast(self.streams.build("MISSION_CURRENT"))

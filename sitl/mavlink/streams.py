@@ -14,7 +14,7 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mav
 
-from sitl.mavlink import telemetry as tm
+from sitl.mavlink import camera, telemetry as tm
 
 
 @dataclass(frozen=True)
@@ -60,6 +60,10 @@ TABLE: tuple[StreamDef, ...] = (
     _def("AUTOPILOT_VERSION", 0.0, tm.autopilot_version),
     _def("ALTITUDE", 0.0, tm.altitude),
     _def("ODOMETRY", 0.0, tm.odometry),
+    # issue 11: PX4's gimbal manager (autopilot) and its gimbal device's attitude
+    _def("GIMBAL_DEVICE_ATTITUDE_STATUS", 10.0, camera.gimbal_device_attitude_status),
+    _def("GIMBAL_MANAGER_STATUS", 1.0, camera.gimbal_manager_status),
+    _def("GIMBAL_MANAGER_INFORMATION", 0.0, camera.gimbal_manager_information),
 )
 BY_NAME = {d.name: d for d in TABLE}
 BY_ID = {d.msg_id: d for d in TABLE}

@@ -176,8 +176,8 @@ def _pwm(n) -> list[int]:
 
 def servo_output_raw_args(n):
     p = _pwm(n)
-    return (n.vehicle.t_us & 0xFFFFFFFF, 0, p[0], p[1], p[2], p[3],
-            0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
+    o = n.vehicle.payload.outputs     # channels 5..16: DO_SET_SERVO / DO_SET_ACTUATOR
+    return (n.vehicle.t_us & 0xFFFFFFFF, 0, p[0], p[1], p[2], p[3], *o)
 
 
 _ZEROS28 = [0.0] * 28
