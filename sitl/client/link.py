@@ -242,7 +242,8 @@ class Link:
         tb = getattr(m, "time_boot_ms", None)
         if tb is not None and tb > self.t_ms:
             self.t_ms = tb
-        self.last[tp] = m
+        if tp != "HEARTBEAT" or m.get_srcComponent() == 1:   # the camera (100) has its own
+            self.last[tp] = m
         if self.keep_log:
             self.log.append(m)
         self.on_message(tp, m)
@@ -276,7 +277,7 @@ class Link:
             self.params[m.param_id] = decode_param(m.param_value, m.param_type)
             self.param_types[m.param_id] = m.param_type
         elif tp in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"):
-            if getattr(m, "mission_type", 0) == 0 and m.target_system == self.source_system:
+            if m.target_system == self.source_system:    # ours (missions, fence, rally)
                 if tp == "MISSION_ACK":
                     self.mission_acks.append(m.type)
                 else:

@@ -157,6 +157,13 @@ def _rally(r: dict, path: str) -> list[MissionItem]:
     return out
 
 
+def as_dicts(items: list[MissionItem]) -> list[dict]:
+    """Items in `sitl.client.VehicleClient.upload_mission`'s form."""
+    return [{"frame": it.frame, "command": it.command, "p1": it.param1, "p2": it.param2,
+             "p3": it.param3, "p4": it.param4, "x": it.x, "y": it.y, "z": it.z}
+            for it in items]
+
+
 def load_plan(path: str | Path) -> Plan:
     """Read a QGroundControl .plan file (PlanError on anything it cannot use)."""
     p = str(path)

@@ -7,6 +7,7 @@
 | sitl/<sysid>/status | 1 Hz sim time and on change   | t, armed, mode, landed_state, battery, crashed, crash_reason |
 | sitl/<sysid>/faults | at start and on every change  | t, lam, failed_motors, active               |
 | sitl/<sysid>/events | each event (= each STATUSTEXT) | t, severity, kind, text, data              |
+| sitl/<sysid>/camera | each photo                    | t, index, lat, lon, alt, alt_rel, pos_ned, q, trigger |
 
 ``t`` is sim time [s]. Frames NED/FRD, SI units, angles in rad, lat/lon in deg, alt AMSL [m].
 The session is a Zenoh peer listening on tcp/127.0.0.1:(7447 + instance) with multicast
@@ -102,6 +103,15 @@ class ZenohBridge:
             self.session = None
 
 
+def _plain(v):
+    """An event's data value as JSON: numbers, strings, lists of numbers; else its str."""
+    if isinstance(v, (int, float, str, bool)) or v is None:
+        return v
+    if isinstance(v, (tuple, list)) and all(isinstance(x, (int, float)) for x in v):
+        return list(v)
+    return str(v)
+
+
 class VehiclePublisher:
     """Publishes one vehicle. `pose` and `motors` are called by the app at their sim-time
     rates (exact sample instants); `poll` after every chunk (status, faults); events as
@@ -112,7 +122,7 @@ class VehiclePublisher:
         base = f"sitl/{vehicle.sysid}/"
         enc = zenoh.Encoding.APPLICATION_JSON
         self._pub = {k: session.declare_publisher(base + k, encoding=enc)
-                     for k in ("pose", "motors", "status", "faults", "events")}
+                     for k in ("pose", "motors", "status", "faults", "events", "camera")}
         self.status_period_us = status_period_us
         self._next_status = 0
         self._last_status_key = None
@@ -171,8 +181,13 @@ class VehiclePublisher:
             return
         self._pub["events"].put(dumps({
             "t": ev.t_us / 1e6, "severity": ev.severity.name, "kind": ev.kind,
-            "text": ev.text, "data": {k: (v if isinstance(v, (int, float, str, bool)) or v is None
-                                          else str(v)) for k, v in ev.data.items()}}))
+            "text": ev.text, "data": {k: _plain(v) for k, v in ev.data.items()}}))
+        if ev.kind == "camera_image":    # a photo of the vehicle's camera (sitl/payload)
+            d = ev.data
+            self._pub["camera"].put(dumps({
+                "t": d["t_us"] / 1e6, "index": d["index"], "lat": d["lat_deg"],
+                "lon": d["lon_deg"], "alt": d["alt_amsl"], "alt_rel": d["alt_rel"],
+                "pos_ned": list(d["pos_ned"]), "q": list(d["q_ned"]), "trigger": d["trigger"]}))
 
     def close(self) -> None:
         if self._pub is not None:
