@@ -44,6 +44,7 @@ class VehicleClient(_Client):
         self.landed_after_air = False
         self.crashed_t: float | None = None
         self._mode_seen = "UNKNOWN"
+        self.photos: list = []     # (t, n, e, alt above home, image index) of each photo
 
     @property
     def n(self) -> float:
@@ -88,6 +89,9 @@ class VehicleClient(_Client):
         elif tp == "MISSION_ITEM_REACHED":
             if m.seq not in self.reached:
                 ev.append((t, "mission_item_reached", str(m.seq)))
+        elif tp == "CAMERA_IMAGE_CAPTURED" and self.home is not None:
+            n, e = self.local_of(m.lat / 1e7, m.lon / 1e7)
+            self.photos.append((t, n, e, m.relative_alt / 1000.0, m.image_index))
         elif tp == "STATUSTEXT":
             text = m.text if isinstance(m.text, str) else m.text.decode(errors="replace")
             text = text.rstrip("\x00")

@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from sitl.scenario.expect_extra import check_photos, parse_photos, seg_dist, wrap180
+
 CRASH_TOUCHDOWN_SPEED = 3.0  # [m/s] default (= SIM_CRASH_SPD's); RunRecord.crash_speed rules
 CRASH_GROUND_TILT = 60.0     # [deg] tilt while on the ground counted as a crash
 GROUND_ALT = 0.15            # [m] below this height the vehicle is taken to be on the ground
@@ -129,13 +131,7 @@ class RunRecord:
     altitude_end_t: float | None = None               # first land/RTL after the fault
     crash_speed: float = CRASH_TOUCHDOWN_SPEED        # [m/s] the vehicle's SIM_CRASH_SPD
     home_ne: tuple = (0.0, 0.0)                       # [m] home at the end (HOME_POSITION x, y)
-
-
-def _seg_dist(px, py, ax, ay, bx, by) -> float:
-    dx, dy = bx - ax, by - ay
-    L2 = dx * dx + dy * dy
-    u = 0.0 if L2 == 0 else max(0.0, min(1.0, ((px - ax) * dx + (py - ay) * dy) / L2))
-    return math.hypot(px - ax - u * dx, py - ay - u * dy)
+    photos: list = field(default_factory=list)        # (t, n, e, alt, index) per photo
 
 
 def _route_dist(route, n, e) -> float:
@@ -143,7 +139,7 @@ def _route_dist(route, n, e) -> float:
         return math.nan
     if len(route) == 1:
         return math.hypot(n - route[0][0], e - route[0][1])
-    return min(_seg_dist(n, e, *route[k], *route[k + 1]) for k in range(len(route) - 1))
+    return min(seg_dist(n, e, *route[k], *route[k + 1]) for k in range(len(route) - 1))
 
 
 def crash_check(tr: Trace, crash_speed: float = CRASH_TOUCHDOWN_SPEED
@@ -247,13 +243,9 @@ class Check:
         return f"{self.name}: {self.text}"
 
 
-def _wrap180(a: float) -> float:
-    return (a + 180.0) % 360.0 - 180.0
-
-
 KEYS = ("mission_complete_within", "waypoints_reached", "lands_within",
         "alt_error_after_fault", "recovers_within", "max_position_error", "no_crash",
-        "crash", "heading", "max_tilt", "ends_disarmed", "max_touchdown_speed")
+        "crash", "heading", "max_tilt", "ends_disarmed", "max_touchdown_speed", "photos")
 
 
 def parse_expect(v, raw: Any, labels: set[str]) -> dict[str, dict]:
@@ -284,6 +276,8 @@ def parse_expect(v, raw: Any, labels: set[str]) -> dict[str, dict]:
             out[name] = {"max": v.num(f"{k}.time", val["time"], 0.0, open_lo=True),
                          "threshold": v.num(f"{k}.threshold", val.get("threshold", 0.5), 0.0,
                                             open_lo=True)}
+        elif name == "photos":
+            out[name] = parse_photos(v, k, val)
         elif name in ("no_crash", "ends_disarmed"):
             if val is not True:
                 raise v.err(k, "write `true` (omit the key to not check it)")
@@ -302,7 +296,6 @@ def parse_expect(v, raw: Any, labels: set[str]) -> dict[str, dict]:
                          "max": v.num(f"{k}.tol", val["tol"], 0.0, 180.0, open_lo=True),
                          "at": at}
     return out
-
 
 
 def evaluate(expect: dict, rec: RunRecord, tr: Trace, met: Metrics) -> list[Check]:
@@ -383,7 +376,7 @@ def evaluate(expect: dict, rec: RunRecord, tr: Trace, met: Metrics) -> list[Chec
                 continue
             i = min(tr.index_at(t_at), len(tr) - 1)
             hdg = math.degrees(tr.yaw[i]) % 360.0
-            err = abs(_wrap180(hdg - a["target"]))
+            err = abs(wrap180(hdg - a["target"]))
             out.append(Check(name, err <= lim, err, lim,
                              f"{hdg:.1f} deg at {a['at']}, off by {err:.1f} deg "
                              f"vs tolerance {lim:g} deg"))
@@ -394,6 +387,8 @@ def evaluate(expect: dict, rec: RunRecord, tr: Trace, met: Metrics) -> list[Chec
             v = met.touchdown_speed
             out.append(Check(name, v <= lim, v, lim,
                              f"worst touchdown {v:.2f} m/s vs limit {lim:g} m/s"))
+        elif name == "photos":
+            out.append(Check(name, *check_photos(a, rec.photos)))
         elif name == "ends_disarmed":
             out.append(Check(name, not rec.armed_at_end, None, None,
                              "still armed at the end" if rec.armed_at_end else "disarmed"))

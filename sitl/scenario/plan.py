@@ -182,3 +182,22 @@ def load_plan(path: str | Path) -> Plan:
     if isinstance(m.get("hoverSpeed"), (int, float)):
         plan.cruise_speed = float(m["hoverSpeed"])
     return plan
+
+
+def plan_action(v, key: str, val: dict, base_dir: Path) -> dict:
+    """A scenario's ``mission: {plan: FILE.plan, start: false}`` (FILE relative to the
+    scenario file), validated and loaded: {"plan": path, "items": Plan, "start": bool}."""
+    v.mapping(key, val, ("plan", "start"), ("plan",))
+    if not isinstance(val["plan"], str):
+        raise v.err(f"{key}.plan", "expected the path of a QGroundControl .plan file")
+    path = (base_dir / val["plan"]).resolve()
+    try:
+        plan = load_plan(path)
+    except PlanError as e:
+        raise v.err(f"{key}.plan", str(e)) from None
+    if not plan.mission:
+        raise v.err(f"{key}.plan", f"{path}: the plan has no mission items")
+    start = val.get("start", False)
+    if not isinstance(start, bool):
+        raise v.err(f"{key}.start", f"expected true or false, got {start!r}")
+    return {"plan": str(path), "items": plan, "start": start}

@@ -141,6 +141,7 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
                     rec.end_t = client.t
                     rec.armed_at_end = client.armed
                     rec.home_ne = client.home_ned[:2]
+                    rec.photos = client.photos       # CAMERA_IMAGE_CAPTURED heard
                     rec.landed_at_end = client.landed_after_air or client.landed_state == 1
                     if client.crashed_t is not None:
                         rec.crash_reported_t = client.crashed_t

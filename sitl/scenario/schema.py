@@ -29,6 +29,7 @@ from typing import Any
 from sitl.api import Mode
 from sitl.config import DEFAULT_CONFIG, ConfigError, load_config, read_yaml, validate
 from sitl.scenario.expect import parse_expect
+from sitl.scenario.plan import plan_action
 from sitl.scenario.validate import ScenarioError, Validator
 
 
@@ -181,6 +182,8 @@ def _action_args(v: _V, key: str, action: str, val: Any) -> dict:
         if val not in MODES:
             raise v.err(k, f"unknown mode {val!r} (known: {', '.join(MODES)})")
         return {"mode": val}
+    if action == "mission" and isinstance(val, dict) and "plan" in val:
+        return plan_action(v, k, val, getattr(v, "base_dir", Path(".")))  # a QGC .plan
     if action == "mission":
         v.mapping(k, val, ("frame", "waypoints", "speed", "acceptance_radius", "hold", "start"),
                   ("waypoints",))
@@ -309,6 +312,7 @@ def validate_scenario(data: Any, path: str | Path, base_dir: Path | None = None)
         raise v.err("(top level)", "expected a mapping")
     v.mapping("(top level)", data, TOP, ("timeline",))
     base_dir = base_dir if base_dir is not None else Path(path).parent
+    v.base_dir = base_dir           # mission plans are relative to the scenario file
     name = data.get("name", Path(path).stem)
     if not isinstance(name, str) or not name.strip():
         raise v.err("name", f"expected a non-empty string, got {name!r}")

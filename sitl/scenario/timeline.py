@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import math
 
+from sitl.mission.items import NAV_CMDS
 from sitl.scenario.client import LinkError, VehicleClient, mavlink
 from sitl.scenario.expect import RunRecord
+from sitl.scenario.plan import as_dicts
 from sitl.scenario.schema import EventSpec, Scenario, Step, Waypoint
 
 MAV_FRAME_GLOBAL_RELATIVE_ALT_INT = 6
@@ -199,7 +201,7 @@ class Timeline:
                     self._altitude_change()
             elif a == "mission":
                 self._mission(args)
-                detail = f"{len(args['waypoints'])} waypoints"
+                detail = f"{len(self.rec.waypoints)} waypoints"
                 if args["start"]:
                     self._start_mission()
             elif a == "start_mission":
@@ -269,6 +271,8 @@ class Timeline:
                            -1, mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE, 0, yaw, lat, lon, alt)
 
     def _mission(self, args: dict) -> None:
+        if "plan" in args:
+            return self._plan(args["items"])
         items = []
         if args["speed"] is not None:  # as MAVSDK uploads a speed change
             items.append({"frame": MAV_FRAME_MISSION, "command": mavlink.MAV_CMD_DO_CHANGE_SPEED,
@@ -285,6 +289,26 @@ class Timeline:
             wps.append(self.local(wp))
         self.c.upload_mission(items)
         self._last_wp_seq = len(items) - 1
+        self.rec.waypoints = wps
+        self.rec.route.extend((n, e) for n, e, _ in wps)
+        self.rec.mission_start_t = None
+        self.rec.mission_complete_t = None
+
+    def _plan(self, plan) -> None:
+        """A QGC plan: its mission, then its fence and rally points (mission types 1, 2)."""
+        self.c.upload_mission(as_dicts(plan.mission))
+        for items, mtype in ((plan.fence, 1), (plan.rally, 2)):
+            if items:
+                self.c.upload_mission(as_dicts(items), mission_type=mtype)
+        self._home()
+        self._seq_of_wp, wps = {}, []
+        for it in plan.mission:
+            if it.command == mavlink.MAV_CMD_NAV_WAYPOINT:
+                self._seq_of_wp[it.seq] = len(wps)
+                n, e = self.c.local_of(it.x * 1e-7, it.y * 1e-7)
+                wps.append((n, e, it.z))
+        nav = [it.seq for it in plan.mission if it.command in NAV_CMDS]
+        self._last_wp_seq = nav[-1] if nav else None
         self.rec.waypoints = wps
         self.rec.route.extend((n, e) for n, e, _ in wps)
         self.rec.mission_start_t = None
