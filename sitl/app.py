@@ -103,13 +103,14 @@ class App:
     mavlink    False only for in-process tests and benchmarks without sockets.
     state_dir  saved parameters: None = none (in-process default); the CLI passes a dir.
     wipe_params  delete the saved parameters first; signing_key  32-byte MAVLink 2 secret.
+    log_max_mb   cap of this run's logs [MB] (None: the config's log.max_mb; 0: none).
     """
 
     def __init__(self, cfg: Config, clock: Clock, *, instance: int = 0, count: int = 1,
                  seed: int = 0, log_dir: str | Path | None = None, zenoh: bool = False,
                  zenoh_config: str | None = None, mavlink: bool = True, out=sys.stderr,
                  state_dir: str | Path | None = None, wipe_params: bool = False,
-                 signing_key: bytes | None = None):
+                 signing_key: bytes | None = None, log_max_mb: float | None = None):
         from sitl import persist
         from sitl.vehicle import Vehicle  # deferred: `sitl --help` stays light
 
@@ -120,6 +121,7 @@ class App:
         self.slots: list[Slot] = []
         self.run_dir: Path | None = None
         self.bridge = None
+        self.logs = None   # sitl.telemetry.logfile.LogSet: the run's logs (flush, cap, errors)
         self.stop_reason = ""
         self.wall_s = 0.0
         self.sim_s = 0.0
@@ -147,7 +149,7 @@ class App:
                     s.node = MavlinkNode(s.vehicle, cfg, s.vehicle.instance,
                                          signing_key=signing_key)
             if log_dir is not None:
-                self._open_logs(log_dir)
+                self._open_logs(log_dir, log_max_mb)
             if zenoh:
                 self._open_zenoh(zenoh_config)
         except BaseException:
@@ -158,25 +160,33 @@ class App:
     def _warn(self, line: str) -> None:
         print(line, file=self.out, flush=True)
 
-    def _open_logs(self, log_dir) -> None:
+    def _open_logs(self, log_dir, max_mb: float | None) -> None:
         from sitl.telemetry.flightlog import EventCsv, TruthCsv
+        from sitl.telemetry.logfile import LogSet
         from sitl.telemetry.tlog import TlogWriter
 
         self.run_dir = new_run_dir(log_dir, self.instance)
         epoch0_us = int(time.time() * 1e6)
         rate = self.cfg["log.csv_rate_hz"]
+        mb = self.cfg["log.max_mb"] if max_mb is None else max_mb
+        self.logs = logs = LogSet(int(mb * 1e6), self._log_problem)
         for s in self.slots:
             name = f"sysid{s.vehicle.sysid}"
-            csvlog = TruthCsv(self.run_dir / f"{name}.csv", s.vehicle)
-            s.closers.append(csvlog)
+            csvlog = TruthCsv(self.run_dir / f"{name}.csv", s.vehicle, logs)
             s.add_sampler(rate, csvlog.sample)
-            ev = EventCsv(self.run_dir / f"{name}-events.csv")
-            s.closers.append(ev)
+            ev = EventCsv(self.run_dir / f"{name}-events.csv", logs)
             s.vehicle.subscribe(ev)
             if s.node is not None and self.cfg["log.tlog"]:
-                tl = TlogWriter(self.run_dir / f"{name}.tlog", epoch0_us)
-                s.closers.append(tl)
+                tl = TlogWriter(self.run_dir / f"{name}.tlog", epoch0_us, logs)
                 s.node.add_tap(tl.write)
+
+    def _log_problem(self, line: str) -> None:
+        """A log stopped (write error, cap): one line on stderr and as STATUSTEXT."""
+        from sitl.api import Severity
+        self._warn(line)
+        for s in self.slots:
+            if s.node is not None and s.node.started:
+                s.node.statustext(Severity.WARNING, line.removeprefix("sitl: "))
 
     def _open_zenoh(self, zenoh_config: str | None) -> None:
         from sitl.telemetry.zenoh_bridge import ZenohBridge
@@ -244,6 +254,8 @@ class App:
                         s.zpub.poll()
                     if s.persist is not None:
                         s.persist.flush()
+                if self.logs is not None:
+                    self.logs.poll()
                 self.chunks += 1
                 if not self.chunks & 255:
                     self._check_lag()
@@ -277,20 +289,25 @@ class App:
         return asyncio.run(main())
 
     def close(self) -> None:
-        """Free ports, flush and close logs, close Zenoh. Idempotent. Call it on the event
-        loop that ran the app (before that loop is closed)."""
+        """Free ports, flush and close logs, save parameters, close Zenoh. Idempotent. Each
+        part closes on its own: one failing (a full disk ...) is reported in one line and
+        the others still close. Call it on the event loop that ran the app."""
         if self._closed:
             return
         self._closed = True
+        parts: list[tuple[str, Callable[[], object]]] = []
         for s in self.slots:
             if s.node is not None:
-                try:
-                    s.node.close()
-                except Exception as e:  # keep closing the rest
-                    print(f"sitl: closing MAVLink node: {e}", file=self.out)
-            for c in s.closers:
-                c.close()
-            if s.persist is not None:
-                s.persist.close()
+                parts.append(("MAVLink node", s.node.close))
+            parts += [("log", c.close) for c in s.closers]
+        if self.logs is not None:
+            parts.append(("logs", self.logs.close))
+        parts += [("saved parameters", s.persist.close) for s in self.slots
+                  if s.persist is not None]
         if self.bridge is not None:
-            self.bridge.close()
+            parts.append(("Zenoh", self.bridge.close))
+        for what, fn in parts:
+            try:
+                fn()
+            except Exception as e:  # keep closing the rest
+                self._warn(f"sitl: closing {what}: {type(e).__name__}: {e}")

@@ -94,6 +94,16 @@ def _duration(text: str) -> float:
     return v
 
 
+def _megabytes(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected megabytes, got {text!r}") from None
+    if not 0 <= v < float("inf"):
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return v
+
+
 def add_run_parser(sub) -> None:
     p = sub.add_parser(
         "run", help="run the emulator (one or more vehicles) until Ctrl-C",
@@ -125,6 +135,9 @@ def add_run_parser(sub) -> None:
                    help="each run writes a folder DIR/<date>-i<instance>/ with a .tlog and a "
                         "ground-truth CSV per vehicle (default: ./logs)")
     p.add_argument("--no-log", action="store_true", help="write no flight logs")
+    p.add_argument("--log-max-mb", type=_megabytes, default=None, metavar="N",
+                   help="cap this run's logs at N MB in all (then they stop, with one line; "
+                        "the vehicle flies on); 0 = no cap (default: the config's log.max_mb)")
     p.add_argument("--no-zenoh", action="store_true", help="do not publish telemetry on Zenoh")
     p.add_argument("--zenoh-config", metavar="FILE", default=None,
                    help="Zenoh config file (JSON5) used as is instead of the loopback-only "
@@ -333,7 +346,7 @@ async def _run(args: argparse.Namespace, cfg) -> int:
                   count=args.count, seed=args.seed, log_dir=None if args.no_log else args.log_dir,
                   zenoh=not args.no_zenoh, zenoh_config=args.zenoh_config,
                   state_dir=_state_dir(args), wipe_params=args.wipe_params,
-                  signing_key=args.signing_key_bytes)
+                  signing_key=args.signing_key_bytes, log_max_mb=args.log_max_mb)
     except ConfigError as e:  # found while building (e.g. a bad mavlink.links entry)
         print(f"sitl run: error: config {e}", file=sys.stderr)
         return EXIT_USAGE

@@ -8,6 +8,10 @@ PARAMS: list[Param] = [
     Param("tlog", True, "", None, None,
           "Write the MAVLink telemetry log (.tlog) of every frame sent and received.",
           kind="bool", section="log"),
+    Param("max_mb", 1000.0, "MB", 0.0, 1e7,
+          "Cap of one run's logs (all files together); when reached every log stops with "
+          "one line, the vehicle flies on. 0 = no cap. --log-max-mb overrides it.",
+          section="log"),
     Param("pose_rate_hz", 50.0, "Hz", 0.1, 1000.0,
           "Zenoh sitl/<sysid>/pose publication rate (sim time).", section="zenoh"),
     Param("motors_rate_hz", 50.0, "Hz", 0.1, 1000.0,

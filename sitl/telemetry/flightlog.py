@@ -15,10 +15,11 @@ Also an ``events.csv`` beside it: one row per vehicle event (the STATUSTEXT stre
 from __future__ import annotations
 
 import csv
+import io
 from pathlib import Path
 
 from sitl.api import VehicleView
-from sitl.telemetry.logfile import LogFile
+from sitl.telemetry.logfile import LogFile, LogSet
 
 COLUMNS = (
     "t_s", "mode", "armed", "landed_state",
@@ -45,46 +46,59 @@ class TruthCsv(LogFile):
     """Writes ``vehicle.state`` (a `sitl.api.VehicleState`) and the mode on each
     `sample()`; ``vehicle`` is read through `sitl.api.VehicleView` only."""
 
-    def __init__(self, path: str | Path, vehicle: VehicleView):
-        self.path = Path(path)
+    def __init__(self, path: str | Path, vehicle: VehicleView, logs: LogSet | None = None):
+        super().__init__(path, "truth CSV", binary=False, logs=logs)
         self.vehicle = vehicle
-        self._f = open(self.path, "w", buffering=1 << 16, newline="")
-        self._f.write(",".join(COLUMNS) + "\n")
+        self.put(",".join(COLUMNS) + "\n")
         self.rows = 0
 
     def sample(self) -> None:
+        if self._fd is None:
+            return
         v = self.vehicle
         s = v.state
-        self._f.write(_ROW % ((s.t_us / 1e6, v.mode.name, int(v.armed), int(v.landed_state))
-                              + s.pos_ned + s.v_ned + s.q_frd_ned + s.euler + s.omega_frd
-                              + (s.lat_deg, s.lon_deg, s.alt_amsl, int(s.on_ground))
-                              + s.f_cmd + s.f_actual + s.lam + (v.touchdown_speed,)))
+        self.put(_ROW % ((s.t_us / 1e6, v.mode.name, int(v.armed), int(v.landed_state))
+                           + s.pos_ned + s.v_ned + s.q_frd_ned + s.euler + s.omega_frd
+                           + (s.lat_deg, s.lon_deg, s.alt_amsl, int(s.on_ground))
+                           + s.f_cmd + s.f_actual + s.lam + (v.touchdown_speed,)))
         self.rows += 1
 
 
 class EventCsv(LogFile):
-    """One row per `sitl.api.Event`: t_s, severity, kind, text."""
+    """One row per `sitl.api.Event`: t_s, severity, kind, text. Written through: a crash or
+    failsafe event is in the file as soon as it happened."""
 
-    def __init__(self, path: str | Path):
-        self._f = open(path, "w", newline="")
-        self._w = csv.writer(self._f)
-        self._w.writerow(("t_s", "severity", "kind", "text"))
+    def __init__(self, path: str | Path, logs: LogSet | None = None):
+        super().__init__(path, "events CSV", binary=False, logs=logs, write_through=True)
+        self._row = io.StringIO()
+        self._w = csv.writer(self._row)
+        self._put(("t_s", "severity", "kind", "text"))
+
+    def _put(self, row) -> None:
+        self._row.seek(0)
+        self._row.truncate()
+        self._w.writerow(row)
+        self.put(self._row.getvalue())
 
     def __call__(self, ev) -> None:
-        if self._f is not None:
-            self._w.writerow((ev.t_us / 1e6, ev.severity.name, ev.kind, ev.text))
+        if self._fd is not None:
+            self._put((ev.t_us / 1e6, ev.severity.name, ev.kind, ev.text))
 
 
 def read_truth(path: str | Path) -> dict[str, list]:
-    """Read a truth CSV back into columns (floats where numeric; for tools and tests)."""
+    """Read a truth CSV back into columns (floats where numeric; for tools and tests). A
+    last row without its newline (a run killed while writing it) is not read."""
     with open(path, newline="") as f:
-        r = csv.reader(f)
-        header = next(r)
-        cols: dict[str, list] = {h: [] for h in header}
-        for row in r:
-            for h, x in zip(header, row):
-                if h == "mode":
-                    cols[h].append(x)
-                else:
-                    cols[h].append(float(x))
+        text = f.read()
+    if not text.endswith("\n"):
+        text = text[:text.rfind("\n") + 1]
+    r = csv.reader(io.StringIO(text))
+    header = next(r)
+    cols: dict[str, list] = {h: [] for h in header}
+    for row in r:
+        for h, x in zip(header, row):
+            if h == "mode":
+                cols[h].append(x)
+            else:
+                cols[h].append(float(x))
     return cols

@@ -10,7 +10,7 @@ from __future__ import annotations
 import struct
 from pathlib import Path
 
-from sitl.telemetry.logfile import LogFile
+from sitl.telemetry.logfile import LogFile, LogSet
 
 _TS = struct.Struct(">Q")
 
@@ -18,17 +18,16 @@ _TS = struct.Struct(">Q")
 class TlogWriter(LogFile):
     """Append frames to ``path``; a `MavlinkNode` tap (``fn(frame, t_us)``)."""
 
-    def __init__(self, path: str | Path, epoch0_us: int):
-        self.path = Path(path)
+    def __init__(self, path: str | Path, epoch0_us: int, logs: LogSet | None = None):
+        super().__init__(path, "tlog", binary=True, logs=logs)
         self.epoch0_us = int(epoch0_us)
-        self._f = open(self.path, "wb", buffering=1 << 16)
         self.frames = 0
 
     def write(self, frame: bytes, t_us: int) -> None:
         """Log one frame sent or received at sim time ``t_us`` [us]."""
-        if self._f is None:
+        if self._fd is None:
             return
-        self._f.write(_TS.pack(self.epoch0_us + t_us) + frame)
+        self.put(_TS.pack(self.epoch0_us + t_us) + frame)
         self.frames += 1
 
     __call__ = write
