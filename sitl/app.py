@@ -148,6 +148,8 @@ class App:
                 for s in self.slots:
                     s.node = MavlinkNode(s.vehicle, cfg, s.vehicle.instance,
                                          signing_key=signing_key)
+                    if s.persist is not None:  # PARAM_SET echoes wait for the save
+                        s.node.save_params = s.persist.save_now
             if log_dir is not None:
                 self._open_logs(log_dir, log_max_mb)
             if zenoh:

@@ -241,6 +241,10 @@ class ParamPersist:
         """Write what is pending now (at exit)."""
         return self.flush(force=True)
 
+    def save_now(self) -> bool:
+        """Write what is pending now (before PARAM_SET echoes go out)."""
+        return self.flush(force=True)
+
     def flush(self, force: bool = False) -> bool:
         """Write the file if anything changed since the last write and the last write is
         ``min_interval_s`` old (or ``force``). Returns True if it wrote. A failing write is

@@ -9,8 +9,10 @@ stream table. The only place that knows all four; each stays unaware of the othe
 """
 from __future__ import annotations
 
+import asyncio
 import collections
 import logging
+import socket
 import time
 from typing import Callable
 
@@ -33,6 +35,8 @@ STATUSTEXT_LEN = 50
 PEER_EXPIRE_EVERY_S = 1.0    # [s] wall
 MAX_EVENTS_QUEUED = 256
 MAX_ERRORS_LOGGED = 20
+_PEEK = socket.MSG_PEEK | socket.MSG_DONTWAIT
+ECHO_BATCH_S = 0.05          # [s wall] longest a PARAM_SET echo waits for more sets to batch
 
 
 class MavlinkNode:
@@ -80,6 +84,10 @@ class MavlinkNode:
         self.params_changed: dict[str, None] = {}
         self.param_list_sent: dict[tuple, tuple] = {}  # (link, addr) -> (window start [s], n)
         vehicle.params.subscribe(self._on_param)
+        # --- issue 15: an echoed parameter is saved: echoes wait for the save ---
+        self.save_params: Callable[[], object] | None = None  # set by the app (persist)
+        self._echoes: list = []
+        self._echo_since = 0.0   # [s wall] when the first pending echo was queued
 
     # --- lifecycle --------------------------------------------------------------------
     async def start(self) -> None:
@@ -260,6 +268,53 @@ class MavlinkNode:
 
     def manual_control(self, roll: float, pitch: float, yaw: float, throttle: float) -> None:
         self.vehicle.manual_control(roll, pitch, yaw, throttle, time.monotonic())
+
+    def echo_saved(self, msg) -> None:
+        """Broadcast the PARAM_VALUE ``msg`` of an accepted PARAM_SET once the saved
+        parameters are on disk: the echoes of one event-loop iteration (a burst of sets)
+        wait for one save, then go out in order. A user who saw the echo keeps the value
+        through a kill -9. Without a save hook or a running loop: at once."""
+        if self.save_params is None:
+            self.broadcast(msg)
+            return
+        self._echoes.append(msg)
+        if len(self._echoes) == 1:
+            self._echo_since = time.monotonic()
+            try:  # runs after the datagrams of this loop iteration are all handled
+                asyncio.get_running_loop().call_soon(self._send_echoes)
+            except RuntimeError:
+                self._send_echoes()
+
+    def _send_echoes(self) -> None:
+        # A burst (a GCS uploading many parameters) is one save: while more datagrams wait
+        # in a socket, handle them first (asyncio reads one per socket per iteration), for
+        # at most ECHO_BATCH_S.
+        if time.monotonic() - self._echo_since < ECHO_BATCH_S and self._datagram_waiting():
+            asyncio.get_running_loop().call_soon(self._send_echoes)
+            return
+        try:
+            self.save_params()
+        except Exception as e:  # the save reports its own errors; echo anyway
+            self.log_error("param save", e)
+        msgs, self._echoes = self._echoes, []
+        for m in msgs:
+            self.broadcast(m)
+
+    def _datagram_waiting(self) -> bool:
+        """True when a datagram (not an ICMP error: those make a socket readable too)
+        waits in one of the links' sockets."""
+        for link in self.links:
+            sock = link.sock
+            if sock is None:
+                continue
+            try:
+                if sock.recv(1, _PEEK):
+                    return True
+            except (BlockingIOError, InterruptedError):
+                pass
+            except OSError:   # a pending ICMP error, now taken: not a datagram
+                pass
+        return False
 
     def _on_param(self, name: str, _value) -> None:
         self.params_changed.setdefault(name)

@@ -109,9 +109,9 @@ def handle_set(node, msg, ctx) -> None:
         node.statustext(Severity.WARNING, err)
         node.reply(ctx, param_value(store, name))
         return
-    # Accepted: every GCS learns the new value (PX4 broadcasts PARAM_VALUE), now.
+    # Accepted: every GCS learns the new value (PX4 broadcasts PARAM_VALUE) once it is saved
     node.params_changed.pop(name, None)
-    node.broadcast(param_value(store, name))
+    node.echo_saved(param_value(store, name))
 
 
 HANDLERS = {

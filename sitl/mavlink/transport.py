@@ -155,6 +155,11 @@ class Link:
                 logging.getLogger("sitl.mavlink").error(
                     "mavlink receive: %s: %s", type(e).__name__, e, exc_info=True)
 
+    @property
+    def sock(self) -> socket.socket | None:
+        """The bound socket (to poll it for waiting datagrams), None when closed."""
+        return self._sock if self.transport is not None else None
+
     def heard(self, addr: Addr) -> bool:
         """Note a valid datagram from ``addr``; True if it is a new peer."""
         return self.peers.heard(addr)
