@@ -14,6 +14,7 @@ from __future__ import annotations
 import asyncio
 import heapq
 import itertools
+import os
 import sys
 import time
 from dataclasses import dataclass, field
@@ -129,7 +130,20 @@ class App:
         self._closed = False
         self._started = False
         self._lag_warned = -1e9
+        self._locks: list[int] = []
+        socks: list = []   # per vehicle: its bound MAVLink sockets, until its node owns them
         try:
+            # Nothing on disk is touched before every port is bound (a second launch that
+            # fails must not wipe or rewrite the first one's state); the lock comes first.
+            if state_dir is not None:
+                for k in range(count):
+                    self._locks.append(persist.lock_instance(instance + k, state_dir))
+            if zenoh:
+                self._open_zenoh(zenoh_config)
+            if mavlink:
+                from sitl.mavlink.node import MavlinkNode, bind_links  # pymavlink only if used
+                for k in range(count):
+                    socks.append(bind_links(cfg, instance + k))
             for k in range(count):
                 vcfg, saved, ppath = cfg, {}, None
                 if state_dir is not None:  # saved values go in before the vehicle is built
@@ -144,17 +158,20 @@ class App:
                     self.slots[-1].persist = persist.ParamPersist(v.params, ppath, self._warn)
                     self.slots[-1].persist.attach(saved)
             if mavlink:
-                from sitl.mavlink.node import MavlinkNode  # deferred: pymavlink only if used
-                for s in self.slots:
+                for s, sk in zip(self.slots, socks):
                     s.node = MavlinkNode(s.vehicle, cfg, s.vehicle.instance,
-                                         signing_key=signing_key)
+                                         signing_key=signing_key, sockets=sk)
                     if s.persist is not None:  # PARAM_SET echoes wait for the save
                         s.node.save_params = s.persist.save_now
+                socks = []
             if log_dir is not None:
                 self._open_logs(log_dir, log_max_mb)
-            if zenoh:
-                self._open_zenoh(zenoh_config)
+            if self.bridge is not None:
+                self._add_zenoh_vehicles()
         except BaseException:
+            for sk in socks:
+                for sock in sk:
+                    sock.close()
             self.close()
             raise
 
@@ -194,6 +211,8 @@ class App:
         from sitl.telemetry.zenoh_bridge import ZenohBridge
 
         self.bridge = ZenohBridge(self.instance, zenoh_config)
+
+    def _add_zenoh_vehicles(self) -> None:
         status_us = int(round(1e6 / self.cfg["zenoh.status_rate_hz"]))
         for s in self.slots:
             s.zpub = self.bridge.add_vehicle(s.vehicle, status_us)
@@ -308,6 +327,7 @@ class App:
                   if s.persist is not None]
         if self.bridge is not None:
             parts.append(("Zenoh", self.bridge.close))
+        parts += [("state lock", lambda fd=fd: os.close(fd)) for fd in self._locks]
         for what, fn in parts:
             try:
                 fn()

@@ -44,6 +44,39 @@ def params_path(instance: int, state_dir: str | Path | None = None) -> Path:
     return root / f"instance-{int(instance)}" / FILE_NAME
 
 
+LOCK_NAME = "lock"
+
+
+class StateLocked(RuntimeError):
+    """Another process runs on this instance's state directory; ``str(e)`` is one line."""
+
+
+def lock_instance(instance: int, state_dir: str | Path | None = None) -> int:
+    """Hold ``<state_dir>/instance-<N>/lock`` (flock, released when the process ends, even
+    by kill -9) and return its fd; `StateLocked` at once if another process holds it."""
+    import fcntl
+
+    d = params_path(instance, state_dir).parent
+    d.mkdir(parents=True, exist_ok=True)
+    path = d / LOCK_NAME
+    fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0)
+                 | getattr(os, "O_NOFOLLOW", 0), 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        try:
+            pid = os.read(fd, 32).decode("ascii", "replace").strip() or "?"
+        except OSError:
+            pid = "?"
+        os.close(fd)
+        raise StateLocked(f"instance {instance}: its saved state {d} is in use by another "
+                          f"sitl run (pid {pid}): stop that one, or use another --instance "
+                          "or --state-dir") from None
+    os.ftruncate(fd, 0)
+    os.write(fd, f"{os.getpid()}\n".encode())
+    return fd
+
+
 def atomic_write(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` so that a crash leaves the old or the new content."""
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -14,6 +14,8 @@ import errno
 import re
 import sys
 
+from sitl import EARLY_SIGNALS, catch_early_signals
+
 EXIT_USAGE = 2
 EXIT_RUNTIME = 1
 MAX_SYSID = 250  # MAV_SYS_ID's range is 1..250 (255 is a GCS's own default)
@@ -161,6 +163,7 @@ def add_run_parser(sub) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """``sitl run ...`` from an argv that starts with "run" (as `python -m sitl` takes it)."""
+    catch_early_signals()
     ap = Parser(prog="sitl")
     add_run_parser(ap.add_subparsers(dest="command", metavar="COMMAND", required=True))
     args = ap.parse_args(argv)
@@ -285,6 +288,16 @@ def _zenoh_error(e: Exception, args: argparse.Namespace) -> str:
     return f"Zenoh: {text} (--no-zenoh runs without telemetry)"
 
 
+def _port_error(e: OSError, args: argparse.Namespace) -> str:
+    """The one line for a MAVLink port that cannot be bound (in use: the way out)."""
+    hint = ""
+    if e.errno == errno.EADDRINUSE:
+        hint = (f" (another emulator on instance {args.instance}?): use "
+                f"{_other_instance(args)}")
+    return (f"sitl run: error: cannot open the MAVLink ports of instance "
+            f"{args.instance}: {e.strerror or e}{hint}")
+
+
 def _state_dir(args: argparse.Namespace):
     from sitl.persist import default_state_dir
     return args.state_dir if args.state_dir is not None else default_state_dir()
@@ -292,6 +305,7 @@ def _state_dir(args: argparse.Namespace):
 
 def cmd_run(args: argparse.Namespace) -> int:
     """``sitl run``: validate everything that can be wrong before opening any port."""
+    catch_early_signals()
     cfg, err = check_run_args(args)
     if err:
         print(f"sitl run: error: {err}", file=sys.stderr)
@@ -341,6 +355,9 @@ async def _run(args: argparse.Namespace, cfg) -> int:
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGINT, signal.SIGTERM):
         loop.add_signal_handler(sig, stop.set)
+    if EARLY_SIGNALS:  # stopped while starting: nothing opened, nothing touched
+        print("sitl: stopped before the start", file=sys.stderr, flush=True)
+        return 0
     try:
         app = App(cfg, make_clock(args.speed, args.count), instance=args.instance,
                   count=args.count, seed=args.seed, log_dir=None if args.no_log else args.log_dir,
@@ -350,7 +367,10 @@ async def _run(args: argparse.Namespace, cfg) -> int:
     except ConfigError as e:  # found while building (e.g. a bad mavlink.links entry)
         print(f"sitl run: error: config {e}", file=sys.stderr)
         return EXIT_USAGE
-    except (OSError, ValueError, RuntimeError) as e:
+    except OSError as e:
+        print(_port_error(e, args), file=sys.stderr)
+        return EXIT_RUNTIME
+    except (ValueError, RuntimeError) as e:
         print(f"sitl run: error: {e}", file=sys.stderr)
         return EXIT_RUNTIME
     except Exception as e:  # zenoh.ZError and the like: one line, not a traceback
@@ -363,12 +383,7 @@ async def _run(args: argparse.Namespace, cfg) -> int:
         try:
             await app.start()
         except OSError as e:
-            hint = ""
-            if e.errno == errno.EADDRINUSE:
-                hint = (f" (another emulator on instance {args.instance}?): use "
-                        f"{_other_instance(args)}")
-            print(f"sitl run: error: cannot open the MAVLink ports of instance "
-                  f"{args.instance}: {e.strerror or e}{hint}", file=sys.stderr)
+            print(_port_error(e, args), file=sys.stderr)
             return EXIT_RUNTIME
         print(_describe(app, args), file=sys.stderr, flush=True)
         reason = await app.run(stop, until_us=until)

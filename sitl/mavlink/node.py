@@ -26,7 +26,7 @@ from sitl.mavlink.mission_proto import MissionProtocol
 from sitl.mavlink.params_proto import param_value
 from sitl.mavlink.signing import SigningPolicy
 from sitl.mavlink.streams import Streams
-from sitl.mavlink.transport import Link
+from sitl.mavlink.transport import Link, bind_socket
 
 log = logging.getLogger("sitl.mavlink")
 
@@ -39,12 +39,26 @@ _PEEK = socket.MSG_PEEK | socket.MSG_DONTWAIT
 ECHO_BATCH_S = 0.05          # [s wall] longest a PARAM_SET echo waits for more sets to batch
 
 
+def bind_links(cfg, instance: int) -> list:
+    """The bound sockets of the links of ``instance`` (for ``MavlinkNode(sockets=...)``):
+    the app binds every port before it touches anything on disk. OSError names the link."""
+    out: list = []
+    try:
+        for spec in link_specs(cfg, instance):
+            out.append(bind_socket(spec))
+    except BaseException:
+        for sock in out:
+            sock.close()
+        raise
+    return out
+
+
 class MavlinkNode:
     """``vehicle``: what the node reads and commands, through `sitl.api.VehicleView` only;
     ``cfg``: the config (``mavlink:`` section); ``instance``: port numbering."""
 
     def __init__(self, vehicle: VehicleView, cfg, instance: int,
-                 signing_key: bytes | None = None):
+                 signing_key: bytes | None = None, sockets: list | None = None):
         self.vehicle = vehicle
         self.cfg = cfg
         self.instance = instance
@@ -57,9 +71,11 @@ class MavlinkNode:
             self.signing.configure_encoder(self.enc.mav)
         self.epoch_us = int(time.time() * 1e6)  # unix time at sim time 0 (SYSTEM_TIME)
         sec = cfg.section("mavlink")
+        specs = link_specs(cfg, instance)
+        socks = sockets if sockets is not None else [None] * len(specs)  # from bind_links
         self.links = [Link(spec, sec["max_peers"], sec["peer_timeout"], self._on_datagram,
-                           allow_remote=sec["allow_remote"])
-                      for spec in link_specs(cfg, instance)]
+                           allow_remote=sec["allow_remote"], sock=sock)
+                      for spec, sock in zip(specs, socks)]
         self.streams = Streams(self, rate_scale=sec["rate_scale"])
         for link in self.links:
             self.streams.add_link(link, vehicle.t_us)
@@ -94,11 +110,9 @@ class MavlinkNode:
         for link in self.links:
             try:
                 await link.open()
-            except OSError as e:
+            except OSError:
                 self.close()
-                raise OSError(e.errno, f"MAVLink link {link.name}: cannot bind "
-                                       f"{link.spec.bind_host}:{link.spec.local_port}: "
-                                       f"{e.strerror}") from None
+                raise
         self.started = True
         # SYS_STATUS before the first HEARTBEAT (MAVSDK's health reads it), both at once.
         for link in self.links:

@@ -44,6 +44,25 @@ class LinkSpec:
     rates: dict[str, float] = field(default_factory=dict)  # message name -> Hz overrides
 
 
+def bind_socket(spec: LinkSpec) -> socket.socket:
+    """A non-blocking UDP socket bound to the link's local port. OSError (errno kept)
+    names the link and the address."""
+    family = socket.AF_INET6 if ":" in spec.bind_host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_DGRAM)
+    try:  # room for bursts (MAVProxy's parallel mission requests, param floods)
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECV_BUFFER)
+    except OSError:
+        pass
+    try:
+        sock.bind((spec.bind_host, spec.local_port))
+    except OSError as e:
+        sock.close()
+        raise OSError(e.errno, f"MAVLink link {spec.name}: cannot bind {spec.bind_host}:"
+                               f"{spec.local_port}: {e.strerror}") from None
+    sock.setblocking(False)
+    return sock
+
+
 class PeerTable:
     """Bounded set of peer addresses with last-heard wall times."""
 
@@ -103,7 +122,7 @@ class Link:
 
     def __init__(self, spec: LinkSpec, max_peers: int, peer_timeout_s: float,
                  on_datagram: Callable[["Link", bytes, Addr], None],
-                 allow_remote: bool = False):
+                 allow_remote: bool = False, sock: socket.socket | None = None):
         self.spec = spec
         self.name = spec.name
         self.peers = PeerTable(max_peers, peer_timeout_s, spec.remote)
@@ -111,6 +130,7 @@ class Link:
         self.allow_remote = allow_remote
         self.transport: asyncio.DatagramTransport | None = None
         self._sock: socket.socket | None = None   # the transport's socket (fast send path)
+        self._presock = sock   # bound before the link opened (`bind_socket`), or None
         # Test hook / tap: if set, called instead of the socket (protocol tests, no sockets).
         self.sink: Callable[[bytes, Addr], None] | None = None
         self.errors = 0
@@ -121,18 +141,7 @@ class Link:
 
     async def open(self) -> None:
         loop = asyncio.get_running_loop()
-        family = socket.AF_INET6 if ":" in self.spec.bind_host else socket.AF_INET
-        sock = socket.socket(family, socket.SOCK_DGRAM)
-        try:  # room for bursts (MAVProxy's parallel mission requests, param floods)
-            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECV_BUFFER)
-        except OSError:
-            pass
-        try:
-            sock.bind((self.spec.bind_host, self.spec.local_port))
-        except OSError:
-            sock.close()
-            raise
-        sock.setblocking(False)
+        sock, self._presock = self._presock or bind_socket(self.spec), None
         self.transport, _ = await loop.create_datagram_endpoint(
             lambda: _Protocol(self), sock=sock)
         self._sock = sock
@@ -204,3 +213,6 @@ class Link:
         if self.transport is not None:
             self.transport.close()
             self.transport = None
+        if self._presock is not None:
+            self._presock.close()
+            self._presock = None
