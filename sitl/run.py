@@ -14,6 +14,8 @@ import errno
 import re
 import sys
 
+from sitl import EARLY_SIGNALS, catch_early_signals
+
 EXIT_USAGE = 2
 EXIT_RUNTIME = 1
 MAX_SYSID = 250  # MAV_SYS_ID's range is 1..250 (255 is a GCS's own default)
@@ -94,6 +96,16 @@ def _duration(text: str) -> float:
     return v
 
 
+def _megabytes(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected megabytes, got {text!r}") from None
+    if not 0 <= v < float("inf"):
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return v
+
+
 def add_run_parser(sub) -> None:
     p = sub.add_parser(
         "run", help="run the emulator (one or more vehicles) until Ctrl-C",
@@ -125,6 +137,9 @@ def add_run_parser(sub) -> None:
                    help="each run writes a folder DIR/<date>-i<instance>/ with a .tlog and a "
                         "ground-truth CSV per vehicle (default: ./logs)")
     p.add_argument("--no-log", action="store_true", help="write no flight logs")
+    p.add_argument("--log-max-mb", type=_megabytes, default=None, metavar="N",
+                   help="cap this run's logs at N MB in all (then they stop, with one line; "
+                        "the vehicle flies on); 0 = no cap (default: the config's log.max_mb)")
     p.add_argument("--no-zenoh", action="store_true", help="do not publish telemetry on Zenoh")
     p.add_argument("--zenoh-config", metavar="FILE", default=None,
                    help="Zenoh config file (JSON5) used as is instead of the loopback-only "
@@ -148,6 +163,7 @@ def add_run_parser(sub) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """``sitl run ...`` from an argv that starts with "run" (as `python -m sitl` takes it)."""
+    catch_early_signals()
     ap = Parser(prog="sitl")
     add_run_parser(ap.add_subparsers(dest="command", metavar="COMMAND", required=True))
     args = ap.parse_args(argv)
@@ -272,6 +288,16 @@ def _zenoh_error(e: Exception, args: argparse.Namespace) -> str:
     return f"Zenoh: {text} (--no-zenoh runs without telemetry)"
 
 
+def _port_error(e: OSError, args: argparse.Namespace) -> str:
+    """The one line for a MAVLink port that cannot be bound (in use: the way out)."""
+    hint = ""
+    if e.errno == errno.EADDRINUSE:
+        hint = (f" (another emulator on instance {args.instance}?): use "
+                f"{_other_instance(args)}")
+    return (f"sitl run: error: cannot open the MAVLink ports of instance "
+            f"{args.instance}: {e.strerror or e}{hint}")
+
+
 def _state_dir(args: argparse.Namespace):
     from sitl.persist import default_state_dir
     return args.state_dir if args.state_dir is not None else default_state_dir()
@@ -279,6 +305,7 @@ def _state_dir(args: argparse.Namespace):
 
 def cmd_run(args: argparse.Namespace) -> int:
     """``sitl run``: validate everything that can be wrong before opening any port."""
+    catch_early_signals()
     cfg, err = check_run_args(args)
     if err:
         print(f"sitl run: error: {err}", file=sys.stderr)
@@ -328,16 +355,22 @@ async def _run(args: argparse.Namespace, cfg) -> int:
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGINT, signal.SIGTERM):
         loop.add_signal_handler(sig, stop.set)
+    if EARLY_SIGNALS:  # stopped while starting: nothing opened, nothing touched
+        print("sitl: stopped before the start", file=sys.stderr, flush=True)
+        return 0
     try:
         app = App(cfg, make_clock(args.speed, args.count), instance=args.instance,
                   count=args.count, seed=args.seed, log_dir=None if args.no_log else args.log_dir,
                   zenoh=not args.no_zenoh, zenoh_config=args.zenoh_config,
                   state_dir=_state_dir(args), wipe_params=args.wipe_params,
-                  signing_key=args.signing_key_bytes)
+                  signing_key=args.signing_key_bytes, log_max_mb=args.log_max_mb)
     except ConfigError as e:  # found while building (e.g. a bad mavlink.links entry)
         print(f"sitl run: error: config {e}", file=sys.stderr)
         return EXIT_USAGE
-    except (OSError, ValueError, RuntimeError) as e:
+    except OSError as e:
+        print(_port_error(e, args), file=sys.stderr)
+        return EXIT_RUNTIME
+    except (ValueError, RuntimeError) as e:
         print(f"sitl run: error: {e}", file=sys.stderr)
         return EXIT_RUNTIME
     except Exception as e:  # zenoh.ZError and the like: one line, not a traceback
@@ -350,12 +383,7 @@ async def _run(args: argparse.Namespace, cfg) -> int:
         try:
             await app.start()
         except OSError as e:
-            hint = ""
-            if e.errno == errno.EADDRINUSE:
-                hint = (f" (another emulator on instance {args.instance}?): use "
-                        f"{_other_instance(args)}")
-            print(f"sitl run: error: cannot open the MAVLink ports of instance "
-                  f"{args.instance}: {e.strerror or e}{hint}", file=sys.stderr)
+            print(_port_error(e, args), file=sys.stderr)
             return EXIT_RUNTIME
         print(_describe(app, args), file=sys.stderr, flush=True)
         reason = await app.run(stop, until_us=until)
