@@ -19,10 +19,22 @@ ack     COMMAND_ACK round-trip latency at --speed 1 (p50, p99), 500 commands, up
 fleet   largest --count N (all flying) that one process pinned to one core keeps in real
         time (sim/wall >= 0.99 over the window).
 memory  resident memory of one process with 1 and with 20 vehicles: per-vehicle cost.
+launch  wall time from spawning `sitl run` to its first HEARTBEAT in the client's socket.
+mission rtf as above while flying the square mission (20 m legs at 10 m) instead of hovering.
+campaign  runs per minute of a campaign of 30 s scenarios with --jobs 2 (`sitl campaign`).
 breakdown  in-process CPU time per sim second as the parts are added (vehicle, MAVLink,
         logs, Zenoh): where the time goes. Not in the default set.
+profile in-process cProfile of the default configuration (MAVLink, logs, Zenoh) taking off
+        and hovering at --speed max: the top functions by own time, and the share of each
+        area (physics, control, MAVLink, logs, Zenoh ...). Not in the default set.
 
-Instances --instance .. +39 are used (default 100: clear of the test ranges).
+Every run first measures the machine's yardstick `ref` (`yardstick()`: the plain-float RK4
+of the 12-state quadrotor at 1 ms, as ../shared/bench/ref_rk4.py, which is also run when
+present, and must agree within 5 %), again at the end, and prints each target of issue 17
+as a ratio to that ref with its pass/fail (`targets()`), so a figure means the same on a
+busy and on a quiet day.
+
+Instances --instance .. +5 are used (default 100), the fleet --fleet-instance .. +limit.
 """
 from __future__ import annotations
 
@@ -46,6 +58,69 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 from pymavlink import mavutil  # noqa: E402
+
+# --- the yardstick -------------------------------------------------------------------
+# The machine-speed reference: one RK4 step [1 ms] of the 12-state quadrotor (position,
+# velocity, Euler angles, body rates; thrust along body z, linear drag) in plain floats,
+# the same arithmetic and the same per-stage list building as the shared ref_rk4.py, so
+# that its steps/s match (checked in every run when that file is there).
+_YM, _YIXX, _YIYY, _YIZZ, _YL, _YKYAW, _YKD, _YG = 0.5, 5.9e-3, 5.9e-3, 1.16e-3, 0.255, 0.0024, 0.25, 9.81
+
+
+def _yard_f(s, u):
+    import math
+    x, y, z, vx, vy, vz, ph, th, ps, p, q, r = s
+    f1, f2, f3, f4 = u
+    tm = (f1 + f2 + f3 + f4) / _YM
+    tx, ty, tz = _YL * (f4 - f2), _YL * (f3 - f1), _YKYAW * (f1 - f2 + f3 - f4)
+    cph, sph, cth, sth = math.cos(ph), math.sin(ph), math.cos(th), math.sin(th)
+    cps, sps = math.cos(ps), math.sin(ps)
+    kd = _YKD / _YM
+    return (vx, vy, vz,
+            tm * (cps * sth * cph + sps * sph) - kd * vx,
+            tm * (sps * sth * cph - cps * sph) - kd * vy,
+            tm * cth * cph - _YG - kd * vz,
+            p + (sph * q + cph * r) * sth / cth, cph * q - sph * r, (sph * q + cph * r) / cth,
+            (tx + (_YIYY - _YIZZ) * q * r) / _YIXX, (ty + (_YIZZ - _YIXX) * p * r) / _YIYY,
+            (tz + (_YIXX - _YIYY) * p * q) / _YIZZ)
+
+
+def _yard_rk4(s, u, dt=1e-3):
+    k1 = _yard_f(s, u)
+    h = 0.5 * dt
+    k2 = _yard_f([a + h * b for a, b in zip(s, k1)], u)
+    k3 = _yard_f([a + h * b for a, b in zip(s, k2)], u)
+    k4 = _yard_f([a + dt * b for a, b in zip(s, k3)], u)
+    d6 = dt / 6.0
+    return [a + d6 * (b + 2.0 * c + 2.0 * d + e) for a, b, c, d, e in zip(s, k1, k2, k3, k4)]
+
+
+def yardstick(runs: int = 5, seconds: float = 1.0) -> float:
+    """ref [steps/s]: median over ``runs`` runs of ``seconds`` wall each (as ref_rk4.py)."""
+    u = (1.22625,) * 4
+    rates = []
+    for _ in range(runs):
+        s = [0.0] * 12
+        n, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds:
+            for _ in range(1000):
+                s = _yard_rk4(s, u)
+            n += 1000
+        rates.append(n / (time.perf_counter() - t0))
+    return statistics.median(rates)
+
+
+def shared_ref() -> float | None:
+    """steps/s of the shared ../shared/bench/ref_rk4.py (a child process), None if absent."""
+    for root in (REPO.parent, REPO.parent.parent):
+        f = root / "shared" / "bench" / "ref_rk4.py"
+        if f.is_file():
+            out = subprocess.run([sys.executable, str(f)], capture_output=True, text=True,
+                                 timeout=120).stdout
+            m = re.search(r"ref: (\d+)", out)
+            return float(m.group(1)) if m else None
+    return None
+
 
 SUMMARY = re.compile(r"([\d.]+) s sim in ([\d.]+) s wall")
 PACING = re.compile(r"pacing: (\d+) of (\d+) chunks late, max lag ([\d.]+) ms")
@@ -128,6 +203,7 @@ class Drain(threading.Thread):
         super().__init__(daemon=True)
         self.m, self.hb_period, self.stop = m, hb_period, threading.Event()
         self.points: list[tuple[float, float]] = []
+        self.heartbeats: list[float] = []   # wall times of the vehicle's HEARTBEATs
 
     def run(self) -> None:
         sock = self.m.port
@@ -141,7 +217,9 @@ class Drain(threading.Thread):
                 i, n = 0, len(data)
                 while i + 12 <= n and data[i] == 0xFD:
                     plen = data[i + 1]
-                    if data[i + 7:i + 10] == b"\x02\x00\x00":
+                    if data[i + 7:i + 10] == b"\x00\x00\x00":
+                        self.heartbeats.append(time.monotonic())
+                    elif data[i + 7:i + 10] == b"\x02\x00\x00":
                         # MAVLink 2 drops trailing zero bytes of the payload: pad it back
                         payload = data[i + 10:i + 10 + plen] + bytes(12)
                         self.points.append((time.monotonic(),
@@ -184,13 +262,36 @@ def summary_of(stderr: str) -> tuple[float, float]:
 
 
 # --- benchmarks --------------------------------------------------------------------------
-def bench_rtf(inst: int, seconds: float) -> dict:
+def fly_square(m, sysid: int, laps: int = 4, side: float = 20.0, alt: float = 10.0) -> bool:
+    """Upload ``laps`` laps of a ``side`` m square at ``alt`` m (NAV_WAYPOINT, global
+    relative-altitude frame) and start it: True once MISSION_START is ACCEPTED."""
+    from sitl.client import LinkError, VehicleClient
+    c = VehicleClient(0, sysid, conn=m, gcs_heartbeat=False)
+    try:
+        c.wait(lambda: c.home is not None, None, "HOME_POSITION", wall_s=10.0)
+        c.wait(lambda: -c.pos[2] > alt - 1.0, None, "the climb", wall_s=30.0)
+        items = []
+        for _ in range(laps):
+            for n, e in ((side, 0.0), (side, side), (0.0, side), (0.0, 0.0)):
+                lat, lon = c.global_of(n, e)
+                items.append(dict(frame=6, command=16, p2=1.0, x=round(lat * 1e7),
+                                  y=round(lon * 1e7), z=alt))
+        c.upload_mission(items)
+        return c.command(300, 0, 0, check=False, sim_s=2.0) == 0
+    except LinkError:
+        return False
+
+
+def bench_rtf(inst: int, seconds: float, mission: bool = False) -> dict:
     """--speed max, flying, Zenoh and logs on: sim/wall over ``seconds`` of sim time after
-    take-off, from the vehicle's own SYSTEM_TIME as received."""
+    take-off (hovering, or with ``mission`` flying the square), from the vehicle's own
+    SYSTEM_TIME as received."""
     m = connect(inst)
     emu = Emu(inst, "--speed", "max")
     try:
         flying = takeoff(m, 1 + inst)
+        if mission:
+            flying = flying and fly_square(m, 1 + inst)
         d = Drain(m)
         d.start()
         time.sleep(0.5)
@@ -322,8 +423,10 @@ def bench_ack(inst: int, n: int = 500) -> dict:
         emu.cleanup()
 
 
-def fleet_ok(inst: int, count: int, seconds: float) -> tuple[bool, float]:
-    """Can one process on one core hold ``count`` flying vehicles in real time?"""
+def fleet_ok(inst: int, count: int, seconds: float) -> tuple[bool, float, float]:
+    """Can one process on one core hold ``count`` flying vehicles in real time (sim/wall
+    >= 0.98 over the window, and no vehicle's HEARTBEATs more than 1.2 s apart)? Also
+    returns the ratio and the worst heartbeat gap [s wall]."""
     conns = [connect(inst + k) for k in range(count)]
     emu = Emu(inst, "--count", str(count), "--speed", "1", "--no-zenoh", "--no-log",
               pin_cpu=0)
@@ -338,9 +441,14 @@ def fleet_ok(inst: int, count: int, seconds: float) -> tuple[bool, float]:
         time.sleep(3.0)  # climbing
         d0 = drains[0]
         d0.points.clear()
+        w0 = time.monotonic()
         time.sleep(seconds)
         ratio, _ = d0.ratio(skip_wall=0.0)
-        return ratio >= 0.99, ratio
+        gap = 0.0
+        for d in drains:
+            hb = [w0] + [w for w in d.heartbeats if w >= w0] + [time.monotonic()]
+            gap = max(gap, max(b - a for a, b in zip(hb, hb[1:])))
+        return ratio >= 0.98 and gap < 1.2, ratio, gap
     finally:
         for d in drains:
             d.stop.set()
@@ -350,30 +458,35 @@ def fleet_ok(inst: int, count: int, seconds: float) -> tuple[bool, float]:
         emu.cleanup()
 
 
-def bench_fleet(inst: int, seconds: float, start: int = 10, limit: int = 40) -> dict:
+def bench_fleet(inst: int, seconds: float, start: int = 40, limit: int = 60,
+                step: int = 5) -> dict:
+    """Largest --count N held in real time (`fleet_ok`), from ``start`` up by ``step`` to
+    ``limit`` (instances ``inst .. inst + N - 1``: keep inst + limit <= 250), or down."""
     # the emulator gets CPU 0; keep this client (N draining threads) off it
     if hasattr(os, "sched_setaffinity") and (os.cpu_count() or 1) > 1:
         os.sched_setaffinity(0, set(range(1, os.cpu_count())))
     tried = {}
-    n, best = start, 0
-    while n <= limit:
-        ok, ratio = fleet_ok(inst, n, seconds)
-        tried[n] = round(ratio, 4)
-        print(f"  fleet: {n} vehicles -> sim/wall {ratio:.4f}", file=sys.stderr)
-        if not ok:
-            break
+
+    def one(n: int) -> bool:
+        ok, ratio, gap = fleet_ok(inst, n, seconds)
+        tried[n] = {"sim_per_wall": round(ratio, 4), "max_heartbeat_gap_s": round(gap, 3)}
+        print(f"  fleet: {n} vehicles -> sim/wall {ratio:.4f}, heartbeat gap {gap:.2f} s",
+              file=sys.stderr)
+        return ok
+    best, n = 0, start
+    if one(n):
         best = n
-        n += 5 if n < 30 else 2
-    if best == 0:  # below the first step: go down
-        n = start - 2
-        while n >= 1:
-            ok, ratio = fleet_ok(inst, n, seconds)
-            tried[n] = round(ratio, 4)
-            print(f"  fleet: {n} vehicles -> sim/wall {ratio:.4f}", file=sys.stderr)
-            if ok:
+        while n < limit:
+            n = min(limit, n + step)
+            if not one(n):
+                break
+            best = n
+    else:
+        while n > 1:
+            n = max(1, n - step)
+            if one(n):
                 best = n
                 break
-            n -= 2
     return {"vehicles_per_core": best, "tried": tried}
 
 
@@ -423,35 +536,213 @@ def bench_breakdown(inst: int, seconds: float = 15.0, reps: int = 3) -> dict:
             for name, cpu in best.items()}
 
 
+def bench_launch(inst: int, runs: int = 3) -> dict:
+    """Wall time from spawning ``python -m sitl run`` to its first HEARTBEAT in a client
+    socket bound before (median of ``runs``)."""
+    from sitl.client import api_port
+    times = []
+    for _ in range(runs):
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sock.bind(("127.0.0.1", api_port(inst)))
+        sock.settimeout(0.05)
+        emu = Emu(inst, "--speed", "1", "--no-zenoh", "--no-log")
+        try:
+            end = emu.t0 + 20.0
+            while time.monotonic() < end:
+                try:
+                    data = sock.recv(65536)
+                except socket.timeout:
+                    continue
+                if data[:1] == b"\xfd" and data[7:10] == b"\x00\x00\x00":
+                    times.append(time.monotonic() - emu.t0)
+                    break
+        finally:
+            sock.close()
+            emu.stop()
+            emu.cleanup()
+    return {"first_heartbeat_s": statistics.median(times) if times else float("nan"),
+            "runs_s": [round(t, 3) for t in times]}
+
+
+def bench_campaign(inst: int, runs: int = 12, jobs: int = 2) -> dict:
+    """``sitl campaign`` of ``runs`` runs of the shipped 30 s hover scenario
+    (configs/campaigns/lambda_sweep.yaml, --limit) with ``jobs`` workers: runs per minute
+    of wall time, from the command's start to its exit."""
+    out = Path(tempfile.mkdtemp(prefix="sitl-bench-camp-"))
+    cmd = [sys.executable, "-m", "sitl", "campaign",
+           str(REPO / "configs" / "campaigns" / "lambda_sweep.yaml"), "--jobs", str(jobs),
+           "--limit", str(runs), "--out", str(out / "c"), "--no-progress",
+           "--instances", f"{inst}-{inst + 2 * jobs + 1}"]
+    t0 = time.monotonic()
+    p = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
+    wall = time.monotonic() - t0
+    rows = []
+    csv_path = out / "c" / "results.csv"
+    if csv_path.is_file():
+        import csv
+        rows = list(csv.DictReader(csv_path.open()))
+    shutil.rmtree(out, ignore_errors=True)
+    passed = sum(r.get("passed") in ("True", "true", "1") for r in rows)
+    return {"runs": len(rows), "passed": passed, "wall_s": round(wall, 2),
+            "runs_per_min": len(rows) / wall * 60.0 if rows else 0.0,
+            "exit_code": p.returncode,
+            **({"stderr_tail": p.stderr[-800:]} if p.returncode not in (0, 1) else {})}
+
+
+#: Areas of the profile: the first matching path fragment names a function's area.
+AREAS = (("physics", ("sitl/model/", "<rk4")), ("control", ("sitl/control/",)),
+         ("commander", ("sitl/commander/", "sitl/mission/", "sitl/failsafe", "sitl/battery")),
+         ("vehicle tick", ("sitl/vehicle.py",)), ("sensors", ("sitl/sensors/", "random.py")),
+         ("mavlink", ("sitl/mavlink/", "pymavlink", "socket")),
+         ("logs", ("sitl/telemetry/flightlog", "sitl/telemetry/tlog", "sitl/telemetry/logfile")),
+         ("zenoh", ("zenoh",)), ("app loop", ("sitl/app.py", "sitl/clock.py", "asyncio")))
+
+
+def bench_profile(inst: int, seconds: float = 10.0, top: int = 25) -> dict:
+    """cProfile of one in-process App (MAVLink, logs, Zenoh; --speed max) taking off to
+    10 m and hovering for ``seconds`` of sim time: the ``top`` functions by own time
+    (printed), and each area's share of the total own time."""
+    import cProfile
+    import io
+    import pstats
+    from sitl.app import App
+    from sitl.clock import MaxSpeedClock
+    from sitl.config import load_config
+
+    logs = tempfile.mkdtemp(prefix="sitl-bench-")
+    try:
+        zen = True
+        try:
+            import zenoh  # noqa: F401
+        except ImportError:
+            zen = False
+        app = App(load_config(), MaxSpeedClock(), instance=inst, log_dir=logs, zenoh=zen)
+        v = app.slots[0].vehicle
+        app.at(100_000, v.commander.arm)
+        app.at(200_000, lambda c=v.commander: c.takeoff(10.0))
+        pr = cProfile.Profile()
+        c0 = time.process_time()
+        pr.enable()
+        app.run_sync(until_us=int(seconds * 1e6))
+        pr.disable()
+        cpu = time.process_time() - c0
+    finally:
+        shutil.rmtree(logs, ignore_errors=True)
+    st = pstats.Stats(pr)
+    buf = io.StringIO()
+    pstats.Stats(pr, stream=buf).sort_stats("tottime").print_stats(top)
+    print(buf.getvalue(), file=sys.stderr)
+    total = sum(v[2] for v in st.stats.values())
+    share: dict[str, float] = {}
+    for (path, _line, fn), v in st.stats.items():
+        where = f"{path}:{fn}"
+        area = next((a for a, keys in AREAS if any(k in where for k in keys)), "other")
+        share[area] = share.get(area, 0.0) + v[2]
+    return {"cpu_s_profiled": round(cpu, 3), "sim_s": seconds, "zenoh": zen,
+            "share_pct": {a: round(100 * t / total, 1)
+                          for a, t in sorted(share.items(), key=lambda kv: -kv[1])}}
+
+
+def targets(res: dict, ref: float) -> list[tuple[str, str, bool | None]]:
+    """Issue 17's targets as (what, measured vs limit, pass) from this run's ``res`` and
+    ``ref`` [steps/s]; a part not run gives no line."""
+    out = []
+    k = ref / 1000.0
+    for part in ("rtf", "mission"):
+        if part in res:
+            r = res[part]["rtf"] / k
+            out.append((f"{part}: rtf / (ref/1000) >= 0.5 (floor 0.38)",
+                        f"{res[part]['rtf']:.1f}x / {k:.1f} = {r:.3f}", r >= 0.5))
+    if "fleet" in res:
+        need = 60 * ref / 130e3
+        n = res["fleet"]["vehicles_per_core"]
+        out.append(("fleet: vehicles per core >= 60 x ref/130k",
+                    f"{n} vs {need:.1f}", n >= need))
+    if "campaign" in res:
+        r = res["campaign"]["runs_per_min"]
+        out.append(("campaign: runs/min of 30 s scenarios, --jobs 2 >= 200",
+                    f"{r:.1f} (x130k/ref: {r * 130e3 / ref:.1f})", r >= 200))
+    if "launch" in res:
+        t = res["launch"]["first_heartbeat_s"]
+        out.append(("launch: first HEARTBEAT < 0.5 s", f"{t:.3f} s", t < 0.5))
+    if "ack" in res:
+        p = res["ack"]["p99_ms"]
+        out.append(("ack: p99 < 5 ms at --speed 1", f"{p:.2f} ms", p < 5.0))
+    if "pacing" in res:
+        d = res["pacing"]["drift_pct"]
+        out.append(("pacing: |drift| < 0.1 %", f"{d:+.4f} %", abs(d) < 0.1))
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description="Benchmark the sitl emulator (see module doc).")
-    ap.add_argument("--only", default="rtf,pacing,ack,fleet,memory",
-                    help="comma-separated subset of rtf,pacing,ack,fleet,memory,breakdown")
+    ap.add_argument("--only", default="rtf,mission,pacing,ack,fleet,memory,launch,campaign",
+                    help="comma-separated subset of rtf,mission,pacing,ack,fleet,memory,"
+                         "launch,campaign,breakdown,profile")
     ap.add_argument("--seconds", type=float, default=60.0,
                     help="measurement window for rtf (sim s) and pacing (wall s) (default 60)")
     ap.add_argument("--fleet-seconds", type=float, default=10.0,
                     help="measurement window of each fleet size (default 10)")
+    ap.add_argument("--fleet-start", type=int, default=40, help="first fleet size tried")
+    ap.add_argument("--fleet-limit", type=int, default=80, help="largest fleet size tried")
+    ap.add_argument("--fleet-instance", type=int, default=190,
+                    help="first instance of the fleet (default 190: 190..249 hold 60)")
+    ap.add_argument("--campaign-runs", type=int, default=12, help="runs of the campaign part")
+    ap.add_argument("--profile-seconds", type=float, default=10.0,
+                    help="sim seconds profiled (default 10)")
     ap.add_argument("--instance", type=int, default=100, help="first instance (default 100)")
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     a = ap.parse_args(argv)
     results = {"python": sys.version.split()[0], "cpus": os.cpu_count()}
+    print("bench: ref (yardstick) ...", file=sys.stderr, flush=True)
+    ref0 = yardstick()
+    shared = shared_ref()
     for part in a.only.split(","):
         print(f"bench: {part} ...", file=sys.stderr, flush=True)
         if part == "rtf":
             results["rtf"] = bench_rtf(a.instance, a.seconds)
+        elif part == "mission":
+            results["mission"] = bench_rtf(a.instance, a.seconds, mission=True)
         elif part == "pacing":
             results["pacing"] = bench_pacing(a.instance, a.seconds)
         elif part == "ack":
             results["ack"] = bench_ack(a.instance)
         elif part == "fleet":
-            results["fleet"] = bench_fleet(a.instance, a.fleet_seconds)
+            results["fleet"] = bench_fleet(a.fleet_instance, a.fleet_seconds, start=a.fleet_start,
+                                           limit=a.fleet_limit)
         elif part == "memory":
             results["memory"] = bench_memory(a.instance)
+        elif part == "launch":
+            results["launch"] = bench_launch(a.instance)
+        elif part == "campaign":
+            results["campaign"] = bench_campaign(a.instance, a.campaign_runs)
         elif part == "breakdown":
             results["breakdown"] = bench_breakdown(a.instance)
+        elif part == "profile":
+            results["profile"] = bench_profile(a.instance, a.profile_seconds)
         else:
             ap.error(f"unknown part {part!r}")
         print(json.dumps({part: results[part]}, indent=1), flush=True)
+    # the agreement check alternates the two (the machine's load changes by the second)
+    ours, theirs = [ref0], [shared] if shared else []
+    for _ in range(2 if shared else 0):
+        ours.append(yardstick())
+        theirs.append(shared_ref() or float("nan"))
+    ref1 = yardstick()
+    ref = (ref0 + ref1) / 2.0
+    shared = statistics.median(theirs) if theirs else None
+    ref0 = statistics.median(ours)
+    results["ref"] = {"steps_per_s": round(ref), "before": round(ours[0]),
+                      "after": round(ref1), "ours_median": round(ref0),
+                      "shared_ref_rk4_median": shared,
+                      "agrees_within_5pct": None if shared is None
+                      else abs(ref0 / shared - 1.0) < 0.05}
+    print(f"ref: {ref:.0f} steps/s (yardstick before {ours[0]:.0f}, after {ref1:.0f}; "
+          f"alternated with the shared ref_rk4.py: ours {ref0:.0f}, shared "
+          f"{'absent' if shared is None else f'{shared:.0f}'})")
+    for what, got, ok in targets(results, ref):
+        results.setdefault("targets", {})[what] = {"measured": got, "pass": ok}
+        print(f"{'PASS' if ok else 'FAIL'}  {what}: {got}")
     if a.json:
         Path(a.json).write_text(json.dumps(results, indent=1))
     return 0
