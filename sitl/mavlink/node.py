@@ -128,12 +128,12 @@ class MavlinkNode:
                 self.broadcast(param_value(self.vehicle.params, name))
         self.streams.poll(self.vehicle.t_us, self._send_links)
 
-    def _send_links(self, data: bytes, links: list) -> None:
+    def _send_links(self, frames: list, links) -> None:
         # One frame per datagram, on purpose. PX4 packs several, but pymavlink's
         # mavutil reads a datagram per message parsed: at --speed max its buffer then grows
         # without bound and its view of sim time falls behind (tried: campaigns hung).
         for link in links:
-            link.broadcast(data)
+            link.broadcast_many(frames)
 
     # --- sending ------------------------------------------------------------------------
     def encode(self, msg) -> bytes:

@@ -122,12 +122,20 @@ class Streams:
         return 1e6 / p if p > 0 else 0.0
 
     # --- the per-poll work
-    def poll(self, t_us: int, send: Callable[[bytes, list], None]) -> None:
+    def poll(self, t_us: int, send: Callable[[list, list], None]) -> None:
         """Send every message due at sim time ``t_us`` (once per link, even if a chunk
-        spans several periods: a late stream resyncs instead of bursting)."""
+        spans several periods: a late stream resyncs instead of bursting).
+
+        Each due message is built and encoded once; the frames go out in one
+        ``send(frames, links)`` call per group of links that want the same frames (with
+        default rates: one call for all links), in table order, so the transport loops
+        over addresses and frames without a call per frame (any new TABLE row too)."""
         if t_us < self._next_due:
             return  # most polls at high speed: nothing due yet
         nxt = 1 << 62
+        # frames and the links that want them; ``key`` the tuple of links, in link order
+        groups: dict[tuple, list] = {}
+        node = self.node
         for d, entries in self._rows:
             due = None
             for link, sl in entries:
@@ -139,24 +147,30 @@ class Streams:
                     if sl[1] <= t_us:
                         sl[1] = t_us + p
                     if due is None:
-                        due = [link]
+                        due = (link,)
                     else:
-                        due.append(link)
+                        due += (link,)
                 if sl[1] < nxt:
                     nxt = sl[1]
             if due is None:
                 continue
             try:
                 if d.args is not None:
-                    data = self.node.encode_args(d.cls, d.args(self.node))
+                    data = node.encode_args(d.cls, d.args(node))
                 else:
-                    data = self.node.encode(d.build(self.node))
+                    data = node.encode(d.build(node))
             except Exception as e:  # a builder bug must not stop the heartbeat
                 self.errors += 1
-                self.node.log_error(f"stream {d.name}", e)
+                node.log_error(f"stream {d.name}", e)
                 continue
-            send(data, due)
+            frames = groups.get(due)
+            if frames is None:
+                groups[due] = [data]
+            else:
+                frames.append(data)
         self._next_due = nxt
+        for links, frames in groups.items():
+            send(frames, links)
 
     def due_now(self, link, names: tuple[str, ...]) -> None:
         """Make the named streams due at once on ``link`` (first contact, start-up)."""

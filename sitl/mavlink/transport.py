@@ -195,6 +195,29 @@ class Link:
             except (OSError, ValueError):
                 self.errors += 1
 
+    def broadcast_many(self, frames: list) -> None:
+        """`broadcast` of each of ``frames`` in order, one datagram each: the telemetry of
+        one poll. The loop over addresses and frames runs here, straight to the socket
+        while the transport has nothing queued (no call per frame)."""
+        t = self.transport
+        if self.sink is not None or t is None or t.is_closing() or t.get_write_buffer_size():
+            for data in frames:
+                self.broadcast(data)
+            return
+        sendto = self._sock.sendto
+        for a in self.peers.addresses():
+            for k, data in enumerate(frames):
+                try:
+                    sendto(data, a)
+                except (BlockingIOError, InterruptedError):
+                    for rest in frames[k:]:   # the transport queues them, in order
+                        self.send_to(rest, a)
+                    break
+                except (OSError, ValueError):
+                    self.errors += 1
+                    continue
+                self.tx += 1
+
     def close(self) -> None:
         if self.transport is not None:
             self.transport.close()
