@@ -18,6 +18,7 @@ from sitl.battery import Battery
 from sitl.commander import Commander
 from sitl.commander.landing import LIFTOFF_HEIGHT
 from sitl.control.controller import Controller
+from sitl.control.diagnosis import Diagnosis
 from sitl.failsafe import FailsafeMonitor, apply as apply_failsafe
 from sitl.model.frames import Home, LiveState
 from sitl.model.mixer import Mixer
@@ -96,6 +97,10 @@ class Vehicle:
         # sampled lazily by the I/O layer (at each message's rate), never on the tick;
         # a `sitl.api.SensorView`, part of the I/O layers' interface as it is
         self.sensors = Sensors(cfg.section("sensors"), seed + instance, self.home, self.state)
+        # --- issue 14: motor diagnosis (lam_hat from commands + IMU; mode 3 allocates with it)
+        self.controller.use_diagnosis(Diagnosis(self.model.af, self.mixer, self.dt,
+                                                self.sensors, cfg.section("sensors"),
+                                                self.params, self.emit))
 
     # --- events -------------------------------------------------------------------------
     def subscribe(self, fn: Callable[[Event], None]) -> None:
@@ -308,10 +313,11 @@ class Vehicle:
         """[m/s] true wind at the vehicle, NED: still air until the wind model exists."""
         return (0.0, 0.0, 0.0)
 
+    # --- issue 14: motor diagnosis ---
     @property
     def diagnosis(self):
-        """The motor estimator's belief (sitl.api.MotorDiagnosis); None: none runs yet."""
-        return None
+        """The motor estimator's belief (sitl.api.MotorDiagnosis); None while FD_EST_EN 0."""
+        return self.controller.diag.diagnosis()
 
     def injected_failures(self) -> tuple[str, ...]:
         """Active injected failures other than motor effectiveness (that is `state.lam`):

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 from sitl.control.adaptive import AdaptiveGains
+from sitl.control.alloc_lam import LamAllocator
 from sitl.control.allocation import SAT_YAW_NEG, SAT_YAW_POS, Allocator
 from sitl.control.attitude import AttitudeController, AttitudeGains, thrust_to_attitude, yaw_of
 from sitl.control.ftc import RotorLossFTC
@@ -61,6 +62,17 @@ def adaptive_gains(p) -> AdaptiveGains:
                          theta_min=p["CTL_ALT_TH_MIN"], theta_max=p["CTL_ALT_TH_MAX"])
 
 
+class _NoDiagnosis:
+    """Stands in for `sitl.control.diagnosis.Diagnosis` until `use_diagnosis`."""
+    enabled, est, alloc = False, None, None
+
+    def tick(self, f_cmd, in_air) -> None:
+        pass
+
+
+_NO_DIAGNOSIS = _NoDiagnosis()
+
+
 class Controller:
     """Cascade + allocation for one vehicle.
 
@@ -76,7 +88,10 @@ class Controller:
         self.dt, self.dt_outer = dt, dt_outer
         self.att_div, self.rate_div = att_div, rate_div
         self.dt_rate = dt * rate_div      # [s] rate-loop period
-        self.alloc = Allocator(mixer, af.f_max, af.l, af.d)
+        self.alloc = self._alloc_healthy = Allocator(mixer, af.f_max, af.l, af.d)
+        # the motor diagnosis (`use_diagnosis`): its estimator runs at the start of each
+        # tick on the previous step's command; CTL_FTC_MODE 3 allocates with its lam_hat
+        self.diag = _NO_DIAGNOSIS
         self.rate = RateController(rate_gains(params))
         self.att = AttitudeController(attitude_gains(params))
         self.pos = PositionController(af.m, af.g, 4.0 * af.f_max, af.k_t,
@@ -118,15 +133,27 @@ class Controller:
         self.pos.set_gains(position_gains(p), adaptive_gains(p))
         self.thr_min = p["MPC_THR_MIN"] * 4.0 * self.af.f_max     # [N] armed ground idle
         mode = p["CTL_FTC_MODE"]
-        if mode in (1, 2):
+        lam_alloc = self.diag.alloc if mode == 3 and self.diag.enabled else None
+        self.alloc = lam_alloc or self._alloc_healthy
+        if mode in (1, 2) or lam_alloc is not None:
             if self._ftc_built is None:
                 self._ftc_built = RotorLossFTC(self.af, self.mixer, self.dt, self.dt_rate,
                                                self.dt_outer, mode)
-            self._ftc_built.set_mode(mode)
+            self._ftc_built.set_mode(mode, self.diag.est)
             self.ftc = self._ftc_built
         elif self.ftc is not None:
             self.ftc.disengage()
             self.ftc = None
+
+    # --- issue 14: allocation with the estimated effectiveness (CTL_FTC_MODE 3) ---
+    def use_diagnosis(self, diag) -> None:
+        """diag: the vehicle's `sitl.control.diagnosis.Diagnosis`; CTL_FTC_MODE 3
+        allocates with its lam_hat and flies the rotor-loss law on its verdict."""
+        af = self.af
+        self.diag = diag
+        diag.alloc = LamAllocator(self.mixer, af.f_max, af.l, af.d, diag.est.lam)
+        diag._notify = self.configure     # FD_EST_EN switches mode 3's allocation
+        self.configure()
 
     def _on_param(self, name: str, value) -> None:
         if name.startswith(("MC_", "MPC_", "CTL_")):
@@ -141,6 +168,7 @@ class Controller:
     def update(self, st, sp, outer: bool):
         """One physics step. st: VehicleState (NED/FRD); sp: Setpoint; outer: True on the
         steps where the position loop runs. Returns (f1, f2, f3, f4) [N]."""
+        self.diag.tick(self.f, sp.in_air)     # what the last step did, seen by the IMU now
         if self.ftc is not None and self._ftc_tick(st, sp, outer):
             return self.f
         kind = sp.kind

@@ -60,9 +60,12 @@ class RotorLossFTC:
         self.engaged = None       # the Design in use, None when not engaged
         self.spin = 0.0           # [rad/s] last measured spin rate (FRD z)
         self.detected = None      # (motor, t_us) of the last engagement
+        self.est = None           # mode 3: the MotorEstimator (sitl.control.diagnosis)
 
-    def set_mode(self, mode: int) -> None:
-        """CTL_FTC_MODE 1 or 2; a change restarts the detector."""
+    def set_mode(self, mode: int, est=None) -> None:
+        """CTL_FTC_MODE 1, 2 or 3 (est: the `MotorEstimator` whose verdict mode 3 takes);
+        a change restarts the detector."""
+        self.est = est or self.est
         if mode != self.mode:
             self.mode = mode
             self.detector.reset()
@@ -73,6 +76,8 @@ class RotorLossFTC:
         A loss is acted on only while flying a TRAJECTORY setpoint in the air."""
         if self.mode == 2:
             lost = self.detector.update(st.omega_frd, st.f_cmd) if sp.kind else 0
+        elif self.mode == 3:
+            lost = self.est.lost_motor()
         else:
             lam = st.lam
             lost = lam.index(0.0) + 1 if 0.0 in lam else 0
@@ -81,6 +86,8 @@ class RotorLossFTC:
     def engage(self, lost: int, st) -> None:
         """Fly without motor ``lost`` (1..4) from this step."""
         self.detected = (lost, st.t_us)
+        if self.est is not None:      # the spinning flight is outside the estimator's model
+            self.est.suspended = True
         D = self.engaged = self.designs[lost]
         self._rows = D.rows
         lo, hi, n = self._sched
@@ -103,6 +110,8 @@ class RotorLossFTC:
         """Back to the cascade (landed, disarmed, or the mode switched off)."""
         self.engaged = None
         self.detector.reset()
+        if self.est is not None:
+            self.est.suspended = False
 
     def _torque(self, f0, f1, f2):
         bx, by = self._bx, self._by

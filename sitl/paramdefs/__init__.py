@@ -6,11 +6,12 @@ declared only once across all areas (checked at import).
 from __future__ import annotations
 
 from sitl.params import Param
-from sitl.paramdefs import app, commander, control, failsafe, mavlink, model, sensors
+from sitl.paramdefs import app, commander, control, diagnosis, failsafe, mavlink, model, sensors
 
 AREAS = {
     "model": model.PARAMS,
     "control": control.PARAMS,
+    "diagnosis": diagnosis.PARAMS,
     "commander": commander.PARAMS,
     "failsafe": failsafe.PARAMS,
     "mavlink": mavlink.PARAMS,

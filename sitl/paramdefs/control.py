@@ -96,11 +96,13 @@ PARAMS: list[Param] = [
     Param("CTL_ALT_TH_MAX", 1.5, "1", 1.0, 5.0,
           "Adaptive law: upper projection bound of theta1_hat."),
     # --- this project: rotor-loss fault-tolerant mode (sitl/control/ftc.py) -------------
-    Param("CTL_FTC_MODE", 0, "", 0, 2,
+    Param("CTL_FTC_MODE", 0, "", 0, 3,
           "Rotor loss: 0 off (the cascade as PX4); 1 and 2 give up yaw and spin on the other "
           "three rotors (Mueller & D'Andrea relaxed hover + LQR) once a rotor is lost in "
           "flight: 1 perfect detection (the applied Lambda is read), 2 detected from the rate "
-          "response (moment residual).", kind="int", choices=(0, 1, 2)),
+          "response (moment residual); 3 allocates with the estimated effectiveness "
+          "f = (B diag(lam_hat))^-1 u and flies the rotor-loss controller while a lam_hat is "
+          "below the hover-with-yaw bound (FD_FTC_MARG).", kind="int", choices=(0, 1, 2, 3)),
     # --- loop rates (config only) -------------------------------------------------------
     Param("pos_rate_hz", 50, "Hz", 10, 1000,
           "Commander and position/velocity loop rate (must divide the physics rate).",

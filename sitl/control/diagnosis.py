@@ -1,0 +1,342 @@
+"""Online motor diagnosis (issue 14): an estimate lam_hat_i of each motor's effectiveness
+(f_actual = lambda_i f_cmd, MODEL.md item 9) from what the vehicle observes -- the thrusts
+it commanded and the IMU samples of the sensor layer -- never the applied Lambda or the
+truth state; and isolation: a motor is *degraded* while its lam_hat is confidently below
+the threshold FD_LAM_THR.
+
+Why this estimator. The model is linear in Lambda: over a window [t0, t1] of T seconds the
+rigid-body moment balance (FRD, principal axes, CG at the body origin) integrates to
+
+    J (w1 - w0) + k_r int(w) + int(w x J w) = sum_i b_i lambda_i F_i,  F_i = int f_hat_i
+
+(b_i: FRD moment per newton of rotor i, rows of the mixer B; f_hat_i: the thrust rotor i
+would give healthy, the commanded thrust through the nominal rotor lag), and the
+accelerometer at t1 gives the collective: -m a_z = sum_i lambda_i f_hat_i(t1). That is four
+linear equations y = H lambda per window with H = [b; 1] diag(F), invertible in any flight
+(B is). A Kalman filter with lambda as a random walk (equivalently recursive least squares
+with a forgetting set by the process noise) solves it: plain floats, four scalar updates
+per window. The integral form is what makes the noisy gyro usable: the rate is never
+differentiated, so gyro white noise enters as sqrt(2) sigma_g J per window whatever T
+(0.4 % of the pitch signal of one rotor at T = 20 ms), and a gyro bias cancels. The
+remaining errors are model errors (the window-mean command through the lag, the trapezoid
+on w, drag on the accelerometer), covered by a relative noise floor EPS_* per row.
+
+A fault is a step, not a random walk: when the normalised innovation of a window exceeds
+FD_EST_GATE the covariance is inflated (P += P_RESET I) so the next windows re-estimate
+lambda in a few windows instead of the random walk's seconds (this is what flags a loss
+within tens of milliseconds). The estimate is held (not updated, `held` True) on the ground,
+with too little thrust to excite the equations, while the rotor-loss controller spins the
+vehicle, and on a NaN/inf IMU sample; it never becomes NaN.
+
+Cost: `tick` appends the command (every physics step); every WINDOW_S the IMU is sampled
+once (`Sensors.imu()`, the sensor layer's public sample) and the filter runs.
+"""
+from __future__ import annotations
+
+import math
+
+from sitl.api import MotorDiagnosis, Severity
+
+WINDOW_S = 0.02     # [s] estimation window (50 Hz filter updates)
+P_INIT = 0.01       # [1] initial variance of lam_hat (sigma 0.1)
+P_RESET = 0.04      # [1] variance added when a window's innovation is beyond the gate
+P_MIN = 1e-6        # [1] floor of the variances (keeps the filter responsive)
+EPS_M = 0.02        # [1] model-error floor of the moment rows, relative to the row signal
+EPS_F = 0.02        # [1] ... of the collective row (drag k_t w_B is not observed)
+F_EXCITE = 0.3      # [1] below this fraction of m g predicted collective: hold
+LAM_HI = 1.5        # [1] lam_hat is kept in [0, LAM_HI]
+
+_isfinite = math.isfinite
+
+
+class EstimatorGains:
+    """FD_* parameters as the estimator uses them (see sitl/paramdefs/diagnosis.py)."""
+    __slots__ = ("q", "gate", "thr", "hyst", "conf", "marg")
+
+    def __init__(self, q: float = 0.01, gate: float = 30.0, thr: float = 0.9,
+                 hyst: float = 0.03, conf: float = 3.0, marg: float = 0.05) -> None:
+        self.marg = marg    # [1] mode 3: rotor-loss law below the hover-with-yaw bound - this
+        self.q = q          # [1/s] random-walk intensity of lambda (variance per second)
+        self.gate = gate    # [1] normalised-innovation gate of one window (4 rows)
+        self.thr = thr      # [1] degraded below this
+        self.hyst = hyst    # [1] healthy again above thr + hyst
+        self.conf = conf    # [1] "confidently": by this many sigma
+
+
+def gains_from(p) -> EstimatorGains:
+    """FD_* of a ParamStore-like mapping -> `EstimatorGains`."""
+    return EstimatorGains(q=p["FD_EST_Q"], gate=p["FD_EST_GATE"], thr=p["FD_LAM_THR"],
+                          hyst=p["FD_LAM_HYST"], conf=p["FD_LAM_CONF"],
+                          marg=p["FD_FTC_MARG"])
+
+
+class MotorEstimator:
+    """lam_hat for one airframe. af: `sitl.model.airframe.Airframe`; mixer: its `Mixer`
+    (FLU rows); dt: physics step [s]; imu: the sensor layer's IMU sample function
+    (`Sensors.imu`, returning (t_us, accel_frd [m/s^2], gyro_frd [rad/s], ...));
+    gains: `EstimatorGains`.
+
+    Call `tick(f_cmd, in_air)` once per physics step after the model step; it returns None,
+    or on the window where isolation changes, the list of (motor 1..4, degraded, lam_hat)."""
+
+    def __init__(self, af, mixer, dt: float, imu, gains: EstimatorGains) -> None:
+        self.m, self.g = af.m, af.g
+        I = af.inertia
+        self.J = (I[0][0], I[1][1], I[2][2])
+        self.k_r = af.k_r
+        self.tau = af.tau_motor if af.rotor_model else 0.0
+        B = mixer.B       # FLU rows; FRD moments: roll same, pitch and yaw negated
+        self.b = tuple((B[1][i], -B[2][i], -B[3][i]) for i in range(4))
+        self.n = max(1, int(round(WINDOW_S / dt)))
+        self.T = self.n * dt
+        self.rho = math.exp(-self.T / self.tau) if self.tau > 0.0 else 0.0
+        self._imu = imu
+        self.gains = gains
+        self.lam = [1.0, 1.0, 1.0, 1.0]
+        self.P = [0.0] * 16
+        self.degraded = [False, False, False, False]
+        self.held = True
+        self.hold_reason = "on the ground"
+        self.suspended = False    # set by the rotor-loss controller while it spins
+        # [1] hover with yaw held needs every lambda_i >= m g / (4 f_max) (MODEL.md check 10)
+        self.lam_yaw = af.m * af.g / (4.0 * af.f_max)
+        self.nis = 0.0            # [1] normalised innovation of the last window
+        self.resets = 0           # covariance inflations so far
+        self._buf: list = []
+        self._s = [0.0, 0.0, 0.0, 0.0]      # sqrt of the predicted thrust [sqrt(N)]
+        self._w0 = None                      # gyro at the last window end [rad/s] FRD
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget: lam_hat 1, sigma sqrt(P_INIT) (a new flight or a new airframe)."""
+        self.lam[:] = [1.0, 1.0, 1.0, 1.0]
+        self.P[:] = [0.0] * 16
+        for k in (0, 5, 10, 15):
+            self.P[k] = P_INIT
+        self._w0 = None
+        self._buf.clear()
+
+    # --- read-outs ----------------------------------------------------------------------
+    def sigma(self) -> tuple[float, float, float, float]:
+        P = self.P
+        return (math.sqrt(P[0]), math.sqrt(P[5]), math.sqrt(P[10]), math.sqrt(P[15]))
+
+    def diagnosis(self) -> MotorDiagnosis:
+        """The published record (sitl.api.MotorDiagnosis)."""
+        return MotorDiagnosis(tuple(self.lam), self.sigma(), tuple(self.degraded), self.held)
+
+    def lost_motor(self) -> int:
+        """Mode 3's verdict: the motor (1..4) whose lam_hat is confidently below the
+        hover-with-yaw bound less FD_FTC_MARG (the lowest such), or 0."""
+        g, P, lam = self.gains, self.P, self.lam
+        lim = self.lam_yaw - g.marg
+        worst, motor = lim, 0
+        for i in range(4):
+            li = lam[i]
+            if li + g.conf * math.sqrt(P[5 * i]) < lim and li < worst:
+                worst, motor = li, i + 1
+        return motor
+
+    # --- the tick -----------------------------------------------------------------------
+    def tick(self, f_cmd, in_air: bool):
+        """f_cmd: (f1..f4) [N] commanded on the step just taken; in_air: the commander's
+        land detector. Returns None or the isolation changes of this window."""
+        buf = self._buf
+        buf.append(f_cmd)
+        if len(buf) < self.n:
+            return None
+        return self._window(in_air)
+
+    def _predict_thrust(self):
+        """Window-mean command through the rotor lag (first order on rotor speed, thrust
+        ~ speed^2), closed form over T: (F_i [N s], f_hat_i(t1) [N])."""
+        buf = self._buf
+        n = len(buf)
+        c = [sum(col) / n for col in zip(*buf)]
+        last = buf[-1]
+        buf.clear()
+        T, tau, rho, s = self.T, self.tau, self.rho, self._s
+        F, fe = [0.0] * 4, [0.0] * 4
+        for i in range(4):
+            ci = c[i]
+            if not _isfinite(ci) or ci < 0.0:
+                ci = 0.0       # the model clamps the command the same way
+            if tau <= 0.0:
+                li = last[i]
+                F[i], fe[i] = ci * T, (li if _isfinite(li) and li > 0.0 else 0.0)
+                continue
+            sc = math.sqrt(ci)
+            d0 = s[i] - sc
+            F[i] = (sc * sc * T + 2.0 * sc * d0 * tau * (1.0 - rho)
+                    + d0 * d0 * 0.5 * tau * (1.0 - rho * rho))
+            s1 = sc + d0 * rho
+            s[i] = s1
+            fe[i] = s1 * s1
+        return F, fe
+
+    def _hold(self, why: str) -> None:
+        self.held, self.hold_reason = True, why
+
+    def _window(self, in_air: bool):
+        F, fe = self._predict_thrust()
+        if self.suspended:
+            self._hold("rotor-loss controller")
+            self._w0 = None
+            return None
+        if not in_air:
+            self._hold("on the ground")
+            self._w0 = None
+            return None
+        sample = self._imu()
+        acc, gyr = sample[1], sample[2]
+        p1, q1, r1 = gyr
+        az = acc[2]
+        if not (_isfinite(p1) and _isfinite(q1) and _isfinite(r1) and _isfinite(az)):
+            self._hold("bad IMU sample")
+            self._w0 = None       # the next window starts from a good sample
+            return None
+        w0 = self._w0
+        self._w0 = (p1, q1, r1)
+        if w0 is None:
+            self._hold("starting")
+            return None
+        if sum(fe) < F_EXCITE * self.m * self.g:
+            self._hold("low thrust")
+            return None
+        self.held, self.hold_reason = False, ""
+        p0, q0, r0 = w0
+        T, (Jx, Jy, Jz), kr = self.T, self.J, self.k_r
+        pm, qm, rm = 0.5 * (p0 + p1), 0.5 * (q0 + q1), 0.5 * (r0 + r1)
+        ys = (Jx * (p1 - p0) + kr * pm * T + (Jz - Jy) * qm * rm * T,
+              Jy * (q1 - q0) + kr * qm * T + (Jx - Jz) * rm * pm * T,
+              Jz * (r1 - r0) + kr * rm * T + (Jy - Jx) * pm * qm * T,
+              -self.m * az)
+        b = self.b
+        Hs = ([b[i][0] * F[i] for i in range(4)], [b[i][1] * F[i] for i in range(4)],
+              [b[i][2] * F[i] for i in range(4)], fe)
+        return self._update(ys, Hs, sample)
+
+    def _update(self, ys, Hs, sample):
+        """Kalman step: random-walk prediction, innovation gate, four scalar updates."""
+        P, lam, g = self.P, self.lam, self.gains
+        qT = g.q * self.T
+        for k in (0, 5, 10, 15):
+            P[k] += qT
+        # measurement noise per row: gyro noise (or accelerometer) + model-error floor
+        Rs = []
+        for j in range(4):
+            h = Hs[j]
+            sig = abs(h[0]) + abs(h[1]) + abs(h[2]) + abs(h[3])
+            eps = EPS_F if j == 3 else EPS_M
+            Rs.append((eps * sig) ** 2 + self._r_sensor(j))
+        # innovation gate on the prior (rows taken as independent)
+        nis = 0.0
+        for j in range(4):
+            h = Hs[j]
+            e = ys[j] - (h[0] * lam[0] + h[1] * lam[1] + h[2] * lam[2] + h[3] * lam[3])
+            s = Rs[j]
+            for a in range(4):
+                ha = h[a]
+                if ha:
+                    row = 4 * a
+                    s += ha * (P[row] * h[0] + P[row + 1] * h[1] + P[row + 2] * h[2]
+                               + P[row + 3] * h[3])
+            nis += e * e / s
+        self.nis = nis
+        if nis > g.gate:
+            self.resets += 1
+            for k in (0, 5, 10, 15):
+                P[k] += P_RESET
+        for j in range(4):
+            h = Hs[j]
+            Ph = [P[4 * a] * h[0] + P[4 * a + 1] * h[1] + P[4 * a + 2] * h[2]
+                  + P[4 * a + 3] * h[3] for a in range(4)]
+            s = Rs[j] + h[0] * Ph[0] + h[1] * Ph[1] + h[2] * Ph[2] + h[3] * Ph[3]
+            e = ys[j] - (h[0] * lam[0] + h[1] * lam[1] + h[2] * lam[2] + h[3] * lam[3])
+            for a in range(4):
+                ka = Ph[a] / s
+                lam[a] += ka * e
+                row = 4 * a
+                for c in range(4):
+                    P[row + c] -= ka * Ph[c]
+        for a in range(4):
+            la = lam[a]
+            lam[a] = 0.0 if la < 0.0 else (LAM_HI if la > LAM_HI else la)
+            k = 5 * a
+            if P[k] < P_MIN:
+                P[k] = P_MIN
+        return self._isolate()
+
+    def _r_sensor(self, j: int) -> float:
+        """Sensor part of row j's noise variance: the gyro enters the moment rows as
+        J (w1 - w0) (two samples), the accelerometer the collective row as m a_z."""
+        return self._r_sens[j]
+
+    def set_noise(self, gyro_sd: float, accel_sd: float) -> None:
+        """The IMU's configured white noise [rad/s], [m/s^2] (the filter's R)."""
+        J = self.J
+        self._r_sens = (2.0 * (gyro_sd * J[0]) ** 2, 2.0 * (gyro_sd * J[1]) ** 2,
+                        2.0 * (gyro_sd * J[2]) ** 2, (accel_sd * self.m) ** 2 + 1e-8)
+
+    _r_sens = (1e-12, 1e-12, 1e-12, 1e-8)
+
+    def _isolate(self):
+        g = self.gains
+        changes = None
+        P, lam, deg = self.P, self.lam, self.degraded
+        for i in range(4):
+            k = g.conf * math.sqrt(P[5 * i])
+            li = lam[i]
+            if not deg[i] and li + k < g.thr:
+                deg[i] = True
+            elif deg[i] and li - k > g.thr + g.hyst:
+                deg[i] = False
+            else:
+                continue
+            if changes is None:
+                changes = []
+            changes.append((i + 1, deg[i], li))
+        return changes
+
+
+class Diagnosis:
+    """The vehicle's diagnosis part: the estimator, its FD_* parameters and the events.
+    sensors: the vehicle's `Sensors` (its public ``imu()`` sample); sensor_sec: the
+    ``sensors:`` config section (the configured noise is the filter's R); emit: the
+    vehicle's event function ``emit(severity, text, kind, **data)``."""
+
+    def __init__(self, af, mixer, dt: float, sensors, sensor_sec: dict, params, emit) -> None:
+        self.est = MotorEstimator(af, mixer, dt, sensors.imu, gains_from(params))
+        on = 1.0 if sensor_sec.get("noise", True) else 0.0
+        self.est.set_noise(on * float(sensor_sec.get("gyro_noise", 0.0)),
+                           on * float(sensor_sec.get("accel_noise", 0.0)))
+        self.params = params
+        self.alloc = None     # CTL_FTC_MODE 3's LamAllocator, set by the Controller
+        self.enabled = params["FD_EST_EN"] == 1
+        self._emit = emit
+        self._notify = lambda: None     # the Controller re-reads its mode on FD_EST_EN
+        params.subscribe(self._on_param)
+
+    def _on_param(self, name: str, value) -> None:
+        if name.startswith("FD_"):
+            self.est.gains = gains_from(self.params)
+            was, self.enabled = self.enabled, self.params["FD_EST_EN"] == 1
+            if was != self.enabled:
+                self.est.reset()
+                self._notify()
+
+    def tick(self, f_cmd, in_air: bool) -> None:
+        """Every physics step, after the model step: f_cmd [N] commanded on it."""
+        if not self.enabled:
+            return
+        changes = self.est.tick(f_cmd, in_air)
+        if changes:
+            for motor, degraded, lam in changes:
+                text = (f"motor {motor} degraded: lambda {lam:.2f}" if degraded
+                        else f"motor {motor} healthy: lambda {lam:.2f}")
+                self._emit(Severity.WARNING if degraded else Severity.INFO, text, "diagnosis", motor=motor,
+                           degraded=degraded, lam_hat=round(lam, 4))
+
+    def diagnosis(self):
+        """sitl.api.MotorDiagnosis, or None while FD_EST_EN is 0."""
+        return self.est.diagnosis() if self.enabled else None
