@@ -25,6 +25,24 @@ class LamAllocator(Allocator):
     def __init__(self, mixer, f_max: float, l: float, d: float, lam: list) -> None:
         super().__init__(mixer, f_max, l, d)
         self.lam = lam
+        self.degraded_below = 0.9     # [1] FD_LAM_THR (set by the Diagnosis)
+        self._base = None             # the position loop's own limits (gains, N, N)
+
+    def limit_position_loop(self, pos) -> None:
+        """Tell the position loop (`PositionController`, at its rate) the collective the
+        motors can give with every axis held, 4 min(lam_hat) f_max [N]; while a motor is
+        degraded the horizontal thrust margin is dropped, so altitude comes first and
+        speed yields (the weak airframe cannot always keep both)."""
+        if self._base is None or pos.gains is not self._base[0]:
+            self._base = (pos.gains, pos.thr_max, pos.thr_xy_margin)
+        _, thr_max, margin = self._base
+        lam_min = min(self.lam)
+        if lam_min >= self.degraded_below:
+            pos.thr_max, pos.thr_xy_margin = thr_max, margin
+            return
+        t = 4.0 * max(lam_min, LAM_MIN) * self.f_max
+        pos.thr_max = t if t < thr_max else thr_max
+        pos.thr_xy_margin = 0.0
 
     def allocate(self, u_f, tx_frd, ty_frd, tz_frd):
         """u_f [N] collective along -z_FRD; t*_frd [N m]. Returns (f1..f4) [N]."""

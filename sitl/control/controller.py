@@ -242,6 +242,8 @@ class Controller:
         if ftc.engaged is None:
             lost = ftc.detect(st, sp)
             if not lost:
+                if outer and ftc.mode == 3:
+                    self.alloc.limit_position_loop(self.pos)
                 return False
             ftc.engage(lost, st)
             outer = True
