@@ -19,13 +19,14 @@ LAM_MIN = 0.1     # [1] floor of lam_hat in the division
 
 
 class LamAllocator(Allocator):
-    """`Allocator` with per-motor effectiveness; ``lam`` is a list (lam_hat 1..4) read on
-    every call (the estimator updates it in place)."""
+    """`Allocator` with per-motor effectiveness: the estimator's lam_hat list (1..4), read
+    on every call (the estimator updates it in place)."""
 
-    def __init__(self, mixer, f_max: float, l: float, d: float, lam: list) -> None:
+    def __init__(self, mixer, f_max: float, l: float, d: float, est) -> None:
+        """est: the `sitl.control.diagnosis.MotorEstimator` (lam_hat, FD_LAM_THR)."""
         super().__init__(mixer, f_max, l, d)
-        self.lam = lam
-        self.degraded_below = 0.9     # [1] FD_LAM_THR (set by the Diagnosis)
+        self.est = est
+        self.lam = est.lam
         self._base = None             # the position loop's own limits (gains, N, N)
 
     def limit_position_loop(self, pos) -> None:
@@ -37,7 +38,7 @@ class LamAllocator(Allocator):
             self._base = (pos.gains, pos.thr_max, pos.thr_xy_margin)
         _, thr_max, margin = self._base
         lam_min = min(self.lam)
-        if lam_min >= self.degraded_below:
+        if lam_min >= self.est.gains.thr:
             pos.thr_max, pos.thr_xy_margin = thr_max, margin
             return
         t = 4.0 * max(lam_min, LAM_MIN) * self.f_max

@@ -151,7 +151,7 @@ class Controller:
         allocates with its lam_hat and flies the rotor-loss law on its verdict."""
         af = self.af
         self.diag = diag
-        diag.alloc = LamAllocator(self.mixer, af.f_max, af.l, af.d, diag.est.lam)
+        diag.alloc = LamAllocator(self.mixer, af.f_max, af.l, af.d, diag.est)
         diag._notify = self.configure     # FD_EST_EN switches mode 3's allocation
         self.configure()
 

@@ -14,7 +14,7 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mav
 
-from sitl.mavlink import telemetry as tm
+from sitl.mavlink import diagnosis as diag_tm, telemetry as tm
 
 
 @dataclass(frozen=True)
@@ -60,6 +60,7 @@ TABLE: tuple[StreamDef, ...] = (
     _def("AUTOPILOT_VERSION", 0.0, tm.autopilot_version),
     _def("ALTITUDE", 0.0, tm.altitude),
     _def("ODOMETRY", 0.0, tm.odometry),
+    _def("NAMED_VALUE_FLOAT", diag_tm.RATE_HZ, diag_tm.named_value_float),  # issue 14: lam_hat
 )
 BY_NAME = {d.name: d for d in TABLE}
 BY_ID = {d.msg_id: d for d in TABLE}

@@ -2,7 +2,9 @@
 
 Columns (NED/FRD, SI units; see `COLUMNS`): sim time [s], mode, armed, landed state,
 position, velocity, quaternion (FRD->NED, w first), Euler angles, body rates, geodetic
-position, per motor i = 1..4 the commanded thrust, the actual thrust and lambda_i, and
+position, per motor i = 1..4 the commanded thrust, the actual thrust and lambda_i, the
+motor estimator's lam_hat_i, its sigma and the degraded flag (`VehicleView.diagnosis`,
+issue 14), and
 ``touchdown_speed``: the worst vertical speed at ground contact as the model saw it
 since the vehicle was last in the air (`VehicleView.touchdown_speed`; 0 in flight). The
 velocity columns cannot give it: the contact clamps the velocity within one physics
@@ -27,11 +29,17 @@ COLUMNS = (
     "lat", "lon", "alt", "on_ground",
     "f_cmd1", "f_cmd2", "f_cmd3", "f_cmd4",
     "f_act1", "f_act2", "f_act3", "f_act4",
-    "lam1", "lam2", "lam3", "lam4", "touchdown_speed",
+    "lam1", "lam2", "lam3", "lam4",
+    # issue 14: the motor estimator next to the true lambda (NaN while FD_EST_EN is 0)
+    "lam_hat1", "lam_hat2", "lam_hat3", "lam_hat4", "lam_sd1", "lam_sd2", "lam_sd3", "lam_sd4",
+    "degraded1", "degraded2", "degraded3", "degraded4", "diag_held",
+    "touchdown_speed",
 )
-# one row: t_s (15 digits), mode, armed, landed_state, 19 floats, on_ground, 13 floats
-_ROW = ("%.15g,%s,%d,%d," + ",".join(["%.15g"] * 19) + ",%d," + ",".join(["%.15g"] * 13)
-        + "\n")
+# one row: t_s (15 digits), mode, armed, landed_state, 19 floats, on_ground, 12 floats,
+# 8 estimator floats, 5 flags, touchdown_speed
+_ROW = ("%.15g,%s,%d,%d," + ",".join(["%.15g"] * 19) + ",%d," + ",".join(["%.15g"] * 20)
+        + "," + ",".join(["%d"] * 5) + ",%.15g\n")
+_NO_DIAG = (float("nan"),) * 8 + (0, 0, 0, 0, 1)
 UNITS = {
     "t_s": "s", "n": "m", "e": "m", "d": "m", "vn": "m/s", "ve": "m/s", "vd": "m/s",
     "roll": "rad", "pitch": "rad", "yaw": "rad", "p": "rad/s", "q": "rad/s", "r": "rad/s",
@@ -58,8 +66,17 @@ class TruthCsv(LogFile):
         self._f.write(_ROW % ((s.t_us / 1e6, v.mode.name, int(v.armed), int(v.landed_state))
                               + s.pos_ned + s.v_ned + s.q_frd_ned + s.euler + s.omega_frd
                               + (s.lat_deg, s.lon_deg, s.alt_amsl, int(s.on_ground))
-                              + s.f_cmd + s.f_actual + s.lam + (v.touchdown_speed,)))
+                              + s.f_cmd + s.f_actual + s.lam + _diag(v.diagnosis)
+                              + (v.touchdown_speed,)))
         self.rows += 1
+
+
+def _diag(d) -> tuple:
+    """lam_hat1..4, lam_sd1..4, degraded1..4 (0/1), diag_held (0/1) of a MotorDiagnosis."""
+    if d is None:
+        return _NO_DIAG
+    g = d.degraded
+    return d.lam_hat + d.sigma + (int(g[0]), int(g[1]), int(g[2]), int(g[3]), int(d.held))
 
 
 class EventCsv(LogFile):

@@ -7,6 +7,7 @@
 | sitl/<sysid>/status | 1 Hz sim time and on change   | t, armed, mode, landed_state, battery, crashed, crash_reason |
 | sitl/<sysid>/faults | at start and on every change  | t, lam, failed_motors, active               |
 | sitl/<sysid>/events | each event (= each STATUSTEXT) | t, severity, kind, text, data              |
+| sitl/<sysid>/diagnosis | 10 Hz sim time (issue 14)  | t, lam_hat, sigma, degraded, held (motor estimator; absent while FD_EST_EN 0) |
 
 ``t`` is sim time [s]. Frames NED/FRD, SI units, angles in rad, lat/lon in deg, alt AMSL [m].
 The session is a Zenoh peer listening on tcp/127.0.0.1:(7447 + instance) with multicast
@@ -23,6 +24,7 @@ import zenoh
 from sitl.api import VehicleView
 
 ZENOH_PORT_BASE = 7447
+DIAG_PERIOD_US = 100_000    # [us] sitl/<sysid>/diagnosis at 10 Hz sim time
 
 
 def zenoh_port(instance: int) -> int:
@@ -112,11 +114,12 @@ class VehiclePublisher:
         base = f"sitl/{vehicle.sysid}/"
         enc = zenoh.Encoding.APPLICATION_JSON
         self._pub = {k: session.declare_publisher(base + k, encoding=enc)
-                     for k in ("pose", "motors", "status", "faults", "events")}
+                     for k in ("pose", "motors", "status", "faults", "events", "diagnosis")}
         self.status_period_us = status_period_us
         self._next_status = 0
         self._last_status_key = None
         self._last_faults = None
+        self._next_diag = 0        # [us] issue 14: next diagnosis sample
         vehicle.subscribe(self.event)
 
     def pose_payload(self) -> str:
@@ -161,6 +164,22 @@ class VehiclePublisher:
                 "t": t / 1e6, "lam": lam,
                 "failed_motors": [i + 1 for i, x in enumerate(lam) if x < 1.0],
                 "active": active}))
+
+        if t >= self._next_diag:
+            self._next_diag = t - t % DIAG_PERIOD_US + DIAG_PERIOD_US
+            payload = self.diagnosis_payload()
+            if payload is not None:
+                self._pub["diagnosis"].put(payload)
+
+    # --- issue 14: motor diagnosis ---
+    def diagnosis_payload(self) -> str | None:
+        """The motor estimator's belief (VehicleView.diagnosis), None while none runs."""
+        d = self.v.diagnosis
+        if d is None:
+            return None
+        return dumps({"t": self.v.t_us / 1e6, "lam_hat": list(d.lam_hat),
+                      "sigma": list(d.sigma), "degraded": [bool(x) for x in d.degraded],
+                      "held": bool(d.held)})
 
     def _faults(self) -> tuple:
         """(lam per motor, other active injected failures as sorted strings)."""
