@@ -87,13 +87,18 @@ class MotorEstimator:
         self.tau = af.tau_motor if af.rotor_model else 0.0
         B = mixer.B       # FLU rows; FRD moments: roll same, pitch and yaw negated
         self.b = tuple((B[1][i], -B[2][i], -B[3][i]) for i in range(4))
+        # motor i's impulse from (collective, FRD x, y, z moment impulses): B^-1, FRD
+        # |b| per axis: the size of a moment row's signal is sum_i |b_i| F_i
+        self._babs = tuple(tuple(abs(self.b[i][ax]) for i in range(4)) for ax in range(3))
+        Bi = mixer.B_inv
+        self._Ainv = tuple((Bi[i][0], Bi[i][1], -Bi[i][2], -Bi[i][3]) for i in range(4))
         self.n = max(1, int(round(WINDOW_S / dt)))
         self.T = self.n * dt
         self.rho = math.exp(-self.T / self.tau) if self.tau > 0.0 else 0.0
         self._imu = imu
         self.gains = gains
         self.lam = [1.0, 1.0, 1.0, 1.0]
-        self.P = [0.0] * 16
+        self.P = [P_INIT] * 4     # [1] variance of each lam_hat_i
         self.degraded = [False, False, False, False]
         self.held = True
         self.hold_reason = "on the ground"
@@ -110,16 +115,14 @@ class MotorEstimator:
     def reset(self) -> None:
         """Forget: lam_hat 1, sigma sqrt(P_INIT) (a new flight or a new airframe)."""
         self.lam[:] = [1.0, 1.0, 1.0, 1.0]
-        self.P[:] = [0.0] * 16
-        for k in (0, 5, 10, 15):
-            self.P[k] = P_INIT
+        self.P[:] = [P_INIT] * 4
         self._w0 = None
         self._buf.clear()
 
     # --- read-outs ----------------------------------------------------------------------
     def sigma(self) -> tuple[float, float, float, float]:
         P = self.P
-        return (math.sqrt(P[0]), math.sqrt(P[5]), math.sqrt(P[10]), math.sqrt(P[15]))
+        return (math.sqrt(P[0]), math.sqrt(P[1]), math.sqrt(P[2]), math.sqrt(P[3]))
 
     def diagnosis(self) -> MotorDiagnosis:
         """The published record (sitl.api.MotorDiagnosis)."""
@@ -133,7 +136,7 @@ class MotorEstimator:
         worst, motor = lim, 0
         for i in range(4):
             li = lam[i]
-            if li + g.conf * math.sqrt(P[5 * i]) < lim and li < worst:
+            if li + g.conf * math.sqrt(P[i]) < lim and li < worst:
                 worst, motor = li, i + 1
         return motor
 
@@ -145,12 +148,11 @@ class MotorEstimator:
         buf.append(f_cmd)
         if len(buf) < self.n:
             return None
-        return self._window(in_air)
+        return self.window(buf, in_air)
 
-    def _predict_thrust(self):
+    def _predict_thrust(self, buf):
         """Window-mean command through the rotor lag (first order on rotor speed, thrust
         ~ speed^2), closed form over T: (F_i [N s], f_hat_i(t1) [N])."""
-        buf = self._buf
         n = len(buf)
         c = [sum(col) / n for col in zip(*buf)]
         last = buf[-1]
@@ -176,104 +178,94 @@ class MotorEstimator:
 
     def _hold(self, why: str) -> None:
         self.held, self.hold_reason = True, why
+        self._w0 = None
 
-    def _window(self, in_air: bool):
-        F, fe = self._predict_thrust()
+    def window(self, buf, in_air: bool):
+        """One estimation window: buf, the commands of its steps (emptied here)."""
+        F, fe = self._predict_thrust(buf)
         if self.suspended:
-            self._hold("rotor-loss controller")
-            self._w0 = None
-            return None
+            return self._hold("rotor-loss controller")
         if not in_air:
-            self._hold("on the ground")
-            self._w0 = None
-            return None
+            return self._hold("on the ground")
         sample = self._imu()
         acc, gyr = sample[1], sample[2]
         p1, q1, r1 = gyr
         az = acc[2]
         if not (_isfinite(p1) and _isfinite(q1) and _isfinite(r1) and _isfinite(az)):
-            self._hold("bad IMU sample")
-            self._w0 = None       # the next window starts from a good sample
-            return None
+            return self._hold("bad IMU sample")      # the next window starts afresh
         w0 = self._w0
         self._w0 = (p1, q1, r1)
         if w0 is None:
-            self._hold("starting")
+            self.held, self.hold_reason = True, "starting"
             return None
-        if sum(fe) < F_EXCITE * self.m * self.g:
-            self._hold("low thrust")
+        T = self.T
+        F0, F1, F2, F3 = F
+        if F0 + F1 + F2 + F3 < F_EXCITE * self.m * self.g * T:
+            self.held, self.hold_reason = True, "low thrust"
             return None
         self.held, self.hold_reason = False, ""
         p0, q0, r0 = w0
-        T, (Jx, Jy, Jz), kr = self.T, self.J, self.k_r
+        (Jx, Jy, Jz), kr = self.J, self.k_r
         pm, qm, rm = 0.5 * (p0 + p1), 0.5 * (q0 + q1), 0.5 * (r0 + r1)
-        ys = (Jx * (p1 - p0) + kr * pm * T + (Jz - Jy) * qm * rm * T,
-              Jy * (q1 - q0) + kr * qm * T + (Jx - Jz) * rm * pm * T,
-              Jz * (r1 - r0) + kr * rm * T + (Jy - Jx) * pm * qm * T,
-              -self.m * az)
-        b = self.b
-        Hs = ([b[i][0] * F[i] for i in range(4)], [b[i][1] * F[i] for i in range(4)],
-              [b[i][2] * F[i] for i in range(4)], fe)
-        return self._update(ys, Hs, sample)
-
-    def _update(self, ys, Hs, sample):
-        """Kalman step: random-walk prediction, innovation gate, four scalar updates."""
-        P, lam, g = self.P, self.lam, self.gains
-        qT = g.q * self.T
-        for k in (0, 5, 10, 15):
-            P[k] += qT
-        # measurement noise per row: gyro noise (or accelerometer) + model-error floor
-        Rs = []
-        for j in range(4):
-            h = Hs[j]
-            sig = abs(h[0]) + abs(h[1]) + abs(h[2]) + abs(h[3])
-            eps = EPS_F if j == 3 else EPS_M
-            Rs.append((eps * sig) ** 2 + self._r_sensor(j))
-        # innovation gate on the prior (rows taken as independent)
+        # the window's moment impulses (FRD) [N m s] and collective impulse [N s]
+        yx = Jx * (p1 - p0) + (kr * pm + (Jz - Jy) * qm * rm) * T
+        yy = Jy * (q1 - q0) + (kr * qm + (Jx - Jz) * rm * pm) * T
+        yz = Jz * (r1 - r0) + (kr * rm + (Jy - Jx) * pm * qm) * T
+        lam = self.lam
+        # accelerometer at t1, moved onto the window's mean thrust with the prior lam_hat
+        # (second order in the error): -m a_z T - sum (fe_i T - F_i) lam_i ~ sum F_i lam_i
+        yc = -self.m * az * T - ((fe[0] * T - F0) * lam[0] + (fe[1] * T - F1) * lam[1]
+                                 + (fe[2] * T - F2) * lam[2] + (fe[3] * T - F3) * lam[3])
+        # y = A diag(F) lam with A = [1; b] invertible: solve for each rotor's impulse
+        # z_i = lam_i F_i, then lam_i is a scalar measurement z_i / F_i
+        sig_c = F0 + F1 + F2 + F3
+        rs = self._r_sens
+        em = EPS_M * EPS_M
+        Rc = (EPS_F * sig_c) ** 2 + rs[3] * T * T
+        (bx0, bx1, bx2, bx3), (by0, by1, by2, by3), (bz0, bz1, bz2, bz3) = self._babs
+        sx = bx0 * F0 + bx1 * F1 + bx2 * F2 + bx3 * F3
+        sy = by0 * F0 + by1 * F1 + by2 * F2 + by3 * F3
+        sz = bz0 * F0 + bz1 * F1 + bz2 * F2 + bz3 * F3
+        Rx = em * sx * sx + rs[0]
+        Ry = em * sy * sy + rs[1]
+        Rz = em * sz * sz + rs[2]
+        P, g = self.P, self.gains
+        qT = g.q * T
         nis = 0.0
-        for j in range(4):
-            h = Hs[j]
-            e = ys[j] - (h[0] * lam[0] + h[1] * lam[1] + h[2] * lam[2] + h[3] * lam[3])
-            s = Rs[j]
-            for a in range(4):
-                ha = h[a]
-                if ha:
-                    row = 4 * a
-                    s += ha * (P[row] * h[0] + P[row + 1] * h[1] + P[row + 2] * h[2]
-                               + P[row + 3] * h[3])
-            nis += e * e / s
+        meas = []
+        for i in range(4):
+            a0, ax, ay, az_ = self._Ainv[i]
+            Fi = F[i]
+            if Fi <= 1e-9:
+                meas.append(None)
+                continue
+            zi = a0 * yc + ax * yx + ay * yy + az_ * yz
+            ri = (a0 * a0 * Rc + ax * ax * Rx + ay * ay * Ry + az_ * az_ * Rz) / (Fi * Fi)
+            P[i] += qT
+            e = zi / Fi - lam[i]
+            nis += e * e / (P[i] + ri)
+            meas.append((e, ri))
         self.nis = nis
-        if nis > g.gate:
+        reset = nis > g.gate
+        if reset:
             self.resets += 1
-            for k in (0, 5, 10, 15):
-                P[k] += P_RESET
-        for j in range(4):
-            h = Hs[j]
-            Ph = [P[4 * a] * h[0] + P[4 * a + 1] * h[1] + P[4 * a + 2] * h[2]
-                  + P[4 * a + 3] * h[3] for a in range(4)]
-            s = Rs[j] + h[0] * Ph[0] + h[1] * Ph[1] + h[2] * Ph[2] + h[3] * Ph[3]
-            e = ys[j] - (h[0] * lam[0] + h[1] * lam[1] + h[2] * lam[2] + h[3] * lam[3])
-            for a in range(4):
-                ka = Ph[a] / s
-                lam[a] += ka * e
-                row = 4 * a
-                for c in range(4):
-                    P[row + c] -= ka * Ph[c]
-        for a in range(4):
-            la = lam[a]
-            lam[a] = 0.0 if la < 0.0 else (LAM_HI if la > LAM_HI else la)
-            k = 5 * a
-            if P[k] < P_MIN:
-                P[k] = P_MIN
+        for i in range(4):
+            m = meas[i]
+            if m is None:
+                continue
+            e, ri = m
+            Pi = P[i] + P_RESET if reset else P[i]
+            k = Pi / (Pi + ri)
+            li = lam[i] + k * e
+            lam[i] = 0.0 if li < 0.0 else (LAM_HI if li > LAM_HI else li)
+            Pi *= 1.0 - k
+            P[i] = P_MIN if Pi < P_MIN else Pi
         return self._isolate()
 
-    def _r_sensor(self, j: int) -> float:
-        """Sensor part of row j's noise variance: the gyro enters the moment rows as
-        J (w1 - w0) (two samples), the accelerometer the collective row as m a_z."""
-        return self._r_sens[j]
-
     def set_noise(self, gyro_sd: float, accel_sd: float) -> None:
-        """The IMU's configured white noise [rad/s], [m/s^2] (the filter's R)."""
+        """The IMU's configured white noise [rad/s], [m/s^2] (the filter's R): the gyro
+        enters the moment rows as J (w1 - w0) (two samples), the accelerometer the
+        collective row as m a_z."""
         J = self.J
         self._r_sens = (2.0 * (gyro_sd * J[0]) ** 2, 2.0 * (gyro_sd * J[1]) ** 2,
                         2.0 * (gyro_sd * J[2]) ** 2, (accel_sd * self.m) ** 2 + 1e-8)
@@ -285,7 +277,7 @@ class MotorEstimator:
         changes = None
         P, lam, deg = self.P, self.lam, self.degraded
         for i in range(4):
-            k = g.conf * math.sqrt(P[5 * i])
+            k = g.conf * math.sqrt(P[i])
             li = lam[i]
             if not deg[i] and li + k < g.thr:
                 deg[i] = True
@@ -310,6 +302,8 @@ class Diagnosis:
         on = 1.0 if sensor_sec.get("noise", True) else 0.0
         self.est.set_noise(on * float(sensor_sec.get("gyro_noise", 0.0)),
                            on * float(sensor_sec.get("accel_noise", 0.0)))
+        self._buf = self.est._buf
+        self._n = self.est.n
         self.params = params
         self.alloc = None     # CTL_FTC_MODE 3's LamAllocator, set by the Controller
         self.enabled = params["FD_EST_EN"] == 1
@@ -326,16 +320,23 @@ class Diagnosis:
                 self._notify()
 
     def tick(self, f_cmd, in_air: bool) -> None:
-        """Every physics step, after the model step: f_cmd [N] commanded on it."""
-        if not self.enabled:
+        """Every physics step: f_cmd [N] commanded on the step just taken; in_air: the
+        commander's land detector. One call and an append per step; the filter runs
+        once per window."""
+        buf = self._buf
+        buf.append(f_cmd)
+        if len(buf) < self._n:
             return
-        changes = self.est.tick(f_cmd, in_air)
+        if not self.enabled:
+            buf.clear()
+            return
+        changes = self.est.window(buf, in_air)
         if changes:
             for motor, degraded, lam in changes:
                 text = (f"motor {motor} degraded: lambda {lam:.2f}" if degraded
                         else f"motor {motor} healthy: lambda {lam:.2f}")
-                self._emit(Severity.WARNING if degraded else Severity.INFO, text, "diagnosis", motor=motor,
-                           degraded=degraded, lam_hat=round(lam, 4))
+                self._emit(Severity.WARNING if degraded else Severity.INFO, text, "diagnosis",
+                           motor=motor, degraded=degraded, lam_hat=round(lam, 4))
 
     def diagnosis(self):
         """sitl.api.MotorDiagnosis, or None while FD_EST_EN is 0."""
