@@ -185,3 +185,31 @@ def test_lost_motor_verdict_below_the_hover_with_yaw_bound():
     _run(sim, est, 0.1)
     assert est.lost_motor() == 3
     assert abs(est.lam_yaw - M * G / (4 * F_MAX)) < 1e-12
+
+
+def test_lam_allocator_is_the_healthy_one_at_lambda_1_and_delivers_with_lam_hat():
+    """f = (B Lambda_hat)^-1 u: with lam_hat 1 exactly the healthy allocation; with
+    lam_hat < 1 the *delivered* thrusts lam_i f_i give the demanded u."""
+    from sitl.control.alloc_lam import LamAllocator
+    from sitl.control.allocation import Allocator
+
+    class _Est:
+        lam = [1.0, 1.0, 1.0, 1.0]
+    mixer = Mixer(L, D)
+    est = _Est()
+    la, ha = LamAllocator(mixer, F_MAX, L, D, est), Allocator(mixer, F_MAX, L, D)
+    rng = random.Random(7)
+    for _ in range(200):
+        u = (rng.uniform(0, 9), rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3),
+             rng.uniform(-0.01, 0.01))
+        assert la.allocate(*u) == ha.allocate(*u)
+        assert (la.sat, la.yaw_scale, la.rp_scale) == (ha.sat, ha.yaw_scale, ha.rp_scale)
+    est.lam[:] = [0.7, 1.0, 0.9, 1.0]
+    u = (4.905, 0.01, -0.02, 0.001)
+    f = la.allocate(*u)
+    delivered = [lam * x for lam, x in zip(est.lam, f)]
+    B = mixer.B
+    from sitl.model.frames import torque_frd_to_flu
+    want = (u[0],) + torque_frd_to_flu(*u[1:])
+    got = tuple(sum(B[r][i] * delivered[i] for i in range(4)) for r in range(4))
+    assert la.sat == 0 and all(abs(a - b) < 1e-9 for a, b in zip(got, want))

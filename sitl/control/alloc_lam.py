@@ -46,55 +46,104 @@ class LamAllocator(Allocator):
         pos.thr_xy_margin = 0.0
 
     def allocate(self, u_f, tx_frd, ty_frd, tz_frd):
-        """u_f [N] collective along -z_FRD; t*_frd [N m]. Returns (f1..f4) [N]."""
+        """u_f [N] collective along -z_FRD; t*_frd [N m]. Returns (f1..f4) [N].
+        Unrolled per motor (hot path, every rate-loop step in mode 3)."""
         tp, tq, tr = torque_frd_to_flu(tx_frd, ty_frd, tz_frd)
         fm, cf, p1, p2, p3, p4, q1, q2, q3, q4, r1, r2, r3, r4 = self._k
-        l1, l2, l3, l4 = (x if x > LAM_MIN else LAM_MIN for x in self.lam)
-        m = (l1 * fm, l2 * fm, l3 * fm, l4 * fm)      # [N] deliverable per motor
-        a = [p1 * tp + q1 * tq, p2 * tp + q2 * tq, p3 * tp + q3 * tq, p4 * tp + q4 * tq]
-        # 1. roll/pitch: the largest k <= 1 with a collective c that fits every motor:
+        l1, l2, l3, l4 = self.lam
+        l1 = l1 if l1 > LAM_MIN else LAM_MIN
+        l2 = l2 if l2 > LAM_MIN else LAM_MIN
+        l3 = l3 if l3 > LAM_MIN else LAM_MIN
+        l4 = l4 if l4 > LAM_MIN else LAM_MIN
+        m1, m2, m3, m4 = l1 * fm, l2 * fm, l3 * fm, l4 * fm     # [N] deliverable
+        a1 = p1 * tp + q1 * tq
+        a2 = p2 * tp + q2 * tq
+        a3 = p3 * tp + q3 * tq
+        a4 = p4 * tp + q4 * tq
+        # 1. roll/pitch: the largest k <= 1 with a collective that fits every motor:
         #    k (a_j - a_lo) <= m_j for all j
-        lo = min(a)
+        lo = a1
+        if a2 < lo:
+            lo = a2
+        if a3 < lo:
+            lo = a3
+        if a4 < lo:
+            lo = a4
         k = 1.0
-        for j in range(4):
-            span = a[j] - lo
-            if span > 0.0 and k * span > m[j]:
-                k = m[j] / span
+        s = a1 - lo
+        if k * s > m1:
+            k = m1 / s
+        s = a2 - lo
+        if k * s > m2:
+            k = m2 / s
+        s = a3 - lo
+        if k * s > m3:
+            k = m3 / s
+        s = a4 - lo
+        if k * s > m4:
+            k = m4 / s
         sat = 0
         if k < 1.0:
-            a = [x * k for x in a]
+            a1 *= k
+            a2 *= k
+            a3 *= k
+            a4 *= k
             lo *= k
             sat = ((SAT_ROLL_POS if tx_frd > 0 else SAT_ROLL_NEG) if tx_frd else 0) | \
                   ((SAT_PITCH_POS if ty_frd > 0 else SAT_PITCH_NEG) if ty_frd else 0)
         self.rp_scale = k
         # 2. collective, shifted into what roll/pitch leave free on every motor
         c = cf * u_f
-        top = min(m[j] - a[j] for j in range(4))
+        top = m1 - a1
+        if m2 - a2 < top:
+            top = m2 - a2
+        if m3 - a3 < top:
+            top = m3 - a3
+        if m4 - a4 < top:
+            top = m4 - a4
         if c > top:
             c = top
         if c < -lo:
             c = -lo
-        b = [c + x for x in a]
+        b1, b2, b3, b4 = c + a1, c + a2, c + a3, c + a4
         # 3. yaw: the largest fraction that keeps every motor in [0, m_j]
-        y = (r1 * tr, r2 * tr, r3 * tr, r4 * tr)
+        y1, y2, y3, y4 = r1 * tr, r2 * tr, r3 * tr, r4 * tr
         k = 1.0
-        for j in range(4):
-            yj = y[j]
-            if yj > 0.0:
-                if b[j] + k * yj > m[j]:
-                    k = (m[j] - b[j]) / yj
-            elif yj < 0.0 and b[j] + k * yj < 0.0:
-                k = -b[j] / yj
+        if y1 > 0.0:
+            if b1 + k * y1 > m1:
+                k = (m1 - b1) / y1
+        elif y1 < 0.0 and b1 + k * y1 < 0.0:
+            k = -b1 / y1
+        if y2 > 0.0:
+            if b2 + k * y2 > m2:
+                k = (m2 - b2) / y2
+        elif y2 < 0.0 and b2 + k * y2 < 0.0:
+            k = -b2 / y2
+        if y3 > 0.0:
+            if b3 + k * y3 > m3:
+                k = (m3 - b3) / y3
+        elif y3 < 0.0 and b3 + k * y3 < 0.0:
+            k = -b3 / y3
+        if y4 > 0.0:
+            if b4 + k * y4 > m4:
+                k = (m4 - b4) / y4
+        elif y4 < 0.0 and b4 + k * y4 < 0.0:
+            k = -b4 / y4
         if k < 1.0:
             if k < 0.0:
                 k = 0.0
             sat |= (SAT_YAW_POS if tz_frd > 0 else SAT_YAW_NEG)
         self.yaw_scale = k
         self.sat = sat
-        out = []
-        for j, lj in enumerate((l1, l2, l3, l4)):
-            f = (b[j] + k * y[j]) / lj
-            out.append(fm if f > fm else (0.0 if f < 0.0 else f))
-        out = (out[0], out[1], out[2], out[3])
+        # 4. commanded = delivered / lam_hat, clamped to [0, f_max]
+        f1 = (b1 + k * y1) / l1
+        f2 = (b2 + k * y2) / l2
+        f3 = (b3 + k * y3) / l3
+        f4 = (b4 + k * y4) / l4
+        f1 = fm if f1 > fm else (0.0 if f1 < 0.0 else f1)
+        f2 = fm if f2 > fm else (0.0 if f2 < 0.0 else f2)
+        f3 = fm if f3 > fm else (0.0 if f3 < 0.0 else f3)
+        f4 = fm if f4 > fm else (0.0 if f4 < 0.0 else f4)
+        out = (f1, f2, f3, f4)
         self.f = out
         return out

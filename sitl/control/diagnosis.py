@@ -2,34 +2,34 @@
 (f_actual = lambda_i f_cmd, MODEL.md item 9) from what the vehicle observes -- the thrusts
 it commanded and the IMU samples of the sensor layer -- never the applied Lambda or the
 truth state; and isolation: a motor is *degraded* while its lam_hat is confidently below
-the threshold FD_LAM_THR.
+the threshold FD_LAM_THR. docs/diagnosis.md explains the choices and the tuning.
 
-Why this estimator. The model is linear in Lambda: over a window [t0, t1] of T seconds the
-rigid-body moment balance (FRD, principal axes, CG at the body origin) integrates to
+The model is linear in Lambda. Over a window [t0, t1] of T = WINDOW_S the rigid-body moment
+balance (FRD, principal axes, CG at the body origin) integrates to
 
     J (w1 - w0) + k_r int(w) + int(w x J w) = sum_i b_i lambda_i F_i,  F_i = int f_hat_i
 
-(b_i: FRD moment per newton of rotor i, rows of the mixer B; f_hat_i: the thrust rotor i
-would give healthy, the commanded thrust through the nominal rotor lag), and the
-accelerometer at t1 gives the collective: -m a_z = sum_i lambda_i f_hat_i(t1). That is four
-linear equations y = H lambda per window with H = [b; 1] diag(F), invertible in any flight
-(B is). A Kalman filter with lambda as a random walk (equivalently recursive least squares
-with a forgetting set by the process noise) solves it: plain floats, four scalar updates
-per window. The integral form is what makes the noisy gyro usable: the rate is never
-differentiated, so gyro white noise enters as sqrt(2) sigma_g J per window whatever T
-(0.4 % of the pitch signal of one rotor at T = 20 ms), and a gyro bias cancels. The
-remaining errors are model errors (the window-mean command through the lag, the trapezoid
-on w, drag on the accelerometer), covered by a relative noise floor EPS_* per row.
+(b_i: FRD moment per newton of rotor i, the mixer's rows; f_hat_i: the thrust rotor i would
+give healthy -- the window-mean command through the nominal rotor lag, first order on rotor
+speed, thrust ~ speed^2, in closed form), and the accelerometer at t1 gives the collective,
+-m a_z = sum_i lambda_i f_hat_i(t1). Four equations y = [1; b] diag(F) lambda per window;
+[1; b] is the mixer B (invertible), so each window gives every rotor's thrust impulse
+z_i = lambda_i F_i directly, i.e. a scalar measurement z_i / F_i of lambda_i with a
+variance from the IMU noise (sensors: config) and a relative model-error floor (EPS_*).
+Each lambda_i then has a scalar Kalman filter with a random-walk model (FD_EST_Q): recursive
+least squares with a forgetting set by the process noise. The integral form is what makes
+the noisy gyro usable: rates are never differentiated, so gyro white noise enters as
+sqrt(2) sigma_g J per window whatever T, and a gyro bias cancels.
 
-A fault is a step, not a random walk: when the normalised innovation of a window exceeds
-FD_EST_GATE the covariance is inflated (P += P_RESET I) so the next windows re-estimate
-lambda in a few windows instead of the random walk's seconds (this is what flags a loss
-within tens of milliseconds). The estimate is held (not updated, `held` True) on the ground,
-with too little thrust to excite the equations, while the rotor-loss controller spins the
-vehicle, and on a NaN/inf IMU sample; it never becomes NaN.
+A fault is a step, not a random walk: when a window's normalised innovation (sum over the
+four rotors) exceeds FD_EST_GATE the variances are re-opened (+ P_RESET), so that one window
+re-estimates lambda (a loss is named in the first window after it). The estimate is held
+(`held` True, `hold_reason` says why) on the ground, with too little thrust, while the
+rotor-loss controller spins the vehicle (its dynamics are outside this model), and on a
+NaN/inf IMU sample; lam_hat never becomes NaN.
 
-Cost: `tick` appends the command (every physics step); every WINDOW_S the IMU is sampled
-once (`Sensors.imu()`, the sensor layer's public sample) and the filter runs.
+Cost: `Diagnosis.tick` appends the command (every physics step); once per window the IMU
+is sampled (`Sensors.imu()`, the sensor layer's public sample) and the filter runs.
 """
 from __future__ import annotations
 
