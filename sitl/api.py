@@ -358,6 +358,29 @@ class VehicleView(Protocol):
     @property
     def diagnosis(self) -> MotorDiagnosis | None: ...   # None: no motor estimator running
 
+    # --- issue 12: log topics ---
+    # What the flight log (ULog) and the shell's `listener` show beside the state: the
+    # controller's setpoints, the sticks and a few commander read-outs. Read-only.
+    @property
+    def attitude_setpoint(self) -> tuple[tuple[float, float, float, float], float]: ...
+    # (q_sp (w, x, y, z) FRD -> NED, collective thrust [N]) of the attitude loop
+    @property
+    def rates_setpoint(self) -> Vec3: ...         # [rad/s] FRD, the rate loop's setpoint
+    @property
+    def trajectory_setpoint(self) -> tuple[float, ...]: ...
+    # (x, y, z [m], vx, vy, vz [m/s], ax, ay, az [m/s^2], yaw [rad], yawspeed [rad/s]),
+    # local NED, NaN = not controlled: what the flight task asks (PX4 trajectory_setpoint)
+    @property
+    def position_control_output(self) -> tuple[Vec3, Vec3]: ...
+    # (velocity setpoint [m/s], acceleration setpoint [m/s^2]) NED of the position loop
+    @property
+    def sticks(self) -> tuple[float, float, float, float, int]: ...
+    # (roll, pitch, yaw, throttle in [-1, 1], t_us received; -1: never)
+    @property
+    def armed_time_us(self) -> int: ...           # [us] sim time of the last arming
+    @property
+    def ftc_motor(self) -> int: ...               # 0, or the motor the rotor-loss mode flies without
+
 
 # --- named MAVLink constants shared by the vehicle, the MAVLink layer and the clients ---
 FORCE_ARM_MAGIC = 21196  # p2 of MAV_CMD_COMPONENT_ARM_DISARM: arm/disarm bypassing checks (PX4)

@@ -146,6 +146,7 @@ class App:
                 for s in self.slots:
                     s.node = MavlinkNode(s.vehicle, cfg, s.vehicle.instance,
                                          signing_key=signing_key)
+                    s.node.shell.clock_describe = clock.describe
             if log_dir is not None:
                 self._open_logs(log_dir)
             if zenoh:
@@ -161,6 +162,7 @@ class App:
     def _open_logs(self, log_dir) -> None:
         from sitl.telemetry.flightlog import EventCsv, TruthCsv
         from sitl.telemetry.tlog import TlogWriter
+        from sitl.telemetry.ulog_logger import BASE_HZ as ULOG_HZ, FlightUlog
 
         self.run_dir = new_run_dir(log_dir, self.instance)
         epoch0_us = int(time.time() * 1e6)
@@ -177,6 +179,13 @@ class App:
                 tl = TlogWriter(self.run_dir / f"{name}.tlog", epoch0_us)
                 s.closers.append(tl)
                 s.node.add_tap(tl.write)
+            if int(s.vehicle.params["SDLOG_MODE"]) >= 0:   # issue 12: ULog per flight
+                ul = FlightUlog(self.run_dir, s.vehicle, epoch0_us)
+                s.closers.append(ul)
+                s.add_sampler(ULOG_HZ, ul.sample)
+                if s.node is not None:
+                    s.node.add_tap(ul.frame)
+                    s.node.logs.source = ul
 
     def _open_zenoh(self, zenoh_config: str | None) -> None:
         from sitl.telemetry.zenoh_bridge import ZenohBridge

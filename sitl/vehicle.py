@@ -317,3 +317,27 @@ class Vehicle:
         """Active injected failures other than motor effectiveness (that is `state.lam`):
         none are modelled yet."""
         return ()
+
+    # --- issue 12: log topics ---
+    rates_setpoint = _reads("controller.rate_sp")          # [rad/s] FRD
+    armed_time_us = _reads("commander.ground.t_armed_us")  # [us]
+    ftc_motor = _reads("controller.ftc_engaged_motor")     # 0 or 1..4
+
+    @property
+    def attitude_setpoint(self):
+        return (self.controller.q_sp, self.controller.thrust)
+
+    @property
+    def trajectory_setpoint(self):
+        sp = self.commander.sp
+        return (sp.x, sp.y, sp.z, sp.vx, sp.vy, sp.vz, sp.ax, sp.ay, sp.az, sp.yaw, sp.yawspeed)
+
+    @property
+    def position_control_output(self):
+        pos = self.controller.pos
+        return (pos.vel_sp, pos.acc_sp)
+
+    @property
+    def sticks(self):
+        s = self.commander.sticks
+        return (s.roll, s.pitch, s.yaw, s.throttle, s.t_us)

@@ -20,8 +20,10 @@ from sitl.api import Event, Severity, VehicleView
 from sitl.mavlink import handlers
 from sitl.mavlink.codec import Decoder, Encoder
 from sitl.mavlink.links import link_specs
+from sitl.mavlink.log_proto import LogProtocol
 from sitl.mavlink.mission_proto import MissionProtocol
 from sitl.mavlink.params_proto import param_value
+from sitl.mavlink.shell import Shell
 from sitl.mavlink.signing import SigningPolicy
 from sitl.mavlink.streams import Streams
 from sitl.mavlink.transport import Link
@@ -61,6 +63,9 @@ class MavlinkNode:
             self.streams.add_link(link, vehicle.t_us)
         self.mission = MissionProtocol(self)
         self.table = handlers.table(self.mission)
+        self.logs = LogProtocol(self)      # log download (the app sets logs.source)
+        self.shell = Shell(self)           # the MAVLink shell (SERIAL_CONTROL)
+        self.table.update(self.logs.handlers(), SERIAL_CONTROL=self.shell.handle)
         self._taps: list[Callable[[bytes, int], None]] = []
         self._events: collections.deque[Event] = collections.deque(maxlen=MAX_EVENTS_QUEUED)
         self._refusals = 0       # "refused" events seen (to avoid a duplicate STATUSTEXT)
@@ -127,6 +132,8 @@ class MavlinkNode:
             for name in names:
                 self.broadcast(param_value(self.vehicle.params, name))
         self.streams.poll(self.vehicle.t_us, self._send_links)
+        self.logs.poll()        # after the streams: a download never delays a heartbeat
+        self.shell.poll()
 
     def _send_links(self, data: bytes, links: list) -> None:
         # One frame per datagram, on purpose. PX4 packs several, but pymavlink's

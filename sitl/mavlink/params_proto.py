@@ -103,15 +103,22 @@ def handle_set(node, msg, ctx) -> None:
         # the float32 on the wire, as its shortest decimal (0.7, not 0.699999988)
         value = float(f"{msg.param_value:.7g}") if math.isfinite(msg.param_value) \
             else float(msg.param_value)
-    err = store.set(name, value) if (p.mav_type == MAV_PARAM_TYPE_INT32
-                                    or math.isfinite(value)) else f"{name}: {value} is not finite"
+    err = apply(node, name, value) if (p.mav_type == MAV_PARAM_TYPE_INT32
+                                      or math.isfinite(value)) else f"{name}: {value} is not finite"
     if err:
         node.statustext(Severity.WARNING, err)
         node.reply(ctx, param_value(store, name))
-        return
-    # Accepted: every GCS learns the new value (PX4 broadcasts PARAM_VALUE), now.
-    node.params_changed.pop(name, None)
-    node.broadcast(param_value(store, name))
+
+
+def apply(node, name: str, value) -> str | None:
+    """Set a parameter (PARAM_SET, the shell's ``param set``): None when accepted, and then
+    every GCS learns the new value now (PX4 broadcasts PARAM_VALUE); else the reason."""
+    store = node.vehicle.params
+    err = store.set(name, value)
+    if err is None:
+        node.params_changed.pop(name, None)
+        node.broadcast(param_value(store, name))
+    return err
 
 
 HANDLERS = {

@@ -1,0 +1,157 @@
+"""Log download over MAVLink, as PX4 serves it (mavlink_log_handler):
+
+- LOG_REQUEST_LIST (start, end): the stored ULogs are listed afresh, ids 0 .. n-1 oldest
+  first; the range is clamped to the last id; one LOG_ENTRY per id (size [B], time_utc
+  [s], num_logs, last_log_num). With no logs: one LOG_ENTRY with num_logs 0.
+- LOG_REQUEST_DATA (id, ofs, count): ignored before a list and for an id beyond the list
+  (PX4 answers nothing); else LOG_DATA of up to 90 bytes each from ofs, count bytes at
+  most, up to the size listed; a short (< 90) or empty LOG_DATA ends the answer; an
+  offset at or past the end gets one LOG_DATA with count 0.
+- LOG_REQUEST_END: stops sending, forgets the list. LOG_ERASE: the same, and deletes the
+  stored logs (not the one being written; with signing it must be signed).
+
+Answers go to the requester. The data are sent from `poll` (after each chunk of ticks,
+after the streams), paced at `RATE_BPS` of wall time and stopped while the socket has a
+backlog, as PX4 sends from its stream loop while the transmit buffer has room: a
+download never delays a heartbeat. The logs come from a `LogSource` (the app sets
+``source``, `sitl.telemetry.ulog_logger.FlightUlog`); without one there are none.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Protocol
+
+from pymavlink.dialects.v20 import common as mav
+
+DATA_LEN = 90                 # [B] LOG_DATA payload
+RATE_BPS = 2_000_000          # [B/s wall] download pace
+MAX_BURST = 48 * 1024         # [B] at most this much per poll (a chunk after a stall)
+_LOG_DATA = mav.MAVLink_log_data_message
+_LOG_ENTRY = mav.MAVLink_log_entry_message
+
+
+class LogSource(Protocol):
+    def entries(self) -> list[tuple[Path, int, int]]: ...   # (path, size [B], time_utc [s])
+    def erase(self) -> int: ...
+
+
+def _backlog(link) -> int:
+    t = getattr(link, "transport", None)
+    return t.get_write_buffer_size() if t is not None else 0
+
+
+class LogProtocol:
+    """The log handler of one node (``node``: `sitl.mavlink.node.MavlinkNode`)."""
+
+    def __init__(self, node):
+        self.node = node
+        self.source: LogSource | None = None
+        self._list: list[tuple[Path, int, int]] | None = None
+        self._listing: tuple | None = None     # (ctx, next id, last id)
+        self._send: dict | None = None         # ctx, id, ofs, remaining, file
+        self._last_wall = time.monotonic()
+        self._budget = 0.0
+        self.sent_bytes = 0
+
+    def handlers(self) -> dict:
+        return {"LOG_REQUEST_LIST": self.request_list, "LOG_REQUEST_DATA": self.request_data,
+                "LOG_REQUEST_END": self.request_end, "LOG_ERASE": self.erase}
+
+    # --- requests ----------------------------------------------------------------------
+    def request_list(self, node, msg, ctx) -> None:
+        if not node.for_us(msg, ctx):
+            return
+        self._stop_data()
+        self._list = self.source.entries() if self.source is not None else []
+        n = len(self._list)
+        if n == 0:
+            self._listing = (ctx, 0, 0)
+            return
+        first = min(msg.start, n - 1)
+        last = min(msg.end, n - 1)
+        self._listing = (ctx, first, max(first, last))
+
+    def request_data(self, node, msg, ctx) -> None:
+        if not node.for_us(msg, ctx) or self._list is None:
+            return
+        if msg.id >= len(self._list):
+            return                              # PX4: no answer
+        self._listing = None
+        path, size, _t = self._list[msg.id]
+        s = self._send
+        if s is None or s["id"] != msg.id:
+            self._stop_data()
+            try:
+                f = open(path, "rb")
+            except OSError:
+                return
+            s = self._send = {"id": msg.id, "file": f}
+        s["ctx"] = ctx
+        s["ofs"] = msg.ofs
+        s["remaining"] = 0 if msg.ofs >= size else min(size - msg.ofs, msg.count)
+        s["active"] = True
+
+    def request_end(self, node, msg, ctx) -> None:
+        if not node.for_us(msg, ctx):
+            return
+        self._stop_data()
+        self._list = None
+        self._listing = None
+
+    def erase(self, node, msg, ctx) -> None:
+        if not node.for_us(msg, ctx):
+            return
+        self.request_end(node, msg, ctx)
+        if self.source is not None:
+            self.source.erase()
+
+    def _stop_data(self) -> None:
+        if self._send is not None:
+            self._send["file"].close()
+            self._send = None
+
+    # --- sending, paced ----------------------------------------------------------------
+    def poll(self) -> None:
+        now = time.monotonic()
+        self._budget = min(MAX_BURST, self._budget + (now - self._last_wall) * RATE_BPS)
+        self._last_wall = now
+        if self._listing is not None:
+            self._send_entries()
+        s = self._send
+        if s is not None and s.get("active"):
+            self._send_data(s)
+
+    def _send_entries(self) -> None:
+        ctx, i, last = self._listing
+        n = len(self._list)
+        while self._budget > 0 and i <= last:
+            if n == 0:
+                msg = _LOG_ENTRY(0, 0, 0, 0, 0)
+            else:
+                _p, size, t_utc = self._list[i]
+                msg = _LOG_ENTRY(i, n, last, t_utc & 0xFFFFFFFF, size & 0xFFFFFFFF)
+            self.node.reply(ctx, msg)
+            self._budget -= 32
+            i += 1
+        self._listing = None if i > last else (ctx, i, last)
+
+    def _send_data(self, s: dict) -> None:
+        node, ctx, f = self.node, s["ctx"], s["file"]
+        link, addr = ctx.link, ctx.addr
+        while self._budget > 0:
+            if _backlog(link):
+                return                       # the socket is full: wait for the next poll
+            n = min(DATA_LEN, s["remaining"])
+            f.seek(s["ofs"])
+            data = f.read(n) if n else b""
+            k = len(data)
+            link.send_to(node.encode_args(_LOG_DATA, (s["id"], s["ofs"], k,
+                                                      data.ljust(DATA_LEN, b"\0"))), addr)
+            s["ofs"] += k
+            s["remaining"] -= k
+            self._budget -= k + 12
+            self.sent_bytes += k
+            if k < DATA_LEN or s["remaining"] <= 0:
+                s["active"] = False
+                return
