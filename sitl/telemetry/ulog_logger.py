@@ -98,6 +98,7 @@ class FlightUlog:
                           else 0, -1 << 62]
                          for t, hz, _ in tp.TABLE if not hz]
         self._k = 0
+        self._t0 = self._last_t = t0
         self._write_due(self._due[0], force_all=True)
 
     def _close(self) -> None:
@@ -123,16 +124,22 @@ class FlightUlog:
             return
         if v.armed:
             self._flew = True
-        elif self._flew and self.mode <= BOOT_TO_DISARM:
-            self._write_due(self._due[self._k], force_all=True)   # the disarmed state
+        t = v.t_us
+        if t <= self._last_t:
+            return                 # opened at this instant (by the arming event)
+        self._last_t = t
+        # the schedule counts from the file's start: a 50 Hz topic every 20 ms after it
+        k = self._k = (t - self._t0) * BASE_HZ // 1_000_000 % BASE_HZ
+        final = not v.armed and self._flew and self.mode <= BOOT_TO_DISARM
+        self._write_due(self._due[k], force_all=final)   # the last one: the disarmed state
+        if final:
             self._close()          # PX4 stops logging at disarm
-            return
-        k = self._k = (self._k + 1) % BASE_HZ
-        self._write_due(self._due[k], force_all=False)
-        if k == 0:
+        elif k == 0:
             w.sync()
 
     def _write_due(self, due, force_all: bool) -> None:
+        """The rate topics in ``due``, and the on-change topics (all of them, whether
+        changed or not, with ``force_all``: the first and last sample of a file)."""
         v, s, w = self.v, self.s, self.w
         s.t = v.t_us
         for row in due:
