@@ -109,8 +109,7 @@ class Shell:
         for i in range(0, len(raw), DATA_LEN):
             chunk = raw[i:i + DATA_LEN]
             self.node.reply(ctx, mav.MAVLink_serial_control_message(
-                DEV_SHELL, FLAG_REPLY, 0, 0, len(chunk), list(chunk.ljust(DATA_LEN, b"\0")),
-                ctx.sysid, ctx.compid))
+                DEV_SHELL, FLAG_REPLY, 0, 0, len(chunk), list(chunk.ljust(DATA_LEN, b"\0"))))
 
     def poll(self) -> None:
         """Running `listener -n N` jobs print their next sample when due (sim time)."""
