@@ -37,8 +37,10 @@ def step(rig, ul, seconds):
 
 @pytest.fixture
 def tmp_rig(tmp_path, monkeypatch):
-    monkeypatch.setattr(Rig, "tmp", tmp_path, raising=False)
-    return tmp_path
+    run = tmp_path / "logs" / "run"     # a run folder in a log folder of its own
+    run.mkdir(parents=True)
+    monkeypatch.setattr(Rig, "tmp", run, raising=False)
+    return run
 
 
 def pump(rig, want, timeout_s=10.0):
@@ -124,6 +126,18 @@ def test_erase_keeps_the_log_being_written(tmp_rig):
     entries = of_type(request_list(rig), "LOG_ENTRY")
     assert len(entries) == 1 and entries[0].num_logs == 1
     assert [p.name for p in rig.tmp.glob("*.ulg")] == ["sysid3-3.ulg"]
+
+
+def test_earlier_runs_are_listed_first(tmp_rig):
+    old = tmp_rig.parent / "older-run"
+    old.mkdir()
+    (old / "sysid3-1.ulg").write_bytes(b"ULog" + bytes(100))
+    (old / "sysid4-1.ulg").write_bytes(b"other vehicle")
+    rig, ul = flown_rig(1)
+    entries = of_type(request_list(rig), "LOG_ENTRY")
+    assert [e.size for e in entries] == [104, ul.entries()[1][1]]
+    assert b"".join(bytes(d.data[:d.count]) for d in download(rig, 0, 0, 1000)) == \
+        b"ULog" + bytes(100)
 
 
 # --- the shell ----------------------------------------------------------------------------

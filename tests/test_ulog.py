@@ -172,8 +172,8 @@ def test_sdlog_mode_boot_and_off(tmp_path):
     u = ULog(str(files[0]))
     assert u.start_timestamp == 0 and u.last_timestamp >= 24_900_000
     # per flight: two flights, two files
-    two = tmp_path / "two"
-    two.mkdir()
+    two = tmp_path / "alone" / "two"     # no other run beside it
+    two.mkdir(parents=True)
     v = Vehicle(load_config(), instance=0)
     ul = FlightUlog(two, StrictView(v), EPOCH_US)
     for k in range(800):

@@ -2,7 +2,8 @@
 
 -1 off; 0 (default) from arming to disarm; 1 from boot until the first disarm, then per
 flight; 2 from boot until the emulator stops. Files go in the run's log folder beside the
-.tlog: ``sysid<N>-<k>.ulg`` (k = 1, 2 ... in order).
+.tlog: ``sysid<N>-<k>.ulg`` (k = 1, 2 ... in order). The log download lists them after
+the vehicle's ULogs of earlier runs in the same log folder.
 
 Each file: definitions (every topic's format, the info messages PX4 writes: sys_name,
 ver_sw, ver_hw, sys_uuid ..., all parameters), then data: the topics of
@@ -207,12 +208,25 @@ class FlightUlog:
                                 comp, conf, True))
 
     # --- for the log download (sitl.mavlink.log_proto) -----------------------------------
+    def _earlier(self) -> list[tuple[Path, int]]:
+        """This vehicle's ULogs of earlier runs in the same log folder (PX4 keeps the logs
+        of every boot on its SD card): (path, time_utc = file date [s]), oldest first."""
+        out = []
+        for path in sorted(self.dir.parent.glob(f"*/sysid{self.v.sysid}-*.ulg")):
+            if path.parent != self.dir:
+                try:
+                    out.append((path, int(path.stat().st_mtime)))
+                except OSError:
+                    continue
+        return out
+
     def entries(self) -> list[tuple[Path, int, int]]:
-        """(path, size [B], time_utc [s]) of every stored ULog, oldest first; the file
-        being written is flushed first, so its size is what a download gets."""
+        """(path, size [B], time_utc [s]) of every stored ULog, oldest first: earlier runs',
+        then this run's; the file being written is flushed first, so its size is what a
+        download gets."""
         self.flush()
         out = []
-        for path, t_utc in self.files:
+        for path, t_utc in self._earlier() + self.files:
             try:
                 out.append((path, path.stat().st_size, t_utc))
             except OSError:
@@ -220,10 +234,11 @@ class FlightUlog:
         return out
 
     def erase(self) -> int:
-        """Delete every finished ULog (the one being written stays); returns the count."""
+        """Delete every stored ULog of this vehicle (earlier runs' too, as PX4 erases its
+        card) but the one being written; returns the count."""
         keep, n = [], 0
         active = self.w.path if self.w is not None else None
-        for path, t_utc in self.files:
+        for path, t_utc in self._earlier() + self.files:
             if path == active:
                 keep.append((path, t_utc))
                 continue
