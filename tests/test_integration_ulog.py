@@ -223,12 +223,16 @@ def test_download_throughput_while_flying_real_time(tmp_path):
         stop.set()
         th.join(5)
         assert p2.poll() is None, output(p2)
+        lag = [x for x in output(p2).splitlines() if "behind" in x][-1:]
     assert out.read_bytes() == big.read_bytes()
     ULog(str(out))
     rate = size / dt
     during = [b for b in beats if t0 - 1.5 <= b <= t0 + dt + 1.5]
     gaps = [b - a for a, b in zip(during, during[1:])]
+    before = [b for b in beats if b < t0 - 1.5]
+    gaps0 = [b - a for a, b in zip(before, before[1:])]
     print(f"\ndownload: {size} B in {dt:.2f} s = {rate / 1e6:.2f} MB/s; "
-          f"heartbeats during it: {len(during)}, worst gap {max(gaps, default=0):.2f} s")
+          f"heartbeats during it: {len(during)}, worst gap {max(gaps, default=0):.2f} s "
+          f"(before it: {max(gaps0, default=0):.2f} s); {lag}")
     assert rate >= 1e6, rate
     assert len(during) >= int(dt) and max(gaps) < 1.5, gaps

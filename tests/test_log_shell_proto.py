@@ -110,6 +110,7 @@ def test_bad_ids_and_order_get_no_answer(tmp_rig):
     # END stops a transfer and forgets the list
     rig.feed(rig.frame(mav.MAVLink_log_request_data_message(rig.sysid, 1, 0, 0, 0xFFFFFFFF)))
     rig.feed(rig.frame(mav.MAVLink_log_request_end_message(rig.sysid, 1)))
+    rig.drain()     # what went out at once, before the END
     assert of_type(pump(rig, lambda g: False, 0.2), "LOG_DATA") == []
     assert download(rig, 0, 0, 90, 0.3) == []
     # another system's request: ignored

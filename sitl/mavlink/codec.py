@@ -99,6 +99,14 @@ class Encoder:
             pack = self._packers[cls] = _args_packer(cls)
         return self._frame(cls.id, cls.crc_extra, pack(args))
 
+    def encode_payload(self, cls, payload: bytes, args) -> bytes:
+        """`encode_args` for a payload the caller packed in wire order (bulk data such as
+        LOG_DATA, whose 90-byte array the generic packer spreads into 90 arguments);
+        ``args`` build the message when the frame is signed."""
+        if self.mav.signing.sign_outgoing or _mcrf4xx is None:
+            return self.encode(cls(*args))
+        return self._frame(cls.id, cls.crc_extra, payload)
+
     def _frame(self, msgid: int, crc_extra: int, payload: bytes) -> bytes:
         """Unsigned MAVLink 2 frame of a packed payload; advances the sequence."""
         m = self.mav

@@ -18,6 +18,7 @@ download never delays a heartbeat. The logs come from a `LogSource` (the app set
 """
 from __future__ import annotations
 
+import struct
 import time
 from pathlib import Path
 from typing import Protocol
@@ -25,10 +26,12 @@ from typing import Protocol
 from pymavlink.dialects.v20 import common as mav
 
 DATA_LEN = 90                 # [B] LOG_DATA payload
-RATE_BPS = 2_000_000          # [B/s wall] download pace
-MAX_BURST = 48 * 1024         # [B] at most this much per poll (a chunk after a stall)
+RATE_BPS = 8_000_000          # [B/s wall] download pace
+MAX_BURST = 64 * 1024         # [B] at most this much per poll (a chunk after a stall)
+MAX_POLL_S = 0.0015           # [s wall] at most this long sending per poll (the chunk's CPU)
 _LOG_DATA = mav.MAVLink_log_data_message
 _LOG_ENTRY = mav.MAVLink_log_entry_message
+_DATA_HDR = struct.Struct("<IHB")     # LOG_DATA wire order: ofs, id, count, then data[90]
 
 
 class LogSource(Protocol):
@@ -91,6 +94,7 @@ class LogProtocol:
         s["ofs"] = msg.ofs
         s["remaining"] = 0 if msg.ofs >= size else min(size - msg.ofs, msg.count)
         s["active"] = True
+        self.poll()     # the first pieces now: a client asking chunk by chunk waits less
 
     def request_end(self, node, msg, ctx) -> None:
         if not node.for_us(msg, ctx):
@@ -139,19 +143,25 @@ class LogProtocol:
     def _send_data(self, s: dict) -> None:
         node, ctx, f = self.node, s["ctx"], s["file"]
         link, addr = ctx.link, ctx.addr
+        w0 = time.perf_counter()
+        want = int(min(self._budget, s["remaining"]))
+        f.seek(s["ofs"])
+        block = f.read(want) if want > 0 else b""
+        i = 0
         while self._budget > 0:
-            if _backlog(link):
-                return                       # the socket is full: wait for the next poll
-            n = min(DATA_LEN, s["remaining"])
-            f.seek(s["ofs"])
-            data = f.read(n) if n else b""
+            if _backlog(link) or time.perf_counter() - w0 > MAX_POLL_S:
+                break                        # the socket is full, or enough for this poll
+            data = block[i:i + DATA_LEN]
             k = len(data)
-            link.send_to(node.encode_args(_LOG_DATA, (s["id"], s["ofs"], k,
-                                                      data.ljust(DATA_LEN, b"\0"))), addr)
-            s["ofs"] += k
+            ofs = s["ofs"]
+            link.send_to(node.encode_payload(
+                _LOG_DATA, _DATA_HDR.pack(ofs, s["id"], k) + data.ljust(DATA_LEN, b"\0"),
+                (s["id"], ofs, k, list(data.ljust(DATA_LEN, b"\0")))), addr)
+            i += k
+            s["ofs"] = ofs + k
             s["remaining"] -= k
             self._budget -= k + 12
             self.sent_bytes += k
             if k < DATA_LEN or s["remaining"] <= 0:
-                s["active"] = False
+                s["active"] = False          # a short or empty piece ends the answer
                 return

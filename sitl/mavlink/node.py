@@ -156,6 +156,13 @@ class MavlinkNode:
             self._tap(data)
         return data
 
+    def encode_payload(self, cls, payload: bytes, args) -> bytes:
+        """`encode_args` of a payload packed by the caller (`Encoder.encode_payload`)."""
+        data = self.enc.encode_payload(cls, payload, args)
+        if self._taps:
+            self._tap(data)
+        return data
+
     def _tap(self, frame: bytes) -> None:
         """Every frame sent or received goes to the taps (the .tlog), with the sim time."""
         t = self.vehicle.t_us
