@@ -163,6 +163,7 @@ class App:
                                          signing_key=signing_key, sockets=sk)
                     if s.persist is not None:  # PARAM_SET echoes wait for the save
                         s.node.save_params = s.persist.save_now
+                    s.node.shell.clock_describe = clock.describe
                 socks = []
             if log_dir is not None:
                 self._open_logs(log_dir, log_max_mb)
@@ -183,6 +184,7 @@ class App:
         from sitl.telemetry.flightlog import EventCsv, TruthCsv
         from sitl.telemetry.logfile import LogSet
         from sitl.telemetry.tlog import TlogWriter
+        from sitl.telemetry.ulog_logger import BASE_HZ as ULOG_HZ, FlightUlog
 
         self.run_dir = new_run_dir(log_dir, self.instance)
         epoch0_us = int(time.time() * 1e6)
@@ -198,6 +200,13 @@ class App:
             if s.node is not None and self.cfg["log.tlog"]:
                 tl = TlogWriter(self.run_dir / f"{name}.tlog", epoch0_us, logs)
                 s.node.add_tap(tl.write)
+            if int(s.vehicle.params["SDLOG_MODE"]) >= 0:   # issue 12: ULog per flight
+                ul = FlightUlog(self.run_dir, s.vehicle, epoch0_us)
+                s.closers.append(ul)
+                s.add_sampler(ULOG_HZ, ul.sample)
+                if s.node is not None:
+                    s.node.add_tap(ul.frame)
+                    s.node.logs.source = ul
 
     def _log_problem(self, line: str) -> None:
         """A log stopped (write error, cap): one line on stderr and as STATUSTEXT."""

@@ -22,8 +22,10 @@ from sitl.api import Event, Severity, VehicleView
 from sitl.mavlink import camera, handlers
 from sitl.mavlink.codec import Decoder, Encoder
 from sitl.mavlink.links import link_specs
+from sitl.mavlink.log_proto import LogProtocol
 from sitl.mavlink.mission_proto import MissionProtocol
 from sitl.mavlink.params_proto import param_value
+from sitl.mavlink.shell import Shell
 from sitl.mavlink.signing import SigningPolicy
 from sitl.mavlink.streams import Streams
 from sitl.mavlink.transport import Link, bind_socket
@@ -82,6 +84,9 @@ class MavlinkNode:
         self.mission = MissionProtocol(self)
         self.camera = camera.CameraLink(self)       # the camera component (compid 100)
         self.table = handlers.table(self.mission)
+        self.logs = LogProtocol(self)      # log download (the app sets logs.source)
+        self.shell = Shell(self)           # the MAVLink shell (SERIAL_CONTROL)
+        self.table.update(self.logs.handlers(), SERIAL_CONTROL=self.shell.handle)
         self._taps: list[Callable[[bytes, int], None]] = []
         self._events: collections.deque[Event] = collections.deque(maxlen=MAX_EVENTS_QUEUED)
         self._refusals = 0       # "refused" events seen (to avoid a duplicate STATUSTEXT)
@@ -151,6 +156,8 @@ class MavlinkNode:
                 self.broadcast(param_value(self.vehicle.params, name))
         self.streams.poll(self.vehicle.t_us, self._send_links)
         self.camera.poll()      # after the autopilot's first HEARTBEAT
+        self.logs.poll()        # after the streams: a download never delays a heartbeat
+        self.shell.poll()
 
     def _send_links(self, frames: list, links) -> None:
         # One frame per datagram, on purpose. PX4 packs several, but pymavlink's
@@ -169,6 +176,13 @@ class MavlinkNode:
     def encode_args(self, cls, args) -> bytes:
         """`encode` of ``cls(*args)`` without building the message (telemetry streams)."""
         data = self.enc.encode_args(cls, args)
+        if self._taps:
+            self._tap(data)
+        return data
+
+    def encode_payload(self, cls, payload: bytes, args) -> bytes:
+        """`encode_args` of a payload packed by the caller (`Encoder.encode_payload`)."""
+        data = self.enc.encode_payload(cls, payload, args)
         if self._taps:
             self._tap(data)
         return data

@@ -6,8 +6,8 @@ declared only once across all areas (checked at import).
 from __future__ import annotations
 
 from sitl.params import Param
-from sitl.paramdefs import (app, commander, control, diagnosis, failsafe, mavlink, model,
-                            payload, sensors)
+from sitl.paramdefs import (app, commander, control, diagnosis, failsafe, logs, mavlink,
+                            model, payload, sensors)
 
 AREAS = {
     "model": model.PARAMS,
@@ -19,6 +19,7 @@ AREAS = {
     "sensors": sensors.PARAMS,
     "app": app.PARAMS,
     "payload": payload.PARAMS,     # issue 11: camera and gimbal
+    "logs": logs.PARAMS,   # issue 12: ULog (SDLOG_*)
 }
 
 ALL: tuple[Param, ...] = tuple(p for ps in AREAS.values() for p in ps)
