@@ -103,13 +103,15 @@ class App:
     mavlink    False only for in-process tests and benchmarks without sockets.
     state_dir  saved parameters: None = none (in-process default); the CLI passes a dir.
     wipe_params  delete the saved parameters first; signing_key  32-byte MAVLink 2 secret.
+    web_port   serve the fault console (sitl.web, needs MAVLink) on 127.0.0.1:web_port;
+               its URL with the access token is ``web.url`` after `start`.
     """
 
     def __init__(self, cfg: Config, clock: Clock, *, instance: int = 0, count: int = 1,
                  seed: int = 0, log_dir: str | Path | None = None, zenoh: bool = False,
                  zenoh_config: str | None = None, mavlink: bool = True, out=sys.stderr,
                  state_dir: str | Path | None = None, wipe_params: bool = False,
-                 signing_key: bytes | None = None):
+                 signing_key: bytes | None = None, web_port: int | None = None):
         from sitl import persist
         from sitl.vehicle import Vehicle  # deferred: `sitl --help` stays light
 
@@ -120,6 +122,7 @@ class App:
         self.slots: list[Slot] = []
         self.run_dir: Path | None = None
         self.bridge = None
+        self.web = None
         self.stop_reason = ""
         self.wall_s = 0.0
         self.sim_s = 0.0
@@ -150,6 +153,12 @@ class App:
                 self._open_logs(log_dir)
             if zenoh:
                 self._open_zenoh(zenoh_config)
+            if web_port is not None:
+                if not mavlink:
+                    raise ValueError("the web console needs the MAVLink nodes (mavlink=True)")
+                from sitl.web.server import ConsoleServer  # deferred: aiohttp only if used
+                self.web = ConsoleServer([(s.vehicle, s.node) for s in self.slots],
+                                         clock.speed, web_port, cfg["web.rate_hz"])
         except BaseException:
             self.close()
             raise
@@ -220,6 +229,8 @@ class App:
         for s in self.slots:
             if s.zpub is not None:
                 s.zpub.poll()
+        if self.web is not None:
+            await self.web.start()
         self.clock.start(self.t_us, self.slots[0].vehicle.dt_us)
 
     async def run(self, stop: asyncio.Event | None = None, until_us: int | None = None) -> str:
@@ -275,6 +286,12 @@ class App:
             finally:
                 self.close()
         return asyncio.run(main())
+
+    async def aclose(self) -> None:
+        """`close`, after the console's connections are closed (they need the loop)."""
+        if self.web is not None and not self._closed:
+            await self.web.close()
+        self.close()
 
     def close(self) -> None:
         """Free ports, flush and close logs, close Zenoh. Idempotent. Call it on the event

@@ -28,6 +28,7 @@ def _port_plan() -> tuple[int, int, int, int]:
 
 
 GCS_LOCAL, GCS_REMOTE, API_LOCAL, API_REMOTE = _port_plan()
+WEB = 8080    # the fault console listens on 8080+i (sitl.web.server.PORT_BASE; imports aiohttp)
 ZENOH = 7447  # Zenoh listens on 7447+i (sitl.telemetry.zenoh_bridge.ZENOH_PORT_BASE; that
 #               module imports zenoh, which `sitl run --no-zenoh` must not pay for)
 
@@ -143,6 +144,10 @@ def add_run_parser(sub) -> None:
     p.add_argument("--signing-key", metavar="FILE", default=None,
                    help="MAVLink 2 signing: 32-byte secret (raw, or 64 hex digits); all frames "
                         "sent are signed, unsigned commands and writes are refused")
+    p.add_argument("--web", action="store_true",
+                   help=f"serve the fault console in the browser on 127.0.0.1:{WEB}+instance "
+                        "(config web.port), at the URL with its access token printed at start "
+                        "(config web.enabled; needs the web extra: pip install 'sitl[web]')")
     p.set_defaults(func=cmd_run)
 
 
@@ -199,6 +204,14 @@ def check_run_args(args: argparse.Namespace):
             load_zenoh_config(args.zenoh_config)
         except ValueError as e:
             return None, f"--zenoh-config {' '.join(str(e).split())}"
+    args.web_port = None
+    if getattr(args, "web", False) or cfg["web.enabled"]:
+        try:
+            import aiohttp  # noqa: F401
+        except ImportError:
+            return None, ("--web needs aiohttp, the web extra: pip install 'sitl[web]' "
+                          "(or run without --web / web.enabled)")
+        args.web_port = cfg["web.port"] or WEB + args.instance
     if not args.no_log:  # last: a run refused for another reason creates no folder
         err = check_out_dir(args.log_dir, "--log-dir", "choose a writable folder, or --no-log")
         if err:
@@ -312,6 +325,8 @@ def _describe(app, args) -> str:
                      "faults,events}")
     if app.run_dir is not None:
         lines.append(f"sitl: logs in {app.run_dir}")
+    if app.web is not None:
+        lines.append(f"sitl: fault console {app.web.url}")
     lines.append(f"sitl: clock {app.clock.describe()}; Ctrl-C to stop")
     return "\n".join(lines)
 
@@ -333,7 +348,7 @@ async def _run(args: argparse.Namespace, cfg) -> int:
                   count=args.count, seed=args.seed, log_dir=None if args.no_log else args.log_dir,
                   zenoh=not args.no_zenoh, zenoh_config=args.zenoh_config,
                   state_dir=_state_dir(args), wipe_params=args.wipe_params,
-                  signing_key=args.signing_key_bytes)
+                  signing_key=args.signing_key_bytes, web_port=args.web_port)
     except ConfigError as e:  # found while building (e.g. a bad mavlink.links entry)
         print(f"sitl run: error: config {e}", file=sys.stderr)
         return EXIT_USAGE
@@ -350,17 +365,20 @@ async def _run(args: argparse.Namespace, cfg) -> int:
         try:
             await app.start()
         except OSError as e:
+            web = app.web is not None and all(s.node.started for s in app.slots)
+            what = (f"the console port 127.0.0.1:{args.web_port}" if web
+                    else f"the MAVLink ports of instance {args.instance}")
             hint = ""
             if e.errno == errno.EADDRINUSE:
                 hint = (f" (another emulator on instance {args.instance}?): use "
-                        f"{_other_instance(args)}")
-            print(f"sitl run: error: cannot open the MAVLink ports of instance "
-                  f"{args.instance}: {e.strerror or e}{hint}", file=sys.stderr)
+                        f"{_other_instance(args)}" + (", or set web.port" if web else ""))
+            print(f"sitl run: error: cannot open {what}: {e.strerror or e}{hint}",
+                  file=sys.stderr)
             return EXIT_RUNTIME
         print(_describe(app, args), file=sys.stderr, flush=True)
         reason = await app.run(stop, until_us=until)
     finally:
-        app.close()
+        await app.aclose()
     rtf = app.sim_s / app.wall_s if app.wall_s > 0 else 0.0
     pacing = ""
     if app.clock.speed is not None:  # how well real time was held, from the clock itself

@@ -20,7 +20,7 @@ LAYERS = (
     ("control", ("sitl.control",)),
     ("commander", ("sitl.commander", "sitl.mission", "sitl.failsafe", "sitl.battery")),
     ("vehicle", ("sitl.vehicle",)),
-    ("io", ("sitl.mavlink", "sitl.telemetry")),
+    ("io", ("sitl.mavlink", "sitl.telemetry", "sitl.web")),   # sitl.web: the fault console
     ("app", ("sitl.app", "sitl.clock", "sitl.persist")),
     ("run", ("sitl.run",)),              # `sitl run`: arguments and the run of an App
     ("client", ("sitl.client",)),        # the MAVLink client library (api, frames, pymavlink)

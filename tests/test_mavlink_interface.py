@@ -37,6 +37,7 @@ def test_vehicle_implements_every_member_with_the_same_signature():
 def test_io_modules_name_no_vehicle_part():
     files = list((SITL / "mavlink").glob("*.py"))
     files += list((SITL / "telemetry").glob("*.py")) + [SITL / "app.py"]
+    files += list((SITL / "web").glob("*.py"))
     for f in files:
         for node in ast.walk(ast.parse(f.read_text())):
             if isinstance(node, ast.Attribute) and node.attr in PARTS:

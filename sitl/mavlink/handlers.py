@@ -44,25 +44,31 @@ def handle_command(node, msg, ctx: Ctx) -> None:
     if not node.for_us(msg, ctx):
         return
     c = _cmd_from_msg(msg, ctx)
-    fn = commands.TABLE.get(c.command)
-    if fn is None:
-        result = commands.UNSUPPORTED
-    else:
-        try:
-            result = fn(node, c)
-        except Denied as e:
-            node.statustext(Severity.WARNING, f"Command {c.command} denied: {e}")
-            result = commands.DENIED
-            c.after.clear()
-        except Exception as e:  # a bug must still produce the one ACK
-            node.log_error(f"command {c.command}", e)
-            result = commands.FAILED
-            c.after.clear()
+    result = run_command(node, c)
     node.reply(ctx, mav.MAVLink_command_ack_message(
         c.command, result, 0, 0, ctx.sysid, ctx.compid))
     for m in c.after:
         if m is not None:
             node.reply(ctx, m)
+
+
+def run_command(node, c: Cmd) -> int:
+    """One command through the TABLE, as COMMAND_LONG/INT runs it (the web console sends
+    its commands through here too): returns the MAV_RESULT; a denial is explained by a
+    STATUSTEXT; ``c.after`` holds what to send after the ACK."""
+    fn = commands.TABLE.get(c.command)
+    if fn is None:
+        return commands.UNSUPPORTED
+    try:
+        return fn(node, c)
+    except Denied as e:
+        node.statustext(Severity.WARNING, f"Command {c.command} denied: {e}")
+        c.after.clear()
+        return commands.DENIED
+    except Exception as e:  # a bug must still produce the one ACK
+        node.log_error(f"command {c.command}", e)
+        c.after.clear()
+        return commands.FAILED
 
 
 # --- link-level messages ----------------------------------------------------------------

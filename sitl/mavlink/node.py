@@ -62,6 +62,7 @@ class MavlinkNode:
         self.mission = MissionProtocol(self)
         self.table = handlers.table(self.mission)
         self._taps: list[Callable[[bytes, int], None]] = []
+        self._text_taps: list[Callable[[Severity, str], None]] = []
         self._events: collections.deque[Event] = collections.deque(maxlen=MAX_EVENTS_QUEUED)
         self._refusals = 0       # "refused" events seen (to avoid a duplicate STATUSTEXT)
         self._refusals_before = 0
@@ -104,6 +105,10 @@ class MavlinkNode:
 
     def add_tap(self, fn: Callable[[bytes, int], None]) -> None:
         self._taps.append(fn)
+
+    def add_text_tap(self, fn: Callable[[Severity, str], None]) -> None:
+        """``fn(severity, text)`` for every STATUSTEXT sent (the web console's replies)."""
+        self._text_taps.append(fn)
 
     # --- per chunk ----------------------------------------------------------------------
     def poll(self) -> None:
@@ -165,6 +170,8 @@ class MavlinkNode:
 
     def statustext(self, severity: Severity, text: str) -> None:
         """STATUSTEXT to every peer; texts over 50 chars go as MAVLink 2 chunks."""
+        for fn in self._text_taps:
+            fn(severity, text)
         raw = text.encode("ascii", errors="replace")
         if len(raw) <= STATUSTEXT_LEN:
             self.broadcast(mav.MAVLink_statustext_message(int(severity), raw, 0, 0))

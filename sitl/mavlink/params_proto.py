@@ -88,30 +88,43 @@ def handle_set(node, msg, ctx) -> None:
     store = node.vehicle.params
     name = _id_str(msg.param_id)
     p = store.decl(name)
-    if p is None:
-        node.statustext(Severity.WARNING, f"Param set refused: unknown parameter {name[:24]!r}")
-        return
-    if msg.param_type != p.mav_type:
-        got = TYPE_NAMES.get(msg.param_type, str(msg.param_type))
-        node.statustext(Severity.WARNING,
-                        f"Param {name}: type {got} refused, it is {TYPE_NAMES[p.mav_type]}")
-        node.reply(ctx, param_value(store, name))
-        return
-    if p.mav_type == MAV_PARAM_TYPE_INT32:
+    if p is not None and msg.param_type == p.mav_type == MAV_PARAM_TYPE_INT32:
         value = float_to_int_bytewise(msg.param_value)
     else:
+        value = msg.param_value
+    if set_value(node, name, msg.param_type, value) is not None and p is not None:
+        node.reply(ctx, param_value(store, name))   # refused: echo the unchanged value
+
+
+def set_value(node, name: str, param_type: int, value: float | int) -> str | None:
+    """Apply one parameter write as PARAM_SET does (the web console writes through here
+    too): the declared type (``param_type`` a MAV_PARAM_TYPE) and range only. Accepted:
+    every GCS gets the new PARAM_VALUE now; refused: a STATUSTEXT says why and the reason
+    is returned (the caller echoes the unchanged value to the requester). ``value`` is the
+    decoded number (an INT32 already unpacked from its bytewise float)."""
+    store = node.vehicle.params
+    p = store.decl(name)
+    if p is None:
+        err = f"Param set refused: unknown parameter {name[:24]!r}"
+        node.statustext(Severity.WARNING, err)
+        return err
+    if param_type != p.mav_type:
+        got = TYPE_NAMES.get(param_type, str(param_type))
+        err = f"Param {name}: type {got} refused, it is {TYPE_NAMES[p.mav_type]}"
+        node.statustext(Severity.WARNING, err)
+        return err
+    if p.mav_type != MAV_PARAM_TYPE_INT32:
         # the float32 on the wire, as its shortest decimal (0.7, not 0.699999988)
-        value = float(f"{msg.param_value:.7g}") if math.isfinite(msg.param_value) \
-            else float(msg.param_value)
+        value = float(f"{value:.7g}") if math.isfinite(value) else float(value)
     err = store.set(name, value) if (p.mav_type == MAV_PARAM_TYPE_INT32
                                     or math.isfinite(value)) else f"{name}: {value} is not finite"
     if err:
         node.statustext(Severity.WARNING, err)
-        node.reply(ctx, param_value(store, name))
-        return
+        return err
     # Accepted: every GCS learns the new value (PX4 broadcasts PARAM_VALUE), now.
     node.params_changed.pop(name, None)
     node.broadcast(param_value(store, name))
+    return None
 
 
 HANDLERS = {
