@@ -30,6 +30,8 @@ def test_wheel_carries_the_default_config_and_runs_without_the_repo(tmp_path):
     site = tmp_path / "site"
     with zipfile.ZipFile(whl) as z:
         assert z.read("sitl/data/default.yaml") == (REPO / "configs" / "default.yaml").read_bytes()
+        for f in (REPO / "sitl" / "web" / "static").iterdir():   # the console's page
+            assert z.read(f"sitl/web/static/{f.name}") == f.read_bytes(), f.name
         z.extractall(site)
     # The unpacked wheel alone (no configs/ beside it): the default config still loads.
     code = ("import sitl.config as c; cfg = c.load_config(); "

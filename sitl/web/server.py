@@ -19,6 +19,7 @@ from __future__ import annotations
 import asyncio
 import hmac
 import json
+import os
 import secrets
 import time
 from pathlib import Path
@@ -72,13 +73,15 @@ class ConsoleServer:
         app.router.add_get("/static/{name}", self._static)
         self._runner = web.AppRunner(app, access_log=None, handle_signals=False)
         await self._runner.setup()
-        site = web.TCPSite(self._runner, "127.0.0.1", self.port, reuse_address=False)
+        # SO_REUSEADDR: a restart may bind while the last run's connections are in
+        # TIME_WAIT (on Linux it never lets two servers listen on one port)
+        site = web.TCPSite(self._runner, "127.0.0.1", self.port, reuse_address=True)
         try:
             await site.start()
-        except OSError:
+        except OSError as e:
             await self._runner.cleanup()
             self._runner = None
-            raise
+            raise OSError(e.errno, os.strerror(e.errno) if e.errno else str(e)) from None
 
     async def close(self) -> None:
         for ws in list(self.tabs):
@@ -166,7 +169,9 @@ class ConsoleServer:
         sysid = req.get("sysid", tab["sysid"])
         vc = self.vehicles.get(sysid) if isinstance(sysid, int) else None
         if vc is None:
-            await self._reply(ws, rid, False, f"refused: no vehicle {str(sysid)[:20]!r}")
+            have = ", ".join(map(str, sorted(self.vehicles)))
+            await self._reply(ws, rid, False,
+                              f"refused: no vehicle {str(sysid)[:20]} (sysid {have})")
             return
         if req.get("op") == "select":
             tab.update(sysid=sysid, seq=0, geo=None)

@@ -86,7 +86,8 @@ function onEvents(evs) {
   for (const e of evs) {
     logLine(e.t, e.sev, e.text || e.kind);
     if (e.kind === "fault" && "ftc" in e.data) sitl.ftc = e.data.ftc ? e.text : null;
-    if (e.kind === "failsafe") sitl.failsafe = e.text;
+    // a failsafe banner stays until its "regained" (INFO) or the next arming
+    if (e.kind === "failsafe") sitl.failsafe = e.sev <= 4 ? e.text : null;
     if (e.kind === "arm") sitl.failsafe = null;
   }
   banner("b-ftc", sitl.ftc ? "rotor-loss mode: " + sitl.ftc : null);
@@ -110,7 +111,9 @@ function onState(s) {
   $("armed").textContent = s.armed ? "ARMED" : "disarmed";
   $("landed").textContent = s.landed;
   $("battery").textContent = `${fmt(s.battery.v, 2)} V ${fmt(100 * s.battery.remaining, 0)} %`;
-  $("wind").textContent = `${fmt(Math.hypot(s.wind[0], s.wind[1]), 1)} m/s`;
+  const ws = Math.hypot(s.wind[0], s.wind[1]);   // NED, the direction it blows from
+  $("wind").textContent = `${fmt(ws, 1)} m/s` +
+    (ws > 0 ? ` from ${fmt((deg(Math.atan2(-s.wind[1], -s.wind[0])) + 360) % 360, 0)} deg` : "");
   $("failures").textContent = s.failures.length ? s.failures.join(", ") : "none";
   $("alt").textContent = fmt(s.alt, 2);
   $("hspeed").textContent = fmt(s.hspeed, 2);
@@ -126,7 +129,8 @@ function onState(s) {
   sitl.charts.forEach((ch, i) => {
     ch.add(s.t, s.f_cmd[i], s.f_act[i], s.lam[i], s.lam_hat ? s.lam_hat[i] : null);
     const m = document.querySelectorAll(".motor")[i];
-    const hat = s.lam_hat ? ` λ̂ ${fmt(s.lam_hat[i], 2)}` : " λ̂ -";
+    const hat = s.lam_hat ? `  est. λ ${fmt(s.lam_hat[i], 2)} ± ${fmt(s.lam_sigma[i], 2)}`
+                          : "  est. λ -";
     m.querySelector(".mvals").textContent =
       `f_cmd ${fmt(s.f_cmd[i], 2)} N  f_act ${fmt(s.f_act[i], 2)} N  λ ${fmt(s.lam[i], 2)}${hat}`;
     const sl = m.querySelector(".lam");
