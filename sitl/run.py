@@ -387,4 +387,6 @@ async def _run(args: argparse.Namespace, cfg) -> int:
     print(f"sitl: {reason}: {app.sim_s:.3f} s sim in {app.wall_s:.3f} s wall "
           f"({rtf:.2f}x){pacing}" + (f"; logs in {app.run_dir}" if app.run_dir else ""),
           file=sys.stderr, flush=True)
+    if app.web is not None:
+        print(f"sitl: {app.web.summary()}", file=sys.stderr, flush=True)
     return 0

@@ -302,3 +302,15 @@ def test_json_frames_stay_small(page):
     frame = page.evaluate("() => JSON.stringify(sitl.state)")
     assert len(frame) < 2000, len(frame)
     assert json.loads(frame)["type"] == "state"
+
+
+def test_config_key_serves_the_console_on_its_port(tmp_path):
+    cfg = tmp_path / "web.yaml"
+    cfg.write_text("web:\n  enabled: true\n  port: 8267\n")
+    with emulator(186, "--config", str(cfg), "--no-log", speed="2") as proc:
+        url = console_url(proc)
+        assert url.startswith("http://127.0.0.1:8267/?token=")
+        token = url.split("token=")[1]
+        assert len(token) >= 40                      # 32 random bytes, URL-safe
+        assert _http(url, "/", token)[0] == 200
+        assert _http(url, "/", None)[0] == 403

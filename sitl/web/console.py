@@ -18,7 +18,9 @@ from __future__ import annotations
 
 import collections
 import itertools
+import json
 import math
+import re
 
 from pymavlink.dialects.v20 import common as mav
 
@@ -68,6 +70,22 @@ def _motor(req: dict) -> int:
     return m
 
 
+# the numbers of a state frame, in the order `VehicleConsole.state_json` gives them
+_STATE_FMT = ('"t":%.3f,"battery":{"v":%.2f,"remaining":%.3f,"a":%.2f},'
+              '"pos":[%.3f,%.3f,%.3f],"vel":[%.3f,%.3f,%.3f],"euler":[%.4f,%.4f,%.4f],'
+              '"alt":%.2f,"hspeed":%.2f,"vspeed":%.2f,"f_cmd":[%.3f,%.3f,%.3f,%.3f],'
+              '"f_act":[%.3f,%.3f,%.3f,%.3f],"lam":[%.3f,%.3f,%.3f,%.3f],'
+              '"lam_set":[%.3f,%.3f,%.3f,%.3f],"wind":[%.2f,%.2f,%.2f],"f_max":%.3f')
+
+_STATE_FMT_S = re.sub(r"%\.\df", "%s", _STATE_FMT)
+_STATE_DEC = tuple(int(dd) for dd in re.findall(r"%\.(\d)f", _STATE_FMT))
+
+
+def _js(x) -> str:
+    """A bool or an optional number as JSON."""
+    return "null" if x is None else ("true" if x is True else "false" if x is False else repr(x))
+
+
 def _r(x: float, nd: int = 3) -> float | None:
     """Rounded for JSON (NaN is not JSON: null)."""
     return round(x, nd) if math.isfinite(x) else None
@@ -105,7 +123,13 @@ class VehicleConsole:
         return [e for e in self.events if e["seq"] > seq]
 
     def state(self) -> dict:
-        """The read-outs of now (one browser frame)."""
+        """The read-outs of now (one browser frame), as a dict (`state_json` parsed)."""
+        return json.loads(self.state_json())
+
+    def state_json(self) -> str:
+        """The read-outs of now as one JSON text. Numbers go through one %-format (3
+        decimals; angles 4): a frame is sampled up to 30 times a second per tab, and
+        rounding each number in Python cost 5x as much (measured)."""
         v = self.v
         st = v.state
         p = v.params
@@ -114,24 +138,24 @@ class VehicleConsole:
         diag = v.diagnosis
         n, e, d = st.pos_ned
         vn, ve, vd = st.v_ned
-        return {
-            "type": "state", "sysid": v.sysid, "t": st.t_us / 1e6, "speed": self.speed,
-            "mode": v.mode.name, "armed": v.armed, "landed": LandedState(v.landed_state).name,
-            "battery": {"v": _r(bat.voltage, 2), "remaining": _r(bat.remaining),
-                        "a": _r(bat.current, 2)},
-            "crashed": v.crashed, "crash_reason": v.crash_reason if v.crashed else "",
-            "fence": {"on": fence_on, "breached": breached},
-            "pos": [_r(n), _r(e), _r(d)], "vel": [_r(vn), _r(ve), _r(vd)],
-            "euler": [_r(a, 4) for a in st.euler],
-            "alt": _r(-d, 2), "hspeed": _r(math.hypot(vn, ve), 2), "vspeed": _r(-vd, 2),
-            "f_cmd": [_r(f) for f in st.f_cmd], "f_act": [_r(f) for f in st.f_actual],
-            "lam": [_r(x) for x in st.lam],
-            "lam_set": [_r(p[f"SIM_MOT{i}_LAMBDA"]) for i in range(1, N_MOTORS + 1)],
-            "lam_hat": None if diag is None else [_r(x) for x in diag.lam_hat],
-            "lam_sigma": None if diag is None else [_r(x) for x in diag.sigma],
-            "wind": [_r(w, 2) for w in v.wind_ned], "f_max": _r(v.f_max),
-            "failures": list(v.injected_failures()),
-        }
+        nums = (st.t_us / 1e6, bat.voltage, bat.remaining, bat.current, n, e, d, vn, ve, vd,
+                *st.euler, -d, math.hypot(vn, ve), -vd, *st.f_cmd, *st.f_actual, *st.lam,
+                p["SIM_MOT1_LAMBDA"], p["SIM_MOT2_LAMBDA"], p["SIM_MOT3_LAMBDA"],
+                p["SIM_MOT4_LAMBDA"], *v.wind_ned, v.f_max)
+        if math.isfinite(sum(nums)):
+            body = _STATE_FMT % nums
+        else:   # NaN is not JSON: null for those
+            body = _STATE_FMT_S % tuple("%.*f" % (dd, x) if math.isfinite(x) else "null"
+                                        for x, dd in zip(nums, _STATE_DEC))
+        return ('{"type":"state","sysid":%d,"speed":%s,"mode":"%s","armed":%s,"landed":"%s",'
+                '"crashed":%s,"crash_reason":%s,"fence":{"on":%s,"breached":%s},'
+                '"lam_hat":%s,"lam_sigma":%s,"failures":%s,%s}') % (
+            v.sysid, _js(self.speed), v.mode.name, _js(v.armed),
+            LandedState(v.landed_state).name, _js(v.crashed),
+            json.dumps(v.crash_reason if v.crashed else ""), _js(fence_on), _js(breached),
+            "null" if diag is None else json.dumps([round(x, 3) for x in diag.lam_hat]),
+            "null" if diag is None else json.dumps([round(x, 3) for x in diag.sigma]),
+            json.dumps(list(v.injected_failures())), body)
 
     def geo(self) -> dict:
         """Home, waypoints, rally points and the fence, local NED [m]."""

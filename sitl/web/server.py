@@ -7,8 +7,9 @@
   WebSocket's Origin this server (no other site's page can drive it). MAVLink signing does
   not apply: the console is a local trusted client of the process, like its config file.
 - Live data: one WebSocket per browser tab. The tab gets a ``state`` frame of its selected
-  vehicle at a wall-clock rate (<= 30 Hz, whatever --speed), ``events`` as they happen,
-  ``geo`` when the mission or fence changes. Frames are sampled between physics chunks, so
+  vehicle at a wall-clock rate (<= 30 Hz, whatever --speed; at --speed max also within
+  1.5 % of the process's CPU, so the simulation is never slowed more), ``events`` as they
+  happen, ``geo`` when the mission or fence changes. Frames are sampled between physics chunks, so
   the console costs the simulation only the sampling itself; with no tab open it costs
   nothing (no task runs). A closed tab ends its task.
 - Requests (JSON ``{"op": ..., "id": ...}``) go to `VehicleConsole.request`; each gets one
@@ -32,6 +33,7 @@ STATIC = Path(__file__).resolve().parent / "static"
 PORT_BASE = 8080          # the console of instance i listens on 8080 + i
 MAX_RATE_HZ = 30.0        # [Hz wall] state frames per tab at most
 MAX_MSG_BYTES = 4096      # a request is small; more is refused by aiohttp
+MAX_SHARE = 0.015         # at --speed max the tabs take at most this share of the CPU
 GEO_EVERY_S = 1.0         # [s wall] how often the mission / fence is compared
 COOKIE = "sitl_console_token"
 CONTENT_TYPES = {".html": "text/html", ".js": "text/javascript", ".css": "text/css",
@@ -50,6 +52,9 @@ class ConsoleServer:
     def __init__(self, slots, speed: float | None, port: int, rate_hz: float = MAX_RATE_HZ,
                  token: str | None = None):
         self.vehicles = {v.sysid: VehicleConsole(v, node, speed) for v, node in slots}
+        self.speed = speed
+        self._cpu_mark = (time.monotonic(), time.process_time(), 1.0)  # wall, cpu, cpu/wall
+        self._cost = 0.0          # [s] CPU of one frame, smoothed
         self.port = port
         self.period_s = 1.0 / min(MAX_RATE_HZ, rate_hz)
         self.token = token or secrets.token_urlsafe(32)
@@ -59,6 +64,8 @@ class ConsoleServer:
         self.tabs: set = set()
         self.frames_sent = 0
         self.refused = 0
+        self.tabs_served = 0
+        self.cpu_s = 0.0          # [s] CPU time of this thread spent sampling and sending
         self._runner: web.AppRunner | None = None
 
     @property
@@ -89,6 +96,10 @@ class ConsoleServer:
         if self._runner is not None:
             await self._runner.cleanup()
             self._runner = None
+
+    def summary(self) -> str:
+        return (f"fault console: {self.tabs_served} tab(s), {self.frames_sent} state frames, "
+                f"{self.cpu_s * 1e3:.0f} ms CPU sampling and sending, {self.refused} refused")
 
     # --- access -------------------------------------------------------------------------
     def _authorised(self, request: web.Request) -> bool:
@@ -136,6 +147,7 @@ class ConsoleServer:
         ws = web.WebSocketResponse(max_msg_size=MAX_MSG_BYTES, heartbeat=10.0)
         await ws.prepare(request)
         self.tabs.add(ws)
+        self.tabs_served += 1
         tab = {"sysid": min(self.vehicles), "seq": 0, "geo": None}
         sender = asyncio.ensure_future(self._send_loop(ws, tab))
         try:
@@ -183,11 +195,29 @@ class ConsoleServer:
             ok, text = False, f"refused: {e}"
         await self._reply(ws, rid, ok, text)
 
+    def _period(self, cost_s: float) -> float:
+        """[s wall] until a tab's next frame. In real time the sim sleeps between chunks and
+        the console samples in that idle time: the configured rate. At --speed max every
+        microsecond is taken from the sim: the tabs together keep within MAX_SHARE of the
+        process's CPU (measured over the last second), which on a busy machine (the
+        emulator getting a fraction of a core) means fewer frames, never a slower sim."""
+        if self.speed is not None:
+            return self.period_s
+        now, cpu = time.monotonic(), time.process_time()
+        w0, c0, rate = self._cpu_mark
+        if now - w0 >= 1.0:
+            rate = (cpu - c0) / (now - w0)
+            self._cpu_mark = (now, cpu, rate)
+        self._cost = 0.9 * self._cost + 0.1 * cost_s if self._cost else cost_s
+        return max(self.period_s, len(self.tabs) * self._cost / (MAX_SHARE * max(rate, 1e-3)))
+
     async def _send_loop(self, ws, tab: dict) -> None:
         """State at the wall-clock rate; events and geometry when there are new ones."""
         next_geo = 0.0
+        due = time.monotonic()
         try:
             while not ws.closed:
+                c0 = time.thread_time()
                 vc = self.vehicles[tab["sysid"]]
                 now = time.monotonic()
                 if now >= next_geo:
@@ -201,9 +231,13 @@ class ConsoleServer:
                     tab["seq"] = new[-1]["seq"]
                     await ws.send_str(json.dumps({"type": "events", "sysid": vc.sysid,
                                                   "events": new}))
-                await ws.send_str(json.dumps(vc.state()))
+                await ws.send_str(vc.state_json())
                 self.frames_sent += 1
-                await asyncio.sleep(self.period_s)
+                cost = time.thread_time() - c0
+                self.cpu_s += cost
+                # on a wall-clock grid (a late frame does not delay the next ones)
+                due = max(due + self._period(cost), time.monotonic() - self.period_s)
+                await asyncio.sleep(max(0.0, due - time.monotonic()))
         except (ConnectionError, RuntimeError, asyncio.CancelledError):
             pass   # the tab went away: its task ends here
 
