@@ -105,13 +105,16 @@ class App:
     state_dir  saved parameters: None = none (in-process default); the CLI passes a dir.
     wipe_params  delete the saved parameters first; signing_key  32-byte MAVLink 2 secret.
     log_max_mb   cap of this run's logs [MB] (None: the config's log.max_mb; 0: none).
+    web_port   serve the fault console (sitl.web, needs MAVLink) on 127.0.0.1:web_port;
+               its URL with the access token is ``web.url`` after `start`.
     """
 
     def __init__(self, cfg: Config, clock: Clock, *, instance: int = 0, count: int = 1,
                  seed: int = 0, log_dir: str | Path | None = None, zenoh: bool = False,
                  zenoh_config: str | None = None, mavlink: bool = True, out=sys.stderr,
                  state_dir: str | Path | None = None, wipe_params: bool = False,
-                 signing_key: bytes | None = None, log_max_mb: float | None = None):
+                 signing_key: bytes | None = None, log_max_mb: float | None = None,
+                 web_port: int | None = None):
         from sitl import persist
         from sitl.vehicle import Vehicle  # deferred: `sitl --help` stays light
 
@@ -123,6 +126,7 @@ class App:
         self.run_dir: Path | None = None
         self.bridge = None
         self.logs = None   # sitl.telemetry.logfile.LogSet: the run's logs (flush, cap, errors)
+        self.web = None
         self.stop_reason = ""
         self.wall_s = 0.0
         self.sim_s = 0.0
@@ -169,6 +173,12 @@ class App:
                 self._open_logs(log_dir, log_max_mb)
             if self.bridge is not None:
                 self._add_zenoh_vehicles()
+            if web_port is not None:
+                if not mavlink:
+                    raise ValueError("the web console needs the MAVLink nodes (mavlink=True)")
+                from sitl.web.server import ConsoleServer  # deferred: aiohttp only if used
+                self.web = ConsoleServer([(s.vehicle, s.node) for s in self.slots],
+                                         clock.speed, web_port, cfg["web.rate_hz"])
         except BaseException:
             for sk in socks:
                 for sock in sk:
@@ -260,6 +270,8 @@ class App:
         for s in self.slots:
             if s.zpub is not None:
                 s.zpub.poll()
+        if self.web is not None:
+            await self.web.start()
         self.clock.start(self.t_us, self.slots[0].vehicle.dt_us)
 
     async def run(self, stop: asyncio.Event | None = None, until_us: int | None = None) -> str:
@@ -317,6 +329,12 @@ class App:
             finally:
                 self.close()
         return asyncio.run(main())
+
+    async def aclose(self) -> None:
+        """`close`, after the console's connections are closed (they need the loop)."""
+        if self.web is not None and not self._closed:
+            await self.web.close()
+        self.close()
 
     def close(self) -> None:
         """Free ports, flush and close logs, save parameters, close Zenoh. Idempotent. Each

@@ -21,7 +21,7 @@ LAYERS = (
     ("commander", ("sitl.commander", "sitl.mission", "sitl.failsafe", "sitl.battery",
                    "sitl.payload")),     # issue 11: camera, gimbal, spare outputs
     ("vehicle", ("sitl.vehicle",)),
-    ("io", ("sitl.mavlink", "sitl.telemetry")),
+    ("io", ("sitl.mavlink", "sitl.telemetry", "sitl.web")),   # sitl.web: the fault console
     ("app", ("sitl.app", "sitl.clock", "sitl.persist")),
     ("run", ("sitl.run",)),              # `sitl run`: arguments and the run of an App
     ("client", ("sitl.client",)),        # the MAVLink client library (api, frames, pymavlink)

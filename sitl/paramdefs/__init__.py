@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from sitl.params import Param
 from sitl.paramdefs import (app, commander, control, diagnosis, failsafe, logs, mavlink,
-                            model, payload, sensors)
+                            model, payload, sensors, web)
 
 AREAS = {
     "model": model.PARAMS,
@@ -20,6 +20,7 @@ AREAS = {
     "app": app.PARAMS,
     "payload": payload.PARAMS,     # issue 11: camera and gimbal
     "logs": logs.PARAMS,   # issue 12: ULog (SDLOG_*)
+    "web": web.PARAMS,
 }
 
 ALL: tuple[Param, ...] = tuple(p for ps in AREAS.values() for p in ps)
