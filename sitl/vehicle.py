@@ -19,14 +19,14 @@ from sitl.commander import Commander
 from sitl.commander.landing import LIFTOFF_HEIGHT
 from sitl.control.controller import Controller
 from sitl.failsafe import FailsafeMonitor, apply as apply_failsafe
+from sitl.failures import Failures
 from sitl.model.frames import Home, LiveState
 from sitl.model.mixer import Mixer
 from sitl.model.plant import plant_from_config
+from sitl.model.wind import wind_from_params
 from sitl.params import ParamStore
 from sitl.sensors import Sensors
 
-_LAMBDA = {f"SIM_MOT{i}_LAMBDA": i for i in (1, 2, 3, 4)}
-_NEVER = 1 << 62        # [us] no timed fault pending
 # Controller monitors -> events: (severity, text, data key, value) when a motor is named,
 # then when it is cleared.
 _FTC_REPORT = ((Severity.CRITICAL, "motor {} lost: spinning, yaw given up", "ftc", True),
@@ -80,19 +80,12 @@ class Vehicle:
                                    self.model.f_max, dt_outer, self.emit, self.failsafe)
         self.battery = Battery.from_config(cfg, self.params)
         self._dt_outer = dt_outer
-        self._pending_lambda: dict[int, float] = {}
-        # Timed faults: motor -> (t_us when it ends, lambda to restore). Kept here, in sim
-        # time, so a 0.15 s glitch lasts 0.15 s at any --speed, whatever the client's latency.
-        self._fault_end: dict[int, tuple[int, float]] = {}
-        self._next_fault_end_us = _NEVER
-        self._restoring = False
         self._yaw_lost = 0
         self._ftc_motor = 0
         self._td_worst = 0.0    # [m/s] worst touchdown since last above LIFTOFF_HEIGHT
-        self.params.subscribe(self._on_param)
-        for name, i in _LAMBDA.items():
-            if self.params[name] != 1.0:
-                self._pending_lambda[i] = self.params[name]
+        # motor Lambda (timed, in sim time) and PX4's sensor/system failures
+        self.failures = Failures(self.params, self.model, self.emit)
+        self.wind = wind_from_params(self.params, cfg.section("wind"), seed + instance)
         # sampled lazily by the I/O layer (at each message's rate), never on the tick;
         # a `sitl.api.SensorView`, part of the I/O layers' interface as it is
         self.sensors = Sensors(cfg.section("sensors"), seed + instance, self.home, self.state)
@@ -107,55 +100,29 @@ class Vehicle:
         for fn in self._listeners:
             fn(ev)
 
-    def _on_param(self, name: str, value) -> None:
-        i = _LAMBDA.get(name)
-        if i is not None:
-            self._pending_lambda[i] = float(value)
-            if not self._restoring and self._fault_end.pop(i, None) is not None:
-                self._next_fault_end_us = min((t for t, _ in self._fault_end.values()),
-                                              default=_NEVER)
-
     # --- faults -------------------------------------------------------------------------
     def set_fault(self, motor: int, lam: float, duration_s: float = 0.0) -> str | None:
         """Set motor `motor` (1..4) effectiveness to lam from the next step; with
-        duration_s > 0 [s sim] the previous value comes back after that much sim time.
-        A later write of SIM_MOTn_LAMBDA for that motor cancels the restore (last write
-        wins). Returns None, or the reason the value was refused."""
-        name = f"SIM_MOT{motor}_LAMBDA"
-        if name not in _LAMBDA:
-            return f"no motor {motor}"
-        # A glitch during a glitch restores what was there before the first one.
-        prev = self._fault_end.get(motor, (0, self.params[name]))[1]
-        err = self.params.set(name, lam)
-        if err is None and duration_s > 0.0:
-            self._fault_end[motor] = (self.t_us + int(round(duration_s * 1e6)), float(prev))
-            self._next_fault_end_us = min(t for t, _ in self._fault_end.values())
-        return err
-
-    def _end_faults(self) -> None:
-        due = [(i, lam) for i, (t, lam) in self._fault_end.items() if t <= self.t_us]
-        self._restoring = True
-        try:
-            for i, lam in due:
-                del self._fault_end[i]
-                self.params.set(f"SIM_MOT{i}_LAMBDA", lam)
-        finally:
-            self._restoring = False
-        self._next_fault_end_us = min((t for t, _ in self._fault_end.values()), default=_NEVER)
+        duration_s > 0 [s sim] the previous value comes back after that much sim time
+        (`sitl.failures.Failures.set_fault`). Returns None, or the reason it was refused."""
+        return self.failures.set_fault(self.t_us, motor, lam, duration_s)
 
     # --- the tick -----------------------------------------------------------------------
     def tick(self) -> None:
         """One physics step of dt."""
-        if self.t_us >= self._next_fault_end_us:
-            self._end_faults()
-        if self._pending_lambda:
-            self._apply_faults()
+        fl = self.failures
+        if self.t_us >= fl.next_end_us:
+            fl.end_due(self.t_us)
+        if fl.pending_lambda:
+            fl.apply_lambda()
         self._outer_cnt -= 1
         outer = self._outer_cnt <= 0
         if outer:
             self._outer_cnt = self._outer_div
             self.commander.update(self.state, self.t_us, self.controller.thrust)
         f = self.controller.update(self.state, self.commander.sp, outer)
+        if self.wind.on:
+            self.model.set_wind(self.wind.step(self.t_us, self.dt, self.state))
         self.model.step(f, self.dt)
         self.t_us += self.dt_us
         self.state.refresh(self.t_us)
@@ -167,16 +134,6 @@ class Vehicle:
         tick = self.tick
         while self.t_us < t_us:
             tick()
-
-    def _apply_faults(self) -> None:
-        for i, lam in sorted(self._pending_lambda.items()):
-            if lam != self.model.lam[i - 1]:
-                self.model.set_lambda(i, lam)
-                text = (f"motor {i} effectiveness cleared" if lam == 1.0
-                        else f"motor {i} effectiveness {lam:.2f}")
-                self.emit(Severity.WARNING if lam < 1.0 else Severity.INFO, text, "fault",
-                          motor=i, lam=lam)
-        self._pending_lambda.clear()
 
     def _outer_checks(self) -> None:
         c, st = self.commander, self.state
@@ -305,8 +262,8 @@ class Vehicle:
 
     @property
     def wind_ned(self) -> tuple[float, float, float]:
-        """[m/s] true wind at the vehicle, NED: still air until the wind model exists."""
-        return (0.0, 0.0, 0.0)
+        """[m/s] true wind at the vehicle, NED (`sitl.model.wind`)."""
+        return self.wind.wind_ned
 
     @property
     def diagnosis(self):
@@ -314,6 +271,6 @@ class Vehicle:
         return None
 
     def injected_failures(self) -> tuple[str, ...]:
-        """Active injected failures other than motor effectiveness (that is `state.lam`):
-        none are modelled yet."""
-        return ()
+        """Active injected failures other than motor effectiveness (that is `state.lam`),
+        as "unit:type" (`sitl.failures`)."""
+        return self.failures.names()

@@ -21,18 +21,19 @@ from sitl.model.rk4 import rotor_rho
 def reference_step(eq: Equations):
     """Plain RK4 of `compile_deriv(eq)`: ``step(s, h, props) -> s_new`` with s an array
     (n,) or (n, N) in ``eq.state`` order, h [s] and props the (fz, tx, ty, tz) of each of
-    the four stages; ``eq.post`` applied at the end."""
+    the four stages; ``eq.post`` applied at the end. ``inputs``: the values of
+    ``eq.inputs`` (the wind), held over the step."""
     D, post = compile_deriv(eq), compile_post(eq, sqrt=np.sqrt)
     lo = len(eq.state) - len(eq.args)
     at = [eq.state.index(n) for n in post_targets(eq)]
     assert eq.state[lo:] == eq.args
 
-    def step(s, h, props):
+    def step(s, h, props, inputs=()):
         hh = 0.5 * h
-        k1 = np.array(D(*s[lo:], *props[0]))
-        k2 = np.array(D(*(s[lo:] + hh * k1[lo:]), *props[1]))
-        k3 = np.array(D(*(s[lo:] + hh * k2[lo:]), *props[2]))
-        k4 = np.array(D(*(s[lo:] + h * k3[lo:]), *props[3]))
+        k1 = np.array(D(*s[lo:], *props[0], *inputs))
+        k2 = np.array(D(*(s[lo:] + hh * k1[lo:]), *props[1], *inputs))
+        k3 = np.array(D(*(s[lo:] + hh * k2[lo:]), *props[2], *inputs))
+        k4 = np.array(D(*(s[lo:] + h * k3[lo:]), *props[3], *inputs))
         s = s + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
         s[at] = post(*s)
         return s

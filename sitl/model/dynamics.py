@@ -39,6 +39,9 @@ SIMPLE_STATE = ("x", "y", "z", "xd", "yd", "zd", "phi", "theta", "psi", "p", "q"
 # Inputs of a derivative besides the state: total thrust [N] along +z_B and the
 # propulsion moments about O_B [N m], F-L-U.
 THRUST = ("fz", "tx", "ty", "tz")
+# The wind velocity [m/s] N-W-Up, inputs of the models built with ``wind=True`` (after
+# THRUST): the drag acts on the air-relative velocity, v - wind. Constant over a step.
+WIND = ("vwx", "vwy", "vwz")
 FUNCS = {"sin": math.sin, "cos": math.cos, "tan": math.tan, "sqrt": math.sqrt}
 
 
@@ -55,6 +58,7 @@ class Equations:
     body: str
     post: str
     thrust: tuple[str, ...]
+    inputs: tuple[str, ...] = ()   # further inputs after THRUST (``WIND``), held per step
 
 
 def rename(text: str, names: dict[str, str]) -> str:
@@ -72,10 +76,13 @@ def _lit(c: float) -> str:
     return f"({float(c)!r})"
 
 
-def full_equations(af: Airframe, general: bool = False) -> Equations:
+def full_equations(af: Airframe, general: bool = False, wind: bool = False) -> Equations:
     """The full model (eq. 46) for ``af``: quaternion (w, x, y, z) rotating body F-L-U
     into N-W-Up; u, v, w [m/s] body velocity of O_B; p, q, r [rad/s] body rates; position
-    rates of O_B in N-W-Up. ``general`` keeps the zero CG and product terms (tests)."""
+    rates of O_B in N-W-Up. ``general`` keeps the zero CG and product terms (tests).
+    ``wind``: the linear drag acts on the air-relative velocity (the inputs ``WIND``,
+    rotated into the body: vwu, vwv, vww); without it the text is the still-air model's,
+    so still air steps exactly as before."""
     def terms(*pairs) -> str:
         """' + c * ...' for each (constant c, text with {} for c) unless c is zero."""
         return "".join(t.format(_lit(c)) for c, t in pairs if general or c != 0.0)
@@ -89,11 +96,17 @@ def full_equations(af: Airframe, general: bool = False) -> Equations:
     kt, kr, g, m_inv = _lit(af.k_t), _lit(af.k_r), _lit(af.g), _lit(1.0 / af.m)
     ktm = _lit(af.k_t * (1.0 / af.m))
     cg = general or any(c != 0.0 for c in af.r_g)
+    # the velocity the drag acts on (air-relative with wind)
+    ua, va, wa = ("(u - vwu)", "(v - vwv)", "(w - vww)") if wind else ("u", "v", "w")
     body = [
         # R = body -> inertial from the unit quaternion; its third row tilts gravity.
         "xx = qx * qx", "yy = qy * qy", "zz = qz * qz", "xy = qx * qy", "xz = qx * qz",
         "yz = qy * qz", "wx = qw * qx", "wy = qw * qy", "wz = qw * qz",
         "r31 = 2.0 * (xz - wy)", "r32 = 2.0 * (yz + wx)", "r33 = 1.0 - 2.0 * (xx + yy)",
+        *(() if not wind else (   # R^T wind: the wind in body axes
+            "vwu = (1.0 - 2.0 * (yy + zz)) * vwx + 2.0 * ((xy + wz) * vwy + (xz - wy) * vwz)",
+            "vwv = 2.0 * ((xy - wz) * vwx + (yz + wx) * vwz) + (1.0 - 2.0 * (xx + zz)) * vwy",
+            "vww = 2.0 * ((xz + wy) * vwx + (yz - wx) * vwy) + r33 * vwz")),
         "d_x = (1.0 - 2.0 * (yy + zz)) * u + 2.0 * ((xy - wz) * v + (xz + wy) * w)",
         "d_y = 2.0 * ((xy + wz) * u + (yz - wx) * w) + (1.0 - 2.0 * (xx + zz)) * v",
         "d_z = r31 * u + r32 * v + r33 * w",
@@ -103,7 +116,7 @@ def full_equations(af: Airframe, general: bool = False) -> Equations:
         "d_qz = 0.5 * (qw * r + qx * q - qy * p)",
     ]
     if cg:  # non-gravity force in the body frame: thrust along +z_B and linear drag
-        body += [f"fx = -{kt} * u", f"fy = -{kt} * v", f"fzb = fz - {kt} * w"]
+        body += [f"fx = -{kt} * {ua}", f"fy = -{kt} * {va}", f"fzb = fz - {kt} * {wa}"]
     # M_cg - omega x I_g omega, about x, y, z (the cross-coupling through I_g written out)
     c = (f"tx - {kr} * p + {_lit(af.iyy - af.izz)} * q * r"
          + terms((j12, " + {} * p * r"), (j13, " - {} * p * q"), (j23, " + {} * (r * r - q * q)"),
@@ -130,35 +143,38 @@ def full_equations(af: Airframe, general: bool = False) -> Equations:
                  "vcz = w" + terms((yg, " + p * {}"), (xg, " - q * {}"))]
         vc = ("vcx", "vcy", "vcz")
     vx, vy, vz = vc
-    lin = [f"d_u = r * {vy} - q * {vz} - {ktm} * u - {g} * r31"
+    lin = [f"d_u = r * {vy} - q * {vz} - {ktm} * {ua} - {g} * r31"
            + terms((yg, " + {} * d_r"), (zg, " - {} * d_q")),
-           f"d_v = p * {vz} - r * {vx} - {ktm} * v - {g} * r32"
+           f"d_v = p * {vz} - r * {vx} - {ktm} * {va} - {g} * r32"
            + terms((zg, " + {} * d_p"), (xg, " - {} * d_r")),
-           f"d_w = q * {vx} - p * {vy} + (fz * {m_inv} - {ktm} * w) - {g} * r33"
+           f"d_w = q * {vx} - p * {vy} + (fz * {m_inv} - {ktm} * {wa}) - {g} * r33"
            + terms((xg, " + {} * d_q"), (yg, " - {} * d_p"))]
     # with a CG offset the velocity rates use the angular accelerations: those first;
     # else velocity first (the order measured ~1.5 % faster in the fused step)
     body += rot + lin if cg else lin + rot
     post = ["n = 1.0 / sqrt(qw * qw + qx * qx + qy * qy + qz * qz)",
             "qw = qw * n", "qx = qx * n", "qy = qy * n", "qz = qz * n"]
-    return Equations("full" if not general else "full-general", FULL_STATE, FULL_STATE[3:],
-                     "\n".join(body), "\n".join(post), propulsion_source(af.l, af.d))
+    name = ("full" if not general else "full-general") + ("-wind" if wind else "")
+    return Equations(name, FULL_STATE, FULL_STATE[3:], "\n".join(body), "\n".join(post),
+                     propulsion_source(af.l, af.d), WIND if wind else ())
 
 
-def simplified_equations(af: Airframe) -> Equations:
+def simplified_equations(af: Airframe, wind: bool = False) -> Equations:
     """The paper's eq. 52 with the missing x_ddot and q_dot (MODEL.md correction 8) and
     the Euler kinematics of eq. 12: inertial N-W-Up position [m] and velocity [m/s],
     Euler angles (R = Rz Ry Rx) [rad], body rates [rad/s]. Assumes r_g = 0 and a diagonal
-    inertia (those entries are ignored); psi is wrapped to [-pi, pi) after each step."""
+    inertia (those entries are ignored); psi is wrapped to [-pi, pi) after each step.
+    ``wind``: drag on the air-relative velocity (inputs ``WIND``, N-W-Up)."""
     m, g, kt, kr = _lit(af.m), _lit(af.g), _lit(af.k_t), _lit(af.k_r)
+    xa, ya, za = ("(xd - vwx)", "(yd - vwy)", "(zd - vwz)") if wind else ("xd", "yd", "zd")
     ixx, iyy, izz = _lit(af.ixx), _lit(af.iyy), _lit(af.izz)
     body = [
         "sf = sin(phi)", "cf = cos(phi)", "st = sin(theta)", "ct = cos(theta)",
         "sp = sin(psi)", "cp = cos(psi)", "tt = tan(theta)",
         "d_x = xd", "d_y = yd", "d_z = zd",
-        f"d_xd = ((cf * st * cp + sf * sp) * fz - {kt} * xd) / {m}",
-        f"d_yd = ((cf * st * sp - cp * sf) * fz - {kt} * yd) / {m}",
-        f"d_zd = ((ct * cf) * fz - {m} * {g} - {kt} * zd) / {m}",
+        f"d_xd = ((cf * st * cp + sf * sp) * fz - {kt} * {xa}) / {m}",
+        f"d_yd = ((cf * st * sp - cp * sf) * fz - {kt} * {ya}) / {m}",
+        f"d_zd = ((ct * cf) * fz - {m} * {g} - {kt} * {za}) / {m}",
         "d_phi = p + q * sf * tt + r * cf * tt",
         "d_theta = q * cf - r * sf",
         "d_psi = (q * sf + r * cf) / ct",
@@ -167,8 +183,9 @@ def simplified_equations(af: Airframe) -> Equations:
         f"d_r = (-{kr} * r - p * q * ({iyy} - {ixx}) + tz) / {izz}",
     ]
     post = f"psi = (psi + {_lit(math.pi)}) % {_lit(2.0 * math.pi)} - {_lit(math.pi)}"
-    return Equations("simplified", SIMPLE_STATE, SIMPLE_STATE, "\n".join(body), post,
-                     propulsion_source(af.l, af.d))
+    return Equations("simplified" + ("-wind" if wind else ""), SIMPLE_STATE, SIMPLE_STATE,
+                     "\n".join(body), post, propulsion_source(af.l, af.d),
+                     WIND if wind else ())
 
 
 def _indent(text: str) -> str:
@@ -184,9 +201,9 @@ def build(src: str, name: str, label: str, **funcs):
 
 @functools.lru_cache(maxsize=64)
 def compile_deriv(eq: Equations, **funcs):
-    """``deriv(*args, fz, tx, ty, tz)`` -> the rates of ``eq.state`` (the reference
-    derivative). ``funcs`` replace sin/cos/tan (e.g. numpy's, for arrays)."""
-    src = (f"def deriv({', '.join(eq.args + THRUST)}):\n" + _indent(eq.body)
+    """``deriv(*args, fz, tx, ty, tz, *inputs)`` -> the rates of ``eq.state`` (the
+    reference derivative). ``funcs`` replace sin/cos/tan (e.g. numpy's, for arrays)."""
+    src = (f"def deriv({', '.join(eq.args + THRUST + eq.inputs)}):\n" + _indent(eq.body)
            + f"    return ({', '.join('d_' + n for n in eq.state)})\n")
     return build(src, "deriv", f"{eq.name} derivative", **funcs)
 

@@ -54,6 +54,9 @@ class Quadrotor:
         self.on_ground = True
         self.touchdown_speed = 0.0  # [m/s]
         self._td_peak = 0.0  # [m/s] highest touchdown speed since take_touchdown_peak()
+        # [m/s] N-W-Up, the wind over the next step (`set_wind`); None: still air, which
+        # steps with the still-air equations exactly as without a wind model
+        self.wind_nwu: tuple[float, float, float] | None = None
         self._make_derivs()
         self.place(0.0, 0.0, 0.0)
 
@@ -67,6 +70,18 @@ class Quadrotor:
         # with constant thrusts: (s, h, f1..f4) -> s_new.
         self._step_rotor = rk4.make_step(eq, rotor=True)
         self._step_direct = rk4.make_step(eq, rotor=False)
+        # the same with the wind inputs (drag on the air-relative velocity): rotor step,
+        # direct step, derivative
+        eqw = self.equations(self.af, wind=True)
+        self._windy = (rk4.make_step(eqw, rotor=True), rk4.make_step(eqw, rotor=False),
+                       compile_deriv(eqw))
+
+    def set_wind(self, wind_ned) -> None:
+        """The wind [m/s] NED over the next steps; None or zero: still air."""
+        if wind_ned is None or not any(wind_ned):
+            self.wind_nwu = None
+        else:
+            self.wind_nwu = (float(wind_ned[0]), -float(wind_ned[1]), -float(wind_ned[2]))
 
     # --- inputs -------------------------------------------------------------------------
     def set_lambda(self, i: int, lam: float) -> None:
@@ -147,8 +162,15 @@ class Quadrotor:
                                a1, a2, a3, a4)
                     return
                 a1, a2, a3, a4 = self.rotor_speed  # lift-off: integrate this step in the air
-            self._s, (a1, a2, a3, a4) = self._step_rotor(self._s, dt, self._tau, a1, a2, a3,
-                                                         a4, w1, w2, w3, w4, k1, k2, k3, k4)
+            wnd = self.wind_nwu
+            if wnd is None:
+                self._s, (a1, a2, a3, a4) = self._step_rotor(self._s, dt, self._tau, a1, a2,
+                                                             a3, a4, w1, w2, w3, w4, k1, k2,
+                                                             k3, k4)
+            else:
+                self._s, (a1, a2, a3, a4) = self._windy[0](self._s, dt, self._tau, a1, a2,
+                                                           a3, a4, w1, w2, w3, w4, k1, k2,
+                                                           k3, k4, *wnd)
             self.rotor_speed = [a1, a2, a3, a4]
             self.f_actual = [k1 * a1 * a1, k2 * a2 * a2, k3 * a3 * a3, k4 * a4 * a4]
         else:
@@ -158,7 +180,11 @@ class Quadrotor:
                 self._hold(f1, f2, f3, f4, _sqrt(c1 * ik), _sqrt(c2 * ik), _sqrt(c3 * ik),
                            _sqrt(c4 * ik))
                 return
-            self._s = self._step_direct(self._s, dt, f1, f2, f3, f4)
+            wnd = self.wind_nwu
+            if wnd is None:
+                self._s = self._step_direct(self._s, dt, f1, f2, f3, f4)
+            else:
+                self._s = self._windy[1](self._s, dt, f1, f2, f3, f4, *wnd)
             self.f_actual = [f1, f2, f3, f4]
             ik = self._inv_k_f
             self.rotor_speed = [_sqrt(c1 * ik), _sqrt(c2 * ik), _sqrt(c3 * ik), _sqrt(c4 * ik)]
@@ -234,7 +260,11 @@ class Quadrotor:
         g = self.g
         if on_ground:
             return (g * r31, g * r32, g * r33)
-        k = self._deriv(qw, qx, qy, qz, u, v, w, p, q, r, *self._prop(*f_actual))
+        wnd = self.wind_nwu
+        if wnd is None:
+            k = self._deriv(qw, qx, qy, qz, u, v, w, p, q, r, *self._prop(*f_actual))
+        else:
+            k = self._windy[2](qw, qx, qy, qz, u, v, w, p, q, r, *self._prop(*f_actual), *wnd)
         # body-frame rate of v plus omega x v: the inertial acceleration in body axes
         return (k[7] + q * w - r * v + g * r31, k[8] + r * u - p * w + g * r32,
                 k[9] + p * v - q * u + g * r33)
@@ -292,9 +322,11 @@ class Quadrotor:
         return self._prop(*self.f_actual)
 
     def derivative(self) -> tuple[float, ...]:
-        """State derivative at the current state and rotor thrusts (ignoring the ground),
-        in the order of ``STATE`` (for tests and tools)."""
-        return self._deriv(*self._s[self._lo:], *self.propulsion())
+        """State derivative at the current state, rotor thrusts and wind (ignoring the
+        ground), in the order of ``STATE`` (for tests and tools)."""
+        if self.wind_nwu is None:
+            return self._deriv(*self._s[self._lo:], *self.propulsion())
+        return self._windy[2](*self._s[self._lo:], *self.propulsion(), *self.wind_nwu)
 
 
 def quat_to_rotation(qw, qx, qy, qz):

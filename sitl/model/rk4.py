@@ -76,13 +76,14 @@ def source(eq: Equations, rotor: bool = True) -> str:
     clash = identifiers(eq.body + eq.post) & (_RESERVED | {n + "_s" for n in eq.args})
     assert not clash, f"equation names clash with the step's: {clash}"
     read = identifiers(eq.body)
+    more = "".join(f", {n}" for n in eq.inputs)   # held over the step (the wind)
     if rotor:
-        head = ("def step(s, h, tau, a1, a2, a3, a4, w1, w2, w3, w4, k1, k2, k3, k4):",
+        head = (f"def step(s, h, tau, a1, a2, a3, a4, w1, w2, w3, w4, k1, k2, k3, k4{more}):",
                 "xt = h / tau", *(f"rh{n} = {rename(t, {'x': 'xt'})}"
                                   for n, t in zip(("2", "3", "4", "n"), _RHO)),
                 "e1, e2, e3, e4 = a1 - w1, a2 - w2, a3 - w3, a4 - w4")
     else:
-        head = ("def step(s, h, f1, f2, f3, f4):",)
+        head = (f"def step(s, h, f1, f2, f3, f4{more}):",)
     src = [head[0] + "\n", _lines(f"{', '.join(eq.state)} = s", *head[1:], "hh = 0.5 * h")]
     if not rotor:
         src.append(_lines(_thrust(eq, None)))
@@ -117,7 +118,9 @@ def make_step(eq: Equations, rotor: bool = True):
 
     - rotor: ``step(s, h, tau, a1..a4, w1..w4, k1..k4) -> (s_new, (a1..a4)_new)`` with the
       rotor lag tau [s], rotor speeds a and commands w [rad/s], thrust gains k [N s^2/rad^2];
-    - direct: ``step(s, h, f1..f4) -> s_new`` with constant thrusts f [N] over the step.
+    - direct: ``step(s, h, f1..f4) -> s_new`` with constant thrusts f [N] over the step;
+
+    then ``eq.inputs`` (the wind [m/s] N-W-Up of a ``wind=True`` model), held over the step.
 
     ``eq.post`` (renormalise, wrap) is applied at the end."""
     return build(source(eq, rotor), "step", f"rk4 {eq.name} {'rotor' if rotor else 'direct'}")

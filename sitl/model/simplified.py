@@ -66,7 +66,9 @@ class SimplifiedQuadrotor(Quadrotor):
         g = self.g
         if on_ground:
             return (g * r31, g * r32, g * r33)
-        k = self._deriv(*s, *self._prop(*f_actual))
+        wnd = self.wind_nwu
+        k = (self._deriv(*s, *self._prop(*f_actual)) if wnd is None
+             else self._windy[2](*s, *self._prop(*f_actual), *wnd))
         ax, ay, az = _to_body(rot, *k[3:6])
         return (ax + g * r31, ay + g * r32, az + g * r33)
 
