@@ -358,6 +358,15 @@ class VehicleView(Protocol):
     @property
     def diagnosis(self) -> MotorDiagnosis | None: ...   # None: no motor estimator running
 
+    # --- issue 13: wind estimate, sensor and system failure injection ---
+    # (wind_ned [m/s] NED, var_horiz, var_vert [m^2/s^2]): the vehicle's own estimate
+    def wind_estimate(self) -> tuple[Vec3, float, float]: ...
+    # a FAILURE_UNIT / FAILURE_TYPE pair `sitl.failures.supported` accepts (OK clears);
+    # value: GPS WRONG offset [m]; duration_s [s sim] (0: until cleared)
+    def inject_failure(self, unit: int, ftype: int, value: float = 0.0,
+                       duration_s: float = 0.0) -> None: ...
+    def failure_type(self, unit: int) -> int: ...   # FAILURE_TYPE active on unit (0: none)
+
 
 # --- named MAVLink constants shared by the vehicle, the MAVLink layer and the clients ---
 FORCE_ARM_MAGIC = 21196  # p2 of MAV_CMD_COMPONENT_ARM_DISARM: arm/disarm bypassing checks (PX4)

@@ -25,35 +25,18 @@ from __future__ import annotations
 from typing import Callable
 
 from sitl.api import Severity
+# the units, types and instances PX4 takes (re-exported: one table, beside the sensors)
+from sitl.sensors.failure_types import (ACCEL, BARO, BATTERY, DELAYED, GARBAGE, GPS,  # noqa: F401
+                                        GPS_WRONG_M, GYRO, INSTANCES, INTERMITTENT, MAG,
+                                        MAVLINK_SIGNAL, MOTOR, OFF, OK, RC_SIGNAL, SLOW,
+                                        STUCK, TYPE_NAMES, TYPES, UNIT_NAMES, WRONG, supported)
 
 _LAMBDA = {f"SIM_MOT{i}_LAMBDA": i for i in (1, 2, 3, 4)}
 NEVER = 1 << 62        # [us] no timed failure pending
 
-# MAVLink FAILURE_UNIT / FAILURE_TYPE values (common.xml)
-GYRO, ACCEL, MAG, BARO, GPS = 0, 1, 2, 3, 4
-BATTERY, MOTOR, RC_SIGNAL, MAVLINK_SIGNAL = 100, 101, 104, 105
-OK, OFF, STUCK, GARBAGE, WRONG, SLOW, DELAYED, INTERMITTENT = range(8)
-UNIT_NAMES = {GYRO: "gyro", ACCEL: "accel", MAG: "mag", BARO: "baro", GPS: "gps",
-              BATTERY: "battery", MOTOR: "motor", RC_SIGNAL: "rc_signal",
-              MAVLINK_SIGNAL: "mavlink_signal"}
-TYPE_NAMES = {OK: "ok", OFF: "off", STUCK: "stuck", GARBAGE: "garbage", WRONG: "wrong",
-              SLOW: "slow", DELAYED: "delayed", INTERMITTENT: "intermittent"}
-# unit -> the failure types (besides OK) it takes, as PX4 implements them
-TYPES = {GYRO: (OFF, STUCK), ACCEL: (OFF, STUCK), MAG: (OFF, STUCK), BARO: (OFF, STUCK),
-         GPS: (OFF, STUCK, WRONG), BATTERY: (OFF,), MOTOR: (OFF, WRONG),
-         RC_SIGNAL: (OFF,), MAVLINK_SIGNAL: (OFF,)}
-# unit -> how many instances it has (instance 0: all of them)
-INSTANCES = {GYRO: 1, ACCEL: 1, MAG: 1, BARO: 1, GPS: 1, BATTERY: 1, MOTOR: 4,
-             RC_SIGNAL: 1, MAVLINK_SIGNAL: 1}
-GPS_WRONG_M = 20.0     # [m] the default GPS WRONG offset, north (param4 sets it)
 # PX4's texts for a failure on / cleared, where it has one (others: ours)
 _TEXT = {GPS: "GPS", MAG: "Compass", BARO: "Baro", GYRO: "Gyro", ACCEL: "Accel",
          BATTERY: "Battery", RC_SIGNAL: "RC signal", MAVLINK_SIGNAL: "MAVLink signal"}
-
-
-def supported(unit: int, ftype: int) -> bool:
-    """True when ``unit`` takes ``ftype`` (OK clears any supported unit)."""
-    return unit in TYPES and (ftype == OK or ftype in TYPES[unit])
 
 
 class Failures:
@@ -155,6 +138,11 @@ class Failures:
         """The active failure type of ``unit`` (OK: none)."""
         f = self.active.get(unit)
         return OK if f is None else f[0]
+
+    def value_of(self, unit: int) -> float:
+        """The value given with the active failure of ``unit`` (GPS WRONG: offset [m])."""
+        f = self.active.get(unit)
+        return 0.0 if f is None else f[2]
 
     def names(self) -> tuple[str, ...]:
         """The active sensor/system failures as "unit:type" (motors are ``state.lam``)."""

@@ -19,13 +19,15 @@ from sitl.commander import Commander
 from sitl.commander.landing import LIFTOFF_HEIGHT
 from sitl.control.controller import Controller
 from sitl.failsafe import FailsafeMonitor, apply as apply_failsafe
-from sitl.failures import Failures
+from sitl.failure_reactions import Reactions
+from sitl.failures import BATTERY, RC_SIGNAL, Failures
 from sitl.model.frames import Home, LiveState
 from sitl.model.mixer import Mixer
 from sitl.model.plant import plant_from_config
 from sitl.model.wind import wind_from_params
 from sitl.params import ParamStore
 from sitl.sensors import Sensors
+from sitl.sensors.wind_estimate import WindEstimator
 
 # Controller monitors -> events: (severity, text, data key, value) when a motor is named,
 # then when it is cleared.
@@ -45,6 +47,9 @@ def _reads(path: str) -> property:
 def _div(rate_hz: int, loop_hz: int) -> int:
     """Physics steps per loop update (>= 1)."""
     return 1 if loop_hz <= 0 else max(1, int(round(rate_hz / loop_hz)))
+
+
+BATTERY_UNHEALTHY = 6   # MAV_BATTERY_CHARGE_STATE_UNHEALTHY (a battery failure)
 
 
 class Vehicle:
@@ -86,9 +91,13 @@ class Vehicle:
         # motor Lambda (timed, in sim time) and PX4's sensor/system failures
         self.failures = Failures(self.params, self.model, self.emit)
         self.wind = wind_from_params(self.params, cfg.section("wind"), seed + instance)
+        # the vehicle's own wind estimate (WIND_COV), sampled by the I/O layer
+        self.wind.estimate = WindEstimator(self.model.m, self.model.af.k_t, self.state)
+        self._reactions = Reactions()   # to GPS and battery failures (PX4's failsafes)
         # sampled lazily by the I/O layer (at each message's rate), never on the tick;
         # a `sitl.api.SensorView`, part of the I/O layers' interface as it is
-        self.sensors = Sensors(cfg.section("sensors"), seed + instance, self.home, self.state)
+        self.sensors = Sensors(cfg.section("sensors"), seed + instance, self.home, self.state,
+                               self.failures)
 
     # --- events -------------------------------------------------------------------------
     def subscribe(self, fn: Callable[[Event], None]) -> None:
@@ -143,11 +152,16 @@ class Vehicle:
             self._td_worst = td
         elif -st.pos_ned[2] > LIFTOFF_HEIGHT:
             self._td_worst = 0.0
+        fl, rx = self.failures, self._reactions
         for fs in self.failsafe.step(self.t_us, st, c.armed, c.mode, c.landed_state,
-                                     battery_remaining=self.battery.remaining,
+                                     battery_remaining=rx.battery_remaining(
+                                         fl, self.battery.remaining),
                                      touchdown_speed=td,
                                      last_setpoint_us=c.last_setpoint_us,
-                                     home_ned=c.home_ned, last_sticks_us=c.sticks.t_us):
+                                     home_ned=c.home_ned, last_sticks_us=c.sticks.t_us) + (
+                rx.step(fl, self.t_us, c, not st.on_ground,
+                        not self.failsafe.manual_lost(self.t_us, c.sticks.t_us))
+                if fl.active else []):
             self.emit(fs.severity, fs.text, fs.event_kind, failsafe=fs.kind)
             apply_failsafe(fs, c)
         self._ftc_motor = self._report_motor(self._ftc_motor,
@@ -225,6 +239,8 @@ class Vehicle:
 
     def manual_control(self, roll: float, pitch: float, yaw: float, throttle: float,
                        wall_s: float) -> None:
+        if self.failures.type_of(RC_SIGNAL):
+            return      # the RC receiver is failed (INJECT_FAILURE): nothing arrives
         self.commander.manual_control(roll, pitch, yaw, throttle)
         self.failsafe.manual_control(wall_s)
 
@@ -256,7 +272,8 @@ class Vehicle:
     def battery_reading(self) -> BatteryReading:
         b, p = self.battery, self.params
         return BatteryReading(b.voltage, b.current, b.remaining, b.consumed_mah, b.energy_j,
-                              b.time_remaining, b.charge_state(p["BAT_LOW_THR"],
+                              b.time_remaining, BATTERY_UNHEALTHY if self.failures.type_of(
+                                  BATTERY) else b.charge_state(p["BAT_LOW_THR"],
                                                                p["BAT_CRIT_THR"],
                                                                p["BAT_EMERGEN_THR"]))
 
@@ -269,6 +286,18 @@ class Vehicle:
     def diagnosis(self):
         """The motor estimator's belief (sitl.api.MotorDiagnosis); None: none runs yet."""
         return None
+
+    # --- issue 13: wind estimate, sensor and system failure injection ---
+    def wind_estimate(self):
+        """(wind_ned [m/s], var_horiz, var_vert [m^2/s^2]): the vehicle's estimate."""
+        return self.wind.estimate.update()
+
+    def inject_failure(self, unit: int, ftype: int, value: float = 0.0,
+                       duration_s: float = 0.0) -> None:
+        self.failures.inject(self.t_us, unit, ftype, value, duration_s)
+
+    def failure_type(self, unit: int) -> int:
+        return self.failures.type_of(unit)
 
     def injected_failures(self) -> tuple[str, ...]:
         """Active injected failures other than motor effectiveness (that is `state.lam`),

@@ -19,7 +19,7 @@ LAYERS = (
     ("sensors", ("sitl.sensors",)),
     ("control", ("sitl.control",)),
     ("commander", ("sitl.commander", "sitl.mission", "sitl.failsafe", "sitl.battery",
-                   "sitl.failures")),
+                   "sitl.failures", "sitl.failure_reactions")),
     ("vehicle", ("sitl.vehicle",)),
     ("io", ("sitl.mavlink", "sitl.telemetry")),
     ("app", ("sitl.app", "sitl.clock", "sitl.persist")),

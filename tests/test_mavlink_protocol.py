@@ -204,7 +204,8 @@ def test_inject_failure_motor(rig):
         r = rig.cmd(mav.MAV_CMD_INJECT_FAILURE, *p)
         assert [a.result for a in acks(r)] == [mav.MAV_RESULT_DENIED], p
         assert texts(r), p
-    for p in ((4, 1, 0), (101, 2, 1), (101, 7, 1)):          # GPS, STUCK, INTERMITTENT
+    for p in ((5, 1, 0), (4, 3, 0), (101, 2, 1), (101, 7, 1)):  # flow, GPS GARBAGE, motor
+        # STUCK and INTERMITTENT: what PX4 does not implement (tests/test_failure_injection.py)
         r = rig.cmd(mav.MAV_CMD_INJECT_FAILURE, *p)
         assert [a.result for a in acks(r)] == [mav.MAV_RESULT_UNSUPPORTED], p
     rig.vehicle.params.set("SYS_FAILURE_EN", 0)

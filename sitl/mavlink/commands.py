@@ -18,6 +18,7 @@ from pymavlink.dialects.v20 import common as mav
 
 from sitl.api import (FORCE_ARM_MAGIC, FRAME_GLOBAL_AMSL, FRAME_GLOBAL_REL, FRAME_GLOBAL_TERRAIN,
                       Mode, Result, Severity)
+from sitl.mavlink import failure_cmd
 
 ACCEPTED = mav.MAV_RESULT_ACCEPTED
 TEMP_REJECTED = mav.MAV_RESULT_TEMPORARILY_REJECTED
@@ -25,10 +26,7 @@ DENIED = mav.MAV_RESULT_DENIED
 UNSUPPORTED = mav.MAV_RESULT_UNSUPPORTED
 FAILED = mav.MAV_RESULT_FAILED
 
-FAILURE_UNIT_MOTOR = 101     # FAILURE_UNIT_SYSTEM_MOTOR
-FAILURE_OK, FAILURE_OFF, FAILURE_WRONG = 0, 1, 4
 N_MOTORS = 4
-MAX_FAILURE_S = 3600.0      # [s sim] longest timed failure (INJECT_FAILURE param5)
 INT32_MAX = (1 << 31) - 1
 AMSL_FRAMES = FRAME_GLOBAL_AMSL
 REL_FRAMES = FRAME_GLOBAL_REL + FRAME_GLOBAL_TERRAIN  # no terrain model: above home
@@ -296,36 +294,7 @@ def cmd_get_home(node, c: Cmd) -> int:
 
 
 def cmd_inject_failure(node, c: Cmd) -> int:
-    unit = c.finite(1, "failure unit")
-    ftype = c.finite(2, "failure type")
-    inst = c.opt(3, "instance", zero_is_default=False) or 0.0
-    params = node.vehicle.params
-    if int(params["SYS_FAILURE_EN"]) != 1:
-        node.statustext(Severity.WARNING, "Failure injection disabled (SYS_FAILURE_EN = 0)")
-        return DENIED
-    if unit != FAILURE_UNIT_MOTOR or ftype not in (FAILURE_OK, FAILURE_OFF, FAILURE_WRONG):
-        return UNSUPPORTED
-    if inst != int(inst) or not 0 <= inst <= N_MOTORS:
-        raise Denied(f"param3 (instance) must be 0 (all) or a motor 1..{N_MOTORS}, got {inst:g}")
-    if ftype == FAILURE_OK:
-        lam = 1.0
-    elif ftype == FAILURE_OFF:
-        lam = 0.0
-    else:
-        lam = c.finite(4, "lambda")
-        if not 0.0 <= lam <= 1.0:
-            raise Denied(f"param4 (lambda) must be in [0, 1], got {lam:g}")
-    # param5 (a sitl extension; PX4 ignores it): the failure clears by itself after this
-    # many sim seconds, timed by the vehicle, not the client. NaN / 0 = until cleared.
-    duration_s = c.opt(5, "duration") or 0.0
-    if not 0.0 <= duration_s <= MAX_FAILURE_S:
-        raise Denied(f"param5 (duration) must be in [0, {MAX_FAILURE_S:g}] s, got {duration_s:g}")
-    motors = range(1, N_MOTORS + 1) if inst == 0 else (int(inst),)
-    for i in motors:
-        err = node.vehicle.set_fault(i, lam, 0.0 if ftype == FAILURE_OK else duration_s)
-        if err:
-            raise Denied(err)
-    return ACCEPTED
+    return failure_cmd.inject(node, c, Denied)   # issue 13: sensors and systems too
 
 
 Handler = Callable[[object, Cmd], int]

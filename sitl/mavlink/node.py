@@ -16,8 +16,9 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mav
 
+from sitl import failures
 from sitl.api import Event, Severity, VehicleView
-from sitl.mavlink import handlers
+from sitl.mavlink import failure_cmd, handlers
 from sitl.mavlink.codec import Decoder, Encoder
 from sitl.mavlink.links import link_specs
 from sitl.mavlink.mission_proto import MissionProtocol
@@ -189,9 +190,12 @@ class MavlinkNode:
             # SYS_STATUS goes first, as at start-up (MAVSDK's health reads it).
             for name in ("SYS_STATUS", "HEARTBEAT"):
                 link.send_to(self.encode(self.streams.build(name)), addr)
+        deaf = self.vehicle.failure_type(failures.MAVLINK_SIGNAL) != failures.OK
         for msg in msgs:
             if self._taps:
                 self._tap(bytes(msg.get_msgbuf()))
+            if deaf and not failure_cmd.heard_while_deaf(msg):
+                continue    # MAVLINK_SIGNAL failure: the vehicle hears nothing else
             src = msg.get_srcSystem()
             if src == self.sysid and msg.get_srcComponent() == COMPID:
                 continue  # our own frame looped back

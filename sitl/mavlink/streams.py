@@ -15,6 +15,7 @@ from typing import Callable
 from pymavlink.dialects.v20 import common as mav
 
 from sitl.mavlink import telemetry as tm
+from sitl.mavlink import world
 
 
 @dataclass(frozen=True)
@@ -60,6 +61,7 @@ TABLE: tuple[StreamDef, ...] = (
     _def("AUTOPILOT_VERSION", 0.0, tm.autopilot_version),
     _def("ALTITUDE", 0.0, tm.altitude),
     _def("ODOMETRY", 0.0, tm.odometry),
+    _def("WIND_COV", 1.0, world.wind_cov),      # issue 13: the vehicle's wind estimate
 )
 BY_NAME = {d.name: d for d in TABLE}
 BY_ID = {d.msg_id: d for d in TABLE}

@@ -15,6 +15,7 @@ import math
 from pymavlink.dialects.v20 import common as mav
 
 from sitl.api import Mode
+from sitl.mavlink import world
 from sitl.sensors.world import rotate_ned_to_frd
 
 S = mav  # shorter
@@ -65,6 +66,7 @@ def sys_status(n):
         health &= ~S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
     if not v.prearm_ok:
         health &= ~S.MAV_SYS_STATUS_PREARM_CHECK
+    health &= ~world.unhealthy_bits(v)      # injected sensor / system failures
     present = SENSORS
     fence_on, breached = v.geofence_status()
     if fence_on:
@@ -122,12 +124,14 @@ def local_position_ned_args(n):
 
 def gps_raw_int(n):
     g = n.vehicle.sensors.gps()
+    fix, sats = world.gps_fix(n.vehicle)
     lat, lon, alt, vel = g.lat_deg, g.lon_deg, g.alt_amsl, g.v_ned
     gs = math.hypot(vel[0], vel[1])
     cog = _cdeg(math.atan2(vel[1], vel[0])) if gs > 0.2 else UINT16_MAX
     return S.MAVLink_gps_raw_int_message(
-        g.t_us, S.GPS_FIX_TYPE_3D_FIX, int(round(lat * 1e7)), int(round(lon * 1e7)),
-        int(round(alt * 1000)), 80, 120, int(gs * 100), cog, 12,
+        g.t_us, fix, int(round(lat * 1e7)), int(round(lon * 1e7)),
+        int(round(alt * 1000)), 80 if sats else UINT16_MAX, 120 if sats else UINT16_MAX,
+        int(gs * 100), cog, sats,
         int(round((alt + 47.0) * 1000)), int(g.h_acc * 1000), int(g.v_acc * 1000),
         int(g.vel_acc * 1000), 0, 0)
 
@@ -191,7 +195,7 @@ def actuator_output_status_args(n):
 def highres_imu_args(n):
     t_us, a, g, m, alt, hpa = n.vehicle.sensors.imu()
     return (t_us, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2], hpa,
-            0.0, alt, 25.0, 0x1FFF, 0)
+            0.0, alt, 25.0, world.imu_fields(n.vehicle), 0)
 
 
 def scaled_pressure(n):

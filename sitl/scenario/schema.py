@@ -29,6 +29,7 @@ from typing import Any
 from sitl.api import Mode
 from sitl.config import DEFAULT_CONFIG, ConfigError, load_config, read_yaml, validate
 from sitl.scenario.expect import parse_expect
+from sitl.scenario import world_actions
 from sitl.scenario.validate import ScenarioError, Validator
 
 
@@ -44,7 +45,7 @@ EVENTS: dict[str, str | None] = {
 }
 ACTIONS = ("arm", "disarm", "takeoff", "land", "rtl", "hold", "mode", "mission",
            "start_mission", "goto", "yaw", "speed", "param", "lambda", "fail_motor",
-           "clear_motor", "wait")
+           "clear_motor", "wait", *world_actions.ACTIONS)
 TIMING = ("at", "after", "on", "timeout", "label")
 DEFAULT_WAIT_TIMEOUT = 60.0  # [s sim]
 
@@ -249,6 +250,8 @@ def _action_args(v: _V, key: str, action: str, val: Any) -> dict:
                 "duration": v.num(f"{k}.duration", val.get("duration", 0.0), 0.0, 3600.0)}
     if action in ("fail_motor", "clear_motor"):
         return {"motors": v.motors(k, val), "duration": 0.0}
+    if action in world_actions.ACTIONS:
+        return world_actions.args(v, k, action, val)
     if action == "wait":
         return {"event": v.event(k, val if not isinstance(val, dict) or "event" not in val
                                  else val["event"])}

@@ -216,7 +216,7 @@ class Timeline:
                 detail = f"{args['yaw']:g} deg"
             elif a == "speed":
                 c.command(mavlink.MAV_CMD_DO_CHANGE_SPEED, 1, args["speed"], -1)
-            elif a == "param":
+            elif a in ("param", "wind"):
                 for name, val in args["values"].items():
                     c.set_param(name, val)
                 detail = ", ".join(f"{k}={v}" for k, v in args["values"].items())
@@ -248,6 +248,11 @@ class Timeline:
                 detail = "motors " + ",".join(map(str, args["motors"]))
                 if args["duration"]:
                     detail += f" for {args['duration']:g} s"
+            elif a == "failure":
+                self._fault()
+                c.command(mavlink.MAV_CMD_INJECT_FAILURE, args["unit"], args["type"],
+                          args["instance"], args["value"], args["duration"])
+                detail = f"unit {args['unit']} type {args['type']}"
         except LinkError as e:
             raise TimelineError(f"{st.key} {a}: {e}") from None
         self.rec.actions.append((c.t, st.key, a or "delay", detail))

@@ -6,7 +6,8 @@ position, per motor i = 1..4 the commanded thrust, the actual thrust and lambda_
 ``touchdown_speed``: the worst vertical speed at ground contact as the model saw it
 since the vehicle was last in the air (`VehicleView.touchdown_speed`; 0 in flight). The
 velocity columns cannot give it: the contact clamps the velocity within one physics
-step, between two rows.
+step, between two rows. Then the true wind at the vehicle, ``wind_n, wind_e, wind_d``
+[m/s] NED (`VehicleView.wind_ned`; 0 in still air).
 Floats are written with 15 significant digits (``%.15g``: clean decimals, 1e-15 relative;
 three times cheaper than ``repr``), so two runs with the same trajectory write
 byte-identical files.
@@ -28,16 +29,17 @@ COLUMNS = (
     "f_cmd1", "f_cmd2", "f_cmd3", "f_cmd4",
     "f_act1", "f_act2", "f_act3", "f_act4",
     "lam1", "lam2", "lam3", "lam4", "touchdown_speed",
+    "wind_n", "wind_e", "wind_d",
 )
-# one row: t_s (15 digits), mode, armed, landed_state, 19 floats, on_ground, 13 floats
-_ROW = ("%.15g,%s,%d,%d," + ",".join(["%.15g"] * 19) + ",%d," + ",".join(["%.15g"] * 13)
+# one row: t_s (15 digits), mode, armed, landed_state, 19 floats, on_ground, 16 floats
+_ROW = ("%.15g,%s,%d,%d," + ",".join(["%.15g"] * 19) + ",%d," + ",".join(["%.15g"] * 16)
         + "\n")
 UNITS = {
     "t_s": "s", "n": "m", "e": "m", "d": "m", "vn": "m/s", "ve": "m/s", "vd": "m/s",
     "roll": "rad", "pitch": "rad", "yaw": "rad", "p": "rad/s", "q": "rad/s", "r": "rad/s",
     "lat": "deg", "lon": "deg", "alt": "m AMSL",
     **{f"f_cmd{i}": "N" for i in range(1, 5)}, **{f"f_act{i}": "N" for i in range(1, 5)},
-    "touchdown_speed": "m/s",
+    "touchdown_speed": "m/s", "wind_n": "m/s", "wind_e": "m/s", "wind_d": "m/s",
 }
 
 
@@ -58,7 +60,8 @@ class TruthCsv(LogFile):
         self._f.write(_ROW % ((s.t_us / 1e6, v.mode.name, int(v.armed), int(v.landed_state))
                               + s.pos_ned + s.v_ned + s.q_frd_ned + s.euler + s.omega_frd
                               + (s.lat_deg, s.lon_deg, s.alt_amsl, int(s.on_ground))
-                              + s.f_cmd + s.f_actual + s.lam + (v.touchdown_speed,)))
+                              + s.f_cmd + s.f_actual + s.lam + (v.touchdown_speed,)
+                              + v.wind_ned))
         self.rows += 1
 
 

@@ -7,6 +7,7 @@
 | sitl/<sysid>/status | 1 Hz sim time and on change   | t, armed, mode, landed_state, battery, crashed, crash_reason |
 | sitl/<sysid>/faults | at start and on every change  | t, lam, failed_motors, active               |
 | sitl/<sysid>/events | each event (= each STATUSTEXT) | t, severity, kind, text, data              |
+| sitl/<sysid>/wind   | 10 Hz sim time                | t, wind_ned (true wind at the vehicle [m/s]) |
 
 ``t`` is sim time [s]. Frames NED/FRD, SI units, angles in rad, lat/lon in deg, alt AMSL [m].
 The session is a Zenoh peer listening on tcp/127.0.0.1:(7447 + instance) with multicast
@@ -23,6 +24,7 @@ import zenoh
 from sitl.api import VehicleView
 
 ZENOH_PORT_BASE = 7447
+WIND_PERIOD_US = 100_000    # [us] sim time between wind samples (issue 13)
 
 
 def zenoh_port(instance: int) -> int:
@@ -112,11 +114,12 @@ class VehiclePublisher:
         base = f"sitl/{vehicle.sysid}/"
         enc = zenoh.Encoding.APPLICATION_JSON
         self._pub = {k: session.declare_publisher(base + k, encoding=enc)
-                     for k in ("pose", "motors", "status", "faults", "events")}
+                     for k in ("pose", "motors", "status", "faults", "events", "wind")}
         self.status_period_us = status_period_us
         self._next_status = 0
         self._last_status_key = None
         self._last_faults = None
+        self._next_wind = 0     # [us] sim time of the next wind sample
         vehicle.subscribe(self.event)
 
     def pose_payload(self) -> str:
@@ -161,6 +164,10 @@ class VehiclePublisher:
                 "t": t / 1e6, "lam": lam,
                 "failed_motors": [i + 1 for i, x in enumerate(lam) if x < 1.0],
                 "active": active}))
+
+        if t >= self._next_wind:
+            self._next_wind = t - t % WIND_PERIOD_US + WIND_PERIOD_US
+            self._pub["wind"].put(dumps({"t": t / 1e6, "wind_ned": list(v.wind_ned)}))
 
     def _faults(self) -> tuple:
         """(lam per motor, other active injected failures as sorted strings)."""

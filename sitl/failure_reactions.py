@@ -1,0 +1,71 @@
+"""What the vehicle does about an injected sensor or system failure, as PX4 does (the
+link and RC losses need nothing here: the inputs stop, and `sitl.failsafe` sees it):
+
+- GPS OFF / STUCK: the estimator dead-reckons for EKF2_NOAID_TOUT (5 s, PX4's default),
+  then the position is invalid; after COM_POS_FS_DELAY (1 s) the failsafe: in a mode that
+  needs a position (Hold, Mission, Return, Offboard, Position without sticks) Land
+  (PX4: "Descend", landing without a position), in Position mode with live sticks Altitude
+  mode. GPS back: the position is valid again; the action taken is not undone.
+- BATTERY OFF: battery_status unhealthy; the battery failsafe sees no charge -> its
+  emergency level -> Land (`sitl.failsafe`, BAT_EMERGEN_THR).
+
+Pure: reads the `Failures`, returns `sitl.failsafe.Failsafe` decisions; the vehicle emits
+and applies them like the monitor's.
+"""
+from __future__ import annotations
+
+from sitl.api import Mode, Severity
+from sitl.failsafe import Action, Failsafe
+from sitl.failures import BATTERY, GPS, OFF, STUCK
+
+NOAID_TOUT_US = 5_000_000     # [us] EKF2_NOAID_TOUT default: dead reckoning this long
+POS_FS_DELAY_US = 1_000_000   # [us] COM_POS_FS_DELAY default
+_NEEDS_POSITION = (Mode.HOLD, Mode.MISSION, Mode.RTL, Mode.OFFBOARD, Mode.POSCTL,
+                   Mode.TAKEOFF)
+
+
+class Reactions:
+    """State of the reactions: since when the position is dead-reckoned, and the latches."""
+
+    def __init__(self):
+        self.gps_lost_us: int | None = None
+        self.pos_invalid = False
+        self._fired = False
+
+    def battery_remaining(self, failures, remaining: float) -> float:
+        """What the battery failsafe sees [1]: no charge when the battery is failed."""
+        return 0.0 if failures.type_of(BATTERY) == OFF else remaining
+
+    def step(self, failures, t_us: int, commander, in_air: bool,
+             sticks_live: bool) -> list[Failsafe]:
+        """The decisions at sim time t_us [us]; Altitude mode (no Failsafe action for
+        it) is set on ``commander`` here."""
+        out: list[Failsafe] = []
+        armed, mode = commander.armed, commander.mode
+        lost = failures.type_of(GPS) in (OFF, STUCK)
+        if not lost:
+            if self.pos_invalid:
+                out.append(Failsafe("position_regained", Action.NONE, Severity.INFO,
+                                    "GPS regained: position valid"))
+            self.gps_lost_us, self.pos_invalid, self._fired = None, False, False
+            return out
+        if self.gps_lost_us is None:
+            self.gps_lost_us = t_us
+            out.append(Failsafe("gps_lost", Action.NONE, Severity.WARNING,
+                                "GPS lost: dead reckoning"))
+        dt = t_us - self.gps_lost_us
+        if not self.pos_invalid and dt >= NOAID_TOUT_US:
+            self.pos_invalid = True
+            out.append(Failsafe("position_lost", Action.NONE, Severity.CRITICAL,
+                                "Local position estimate invalid"))
+        if (self.pos_invalid and not self._fired and dt >= NOAID_TOUT_US + POS_FS_DELAY_US
+                and armed and in_air and mode in _NEEDS_POSITION):
+            self._fired = True
+            if mode == Mode.POSCTL and sticks_live:
+                commander.set_mode(Mode.ALTCTL)
+                out.append(Failsafe("position_lost", Action.NONE, Severity.CRITICAL,
+                                    "Failsafe: no position, Altitude mode"))
+            else:
+                out.append(Failsafe("position_lost", Action.LAND, Severity.CRITICAL,
+                                    "Failsafe: no position, descending"))
+        return out
