@@ -180,7 +180,8 @@ async def _flight(instance: int):
         assert await param.get_param_float("SIM_MOT3_LAMBDA") == 1.0
         await w.until(lambda: w.rel_alt() > 3, 10, "recovered from the motor blip")
         with pytest.raises(FailureError) as e:
-            await failure.inject(FailureUnit.SENSOR_GPS, FailureType.OFF, 0)  # not simulated
+            # not a failure PX4 implements (GPS OFF is: tests/test_integration_failures.py)
+            await failure.inject(FailureUnit.SENSOR_GPS, FailureType.GARBAGE, 0)
         assert e.value.result == FailureResult.UNSUPPORTED
         await action.return_to_launch()
         await w.until(lambda: w.v["flight_mode"] == FlightMode.RETURN_TO_LAUNCH, 5, "RTL")

@@ -33,10 +33,12 @@ _IMU_FIELDS = {fl.ACCEL: 0x007, fl.GYRO: 0x038, fl.MAG: 0x1C0, fl.BARO: 0xA00}
 
 def unhealthy_bits(v) -> int:
     """SYS_STATUS health bits a sensor or system failure clears (present and enabled
-    stay set, as PX4 reports a failed sensor it has)."""
+    stay set, as PX4 reports a failed sensor it has): OFF, and STUCK (PX4's data validator
+    flags a sensor whose value stops changing as stale); not WRONG, which a receiver
+    cannot tell (the estimator's gating rejects it)."""
     bits = 0
     for unit, bit in _HEALTH_BIT.items():
-        if v.failure_type(unit) != fl.OK:
+        if v.failure_type(unit) in (fl.OFF, fl.STUCK):
             bits |= bit
     return bits
 
