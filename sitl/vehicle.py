@@ -27,6 +27,7 @@ from sitl.model.plant import plant_from_config
 from sitl.model.wind import wind_from_params
 from sitl.params import ParamStore
 from sitl.sensors import Sensors
+from sitl.sensors.estimator import Estimator
 from sitl.sensors.wind_estimate import WindEstimator
 
 # Controller monitors -> events: (severity, text, data key, value) when a motor is named,
@@ -98,6 +99,14 @@ class Vehicle:
         # a `sitl.api.SensorView`, part of the I/O layers' interface as it is
         self.sensors = Sensors(cfg.section("sensors"), seed + instance, self.home, self.state,
                                self.failures)
+        # what control, the commander and the state messages fly on: the truth, or the
+        # onboard estimator's `NavState` (estimator.source: ekf)
+        self.nav = self.state
+        if cfg["estimator.source"] == "ekf":
+            self.nav = Estimator({**cfg.section("sensors"), **cfg.section("estimator")},
+                                 seed + instance, self.home, self.state, self.failures,
+                                 rate).nav
+            self.sensors.use_estimate(self.nav)
 
     # --- events -------------------------------------------------------------------------
     def subscribe(self, fn: Callable[[Event], None]) -> None:
@@ -128,13 +137,15 @@ class Vehicle:
         outer = self._outer_cnt <= 0
         if outer:
             self._outer_cnt = self._outer_div
-            self.commander.update(self.state, self.t_us, self.controller.thrust)
-        f = self.controller.update(self.state, self.commander.sp, outer)
+            self.commander.update(self.nav, self.t_us, self.controller.thrust)
+        f = self.controller.update(self.nav, self.commander.sp, outer)
         if self.wind.on:
             self.model.set_wind(self.wind.step(self.t_us, self.dt, self.state))
         self.model.step(f, self.dt)
         self.t_us += self.dt_us
         self.state.refresh(self.t_us)
+        if self.nav is not self.state:
+            self.nav.step()         # the onboard estimator, on the new truth
         if outer:
             self._outer_checks()
 

@@ -6,7 +6,8 @@ declared only once across all areas (checked at import).
 from __future__ import annotations
 
 from sitl.params import Param
-from sitl.paramdefs import app, commander, control, failsafe, mavlink, model, sensors, wind
+from sitl.paramdefs import (app, commander, control, estimator, failsafe, mavlink, model,
+                             sensors, wind)
 
 AREAS = {
     "model": model.PARAMS,
@@ -17,6 +18,7 @@ AREAS = {
     "sensors": sensors.PARAMS,
     "app": app.PARAMS,
     "wind": wind.PARAMS,
+    "estimator": estimator.PARAMS,
 }
 
 ALL: tuple[Param, ...] = tuple(p for ps in AREAS.values() for p in ps)

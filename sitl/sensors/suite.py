@@ -36,6 +36,11 @@ class Sensors:
         # never shifts the other sensors' noise
         self._fail = failures
         self._held: dict[int, object] = {}
+        self._nav = state     # what the state messages carry: the truth or the estimate
+
+    def use_estimate(self, nav: VehicleState) -> None:
+        """The state messages (`nav`, `attitude`) carry ``nav`` (the onboard estimate)."""
+        self._nav = nav
 
     def _failed(self, unit: int, sample, off, key: int | None = None):
         """``sample`` as the failure of ``unit`` makes it (``off``: what OFF gives;
@@ -102,15 +107,17 @@ class Sensors:
                          max(nz.gps_v_sd, GPS_MIN_V_ACC), max(nz.gps_vel_sd, GPS_MIN_VEL_ACC))
 
     def nav(self) -> NavEstimate:
-        """Position/velocity for the state messages: truth unless ``noise_on_state``."""
-        st = self._st
+        """Position/velocity for the state messages: truth (or the onboard estimate)
+        unless ``noise_on_state``."""
+        st = self._nav
         if not self.on_state:
             return (st.lat_deg, st.lon_deg, st.alt_amsl, st.pos_ned, st.v_ned)
         return self._noisy_position(st)
 
     def attitude(self) -> AttitudeEstimate:
-        """Attitude/rates for the state messages: truth unless ``noise_on_state``."""
-        st = self._st
+        """Attitude/rates for the state messages: truth (or the onboard estimate) unless
+        ``noise_on_state``."""
+        st = self._nav
         if not self.on_state:
             return (st.euler, st.q_frd_ned, st.omega_frd)
         e = self.noise.euler(st.euler)

@@ -1,0 +1,310 @@
+"""The onboard estimator (``estimator.source: ekf``): what the controller, the commander
+and the state messages fly on instead of the truth. A steady-state-gain filter in plain
+floats, run at ``estimator.rate_hz`` on its own sensor feed (seeded, its own stream):
+
+- IMU: gyro and accelerometer with white noise of the configured density and a bias
+  random walk (`ImuFeed`); defaults are PX4 SITL's IMU model (rotors_simulator
+  gazebo_imu_plugin, ADIS16448 figures): gyro 3.39e-4 rad/s/sqrt(Hz), bias walk
+  3.88e-5 rad/s^2/sqrt(Hz); accel 4e-3 m/s^2/sqrt(Hz), bias walk 6e-3 m/s^3/sqrt(Hz).
+- attitude: the gyro integrated (quaternion), corrected towards the accelerometer's
+  gravity direction and the magnetometer's heading (Mahony's complementary filter, with
+  the gyro bias as its integral state);
+- position and velocity: the accelerometer rotated to NED and integrated, corrected by the
+  GPS (``estimator.gps_rate_hz``, measured ``gps_latency_s`` late and fused against the
+  estimate of that time) and by the barometer's height (its offset tracked against the
+  GPS height); without the barometer the GPS height holds the altitude.
+- innovation gating as EKF2: a GPS position further than ``gps_gate_m`` from the estimate
+  is rejected; rejected for ``RESET_TIMEOUT_S`` (EKF2's reset_timeout_max, 7 s) the
+  position resets to the GPS. A failed sensor (`sitl.failures`) is not fused: GPS OFF ->
+  dead reckoning; baro OFF -> GPS height; mag OFF -> gyro heading.
+
+The truth stays in `LiveState` (truth CSV, Zenoh pose); `NavState` is a `VehicleState`
+(same fields, NED/FRD) whose motors and ground contact are the truth's.
+"""
+from __future__ import annotations
+
+import math
+import random
+from collections import deque
+
+from sitl.api import VehicleState
+from sitl.model.frames import quat_to_euler
+from sitl.sensors import failure_types as fl
+from sitl.sensors.world import MAG_NED, rotate_ned_to_frd
+
+RESET_TIMEOUT_S = 7.0     # [s] EKF2 reset_timeout_max: rejected this long -> reset to GPS
+STALE_IMU, STALE_GPS = 100, 3   # equal samples after which a sensor is stale (PX4's
+                                # DataValidator: 100 at the sensor rate)
+
+
+def _rot(q, v):
+    """FRD -> NED: R(q) v for q = (w, x, y, z)."""
+    w, x, y, z = q
+    a, b, c = v
+    return ((1 - 2 * (y * y + z * z)) * a + 2 * (x * y - w * z) * b + 2 * (x * z + w * y) * c,
+            2 * (x * y + w * z) * a + (1 - 2 * (x * x + z * z)) * b + 2 * (y * z - w * x) * c,
+            2 * (x * z - w * y) * a + 2 * (y * z + w * x) * b + (1 - 2 * (x * x + y * y)) * c)
+
+
+class ImuFeed:
+    """The estimator's IMU: truth + bias (random walk) + white noise, at one rate."""
+
+    def __init__(self, rng: random.Random, sec: dict, dt: float):
+        g = rng.gauss
+        self._g = g
+        sq = math.sqrt(1.0 / dt)
+        self.gyro_sd = float(sec.get("gyro_noise_density", 3.394e-4)) * sq
+        self.accel_sd = float(sec.get("accel_noise_density", 4e-3)) * sq
+        self.gyro_rw = float(sec.get("gyro_bias_walk", 3.8785e-5)) * math.sqrt(dt)
+        self.accel_rw = float(sec.get("accel_bias_walk", 6e-3)) * math.sqrt(dt)
+        b0g, b0a = float(sec.get("gyro_bias0", 0.001)), float(sec.get("accel_bias0", 0.05))
+        self.bg = [g(0.0, b0g), g(0.0, b0g), g(0.0, b0g)]   # [rad/s] turn-on bias
+        self.ba = [g(0.0, b0a), g(0.0, b0a), g(0.0, b0a)]   # [m/s^2]
+
+    def sample(self, omega, f):
+        g, bg, ba = self._g, self.bg, self.ba
+        for i in range(3):
+            bg[i] += g(0.0, self.gyro_rw)
+            ba[i] += g(0.0, self.accel_rw)
+        sg, sa = self.gyro_sd, self.accel_sd
+        return ((omega[0] + bg[0] + g(0.0, sg), omega[1] + bg[1] + g(0.0, sg),
+                 omega[2] + bg[2] + g(0.0, sg)),
+                (f[0] + ba[0] + g(0.0, sa), f[1] + ba[1] + g(0.0, sa), f[2] + ba[2] + g(0.0, sa)))
+
+
+class NavState(VehicleState):
+    """The estimate as a `VehicleState`; motors, Lambda and ground contact from the truth.
+    `step` (every physics tick) runs the estimator."""
+
+    def __init__(self, truth: VehicleState, home, est: "Estimator"):
+        self._truth, self._home, self.step = truth, home, est.step
+        self.pos_ned, self.v_ned = truth.pos_ned, truth.v_ned
+        self.q_frd_ned, self.omega_frd = truth.q_frd_ned, truth.omega_frd
+        self.accel_frd = truth.accel_frd
+
+    t_us = property(lambda s: s._truth.t_us)
+    f_cmd = property(lambda s: s._truth.f_cmd)
+    f_actual = property(lambda s: s._truth.f_actual)
+    lam = property(lambda s: s._truth.lam)
+    on_ground = property(lambda s: s._truth.on_ground)
+    euler = property(lambda s: quat_to_euler(*s.q_frd_ned))
+
+    @property
+    def lat_deg(self):
+        return self._home.ned_to_lla(*self.pos_ned)[0]
+
+    @property
+    def lon_deg(self):
+        return self._home.ned_to_lla(*self.pos_ned)[1]
+
+    @property
+    def alt_amsl(self):
+        return self._home.alt_amsl - self.pos_ned[2]
+
+
+class Estimator:
+    """``sec``: the ``estimator:`` config; ``truth``: the vehicle's LiveState; ``failures``:
+    its `sitl.failures.Failures`; ``phys_hz``: the physics rate. `step` on every tick."""
+
+    def __init__(self, sec: dict, seed: int, home, truth: VehicleState, failures, phys_hz: int):
+        self._div = max(1, int(round(phys_hz / float(sec.get("rate_hz", 250)))))
+        self._cnt = 0
+        self.dt = dt = self._div / float(phys_hz)
+        rng = random.Random(0x454B46 + int(seed))       # "EKF"
+        self._g = rng.gauss
+        self.imu = ImuFeed(rng, sec, dt)
+        self._truth, self._fail = truth, failures
+        self.nav = NavState(truth, home, self)
+        self.q = truth.q_frd_ned
+        self.p, self.v = list(truth.pos_ned), list(truth.v_ned)
+        self.bg = [0.0, 0.0, 0.0]        # [rad/s] gyro bias estimate
+        self.baz = 0.0                   # [m/s^2] vertical accel bias estimate
+        self.baro_off = 0.0              # [m] baro height - GPS height
+        self.kp_att, self.ki_att = 2.0, 0.5           # [1/s], [1/s^2] Mahony, on the ground
+        self.kp_air, self.ki_air = 0.1, 0.002         # in the air
+        self.k_mag = 0.5                              # [1/s] heading correction
+        self.k_pos, self.k_vel = 2.0, 1.5             # GPS: position -> p, v [1/s, 1/s^2]
+        self.k_gv = 0.5                               # GPS velocity [1/s]
+        self.k_baro, self.k_bz = 2.0, 0.2             # height [1/s], accel z bias [1/s^2]
+        self.gps_every = max(1, int(round(1.0 / (float(sec.get("gps_rate_hz", 5.0)) * dt))))
+        self._gps_cnt = 0
+        lag = max(0, int(round(float(sec.get("gps_latency_s", 0.1)) / dt)))
+        self._hist: deque = deque(maxlen=lag + 1)     # past (p, v) for the late GPS
+        self._gps_q: deque = deque()                  # GPS samples waiting for their latency
+        self._lag = lag
+        self.gate_m = float(sec.get("gps_gate_m", 5.0))
+        self.gps_sd = (float(sec.get("gps_noise_h", 0.3)), float(sec.get("gps_noise_v", 0.5)),
+                       float(sec.get("gps_noise_vel", 0.05)))
+        self.baro_sd = float(sec.get("baro_noise", 0.1))
+        self.mag_sd = float(sec.get("mag_noise", 0.005))
+        self.rejected_since: float | None = None      # [s] estimator time
+        self.t = 0.0
+        self.resets = 0
+        self.gps_fused_t = 0.0
+        self.mag_ned_dir = math.atan2(MAG_NED[1], MAG_NED[0])   # declination [rad]
+        self._held: dict = {}       # what a STUCK sensor repeats
+        self._same: dict = {}       # key -> (last value, how many times repeated)
+        self._baro_h = 0.0
+
+    # --- the step ---------------------------------------------------------------------
+    def step(self) -> None:
+        self._cnt -= 1
+        if self._cnt > 0:
+            return
+        self._cnt = self._div
+        st, dt, g = self._truth, self.dt, self._g
+        self.t += dt
+        fail = self._fail
+        gyro, f = self.imu.sample(st.omega_frd, st.accel_frd)
+        if fail.active:
+            if fail.type_of(fl.GYRO) == fl.OFF:
+                gyro = (0.0, 0.0, 0.0)
+            if fail.type_of(fl.ACCEL) == fl.OFF:
+                f = (0.0, 0.0, 0.0)
+        q = self.q
+        bg = self.bg
+        wx, wy, wz = gyro[0] - bg[0], gyro[1] - bg[1], gyro[2] - bg[2]
+        # attitude: gravity direction (from the accelerometer) and heading (magnetometer)
+        fn = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+        ex = ey = ez = 0.0
+        if 0.5 * 9.81 < fn < 1.5 * 9.81:
+            vx, vy, vz = f[0] / fn, f[1] / fn, f[2] / fn
+            px, py, pz = rotate_ned_to_frd(q, (0.0, 0.0, -1.0))
+            ex, ey, ez = vy * pz - vz * py, vz * px - vx * pz, vx * py - vy * px
+        mag_ok = not fail.active or fail.type_of(fl.MAG) != fl.OFF
+        if mag_ok:
+            m = rotate_ned_to_frd(st.q_frd_ned, MAG_NED)
+            m = (m[0] + g(0.0, self.mag_sd), m[1] + g(0.0, self.mag_sd),
+                 m[2] + g(0.0, self.mag_sd))
+            if fail.active and fail.type_of(fl.MAG) == fl.STUCK:
+                m = self._held.setdefault("mag", m)
+            else:
+                self._held.pop("mag", None)
+            mag_ok = not self._stale("mag", m, STALE_IMU)
+        if mag_ok:
+            m = _rot(q, m)
+            err = math.atan2(m[1], m[0]) - self.mag_ned_dir
+            err = (err + math.pi) % (2.0 * math.pi) - math.pi
+            cx, cy, cz = rotate_ned_to_frd(q, (0.0, 0.0, -self.k_mag * err))
+            ex, ey, ez = ex + cx, ey + cy, ez + cz
+        # on the ground the accelerometer is gravity alone: fast; in the air it also
+        # carries the manoeuvre: slow (the gyro holds the attitude, its bias learnt first)
+        kp, ki = (self.kp_att, self.ki_att) if st.on_ground else (self.kp_air, self.ki_air)
+        bg[0] -= ki * ex * dt
+        bg[1] -= ki * ey * dt
+        bg[2] -= ki * ez * dt
+        wx, wy, wz = wx + kp * ex, wy + kp * ey, wz + kp * ez
+        if mag_ok:     # the heading's own gain (k_mag), not the tilt's
+            wx, wy, wz = wx + (1.0 - kp) * cx, wy + (1.0 - kp) * cy, wz + (1.0 - kp) * cz
+        w, x, y, z = q
+        hd = 0.5 * dt
+        w, x, y, z = (w - hd * (x * wx + y * wy + z * wz), x + hd * (w * wx + y * wz - z * wy),
+                      y + hd * (w * wy + z * wx - x * wz), z + hd * (w * wz + x * wy - y * wx))
+        n = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
+        self.q = q = (w * n, x * n, y * n, z * n)
+        # position and velocity: the accelerometer in NED, plus gravity
+        an, ae, ad = _rot(q, f)
+        ad += 9.81 - self.baz
+        p, v = self.p, self.v
+        for i, a in enumerate((an, ae, ad)):
+            p[i] += dt * (v[i] + 0.5 * a * dt)
+            v[i] += dt * a
+        self._hist.append((tuple(p), tuple(v)))
+        self._gps(st)
+        self._height(st)
+        nav = self.nav
+        nav.pos_ned, nav.v_ned, nav.q_frd_ned = tuple(p), tuple(v), q
+        nav.omega_frd = (gyro[0] - bg[0], gyro[1] - bg[1], gyro[2] - bg[2])
+        nav.accel_frd = f
+
+    def _stale(self, key: str, value, limit: int) -> bool:
+        """PX4's data validator: a sensor whose value has not changed for ``limit``
+        samples is stale (stuck) and not fused."""
+        last, n = self._same.get(key, (None, 0))
+        n = n + 1 if value == last else 0
+        self._same[key] = (value, n)
+        return n >= limit
+
+    def _gps(self, st) -> None:
+        fail = self._fail
+        gtype = fail.type_of(fl.GPS) if fail.active else fl.OK
+        self._gps_cnt -= 1
+        if self._gps_cnt <= 0 and gtype != fl.OFF:
+            self._gps_cnt = self.gps_every
+            g, (sh, sv, svel) = self._g, self.gps_sd
+            pos = [st.pos_ned[0] + g(0.0, sh), st.pos_ned[1] + g(0.0, sh),
+                   st.pos_ned[2] + g(0.0, sv)]
+            vel = [c + g(0.0, svel) for c in st.v_ned]
+            if gtype == fl.WRONG:
+                pos[0] += fail.value_of(fl.GPS)
+            if gtype == fl.STUCK:
+                pos, vel = self._held.setdefault("gps", (pos, vel))
+            else:
+                self._held.pop("gps", None)
+            if not self._stale("gps", pos, STALE_GPS):
+                self._gps_q.append((self.t + self._lag * self.dt, pos, vel))
+        while self._gps_q and self._gps_q[0][0] <= self.t + 1e-9:
+            _, pos, vel = self._gps_q.popleft()
+            self._fuse_gps(pos, vel)
+
+    def _fuse_gps(self, pos, vel) -> None:
+        ph, vh = self._hist[0]        # the estimate when the GPS measured
+        i = [pos[k] - ph[k] for k in range(3)]
+        dt_g = self.gps_every * self.dt
+        p, v = self.p, self.v
+        if math.hypot(i[0], i[1]) > self.gate_m:       # innovation gate
+            if self.rejected_since is None:
+                self.rejected_since = self.t
+            if self.t - self.rejected_since < RESET_TIMEOUT_S:
+                return
+            p0, v0 = tuple(p), tuple(v)
+            for k in (0, 1):                            # reset to the GPS
+                p[k] += i[k]
+                v[k] = vel[k]
+            self.resets += 1
+            self.rejected_since = None
+            self._shift_history(p0, v0)
+            return
+        self.rejected_since = None
+        self.gps_fused_t = self.t
+        p0, v0 = tuple(p), tuple(v)
+        for k in (0, 1):
+            p[k] += self.k_pos * dt_g * i[k]
+            v[k] += self.k_vel * dt_g * i[k] + self.k_gv * dt_g * (vel[k] - vh[k])
+        # the GPS height: the baro's offset follows it slowly, or it holds the height
+        baro_ok = not self._fail.active or self._fail.type_of(fl.BARO) != fl.OFF
+        if baro_ok:
+            self.baro_off += 0.02 * dt_g * ((-self._baro_h) - pos[2] - self.baro_off)
+        else:
+            p[2] += self.k_pos * dt_g * i[2]
+            v[2] += self.k_vel * dt_g * i[2] + self.k_gv * dt_g * (vel[2] - vh[2])
+            self.baz -= self.k_bz * dt_g * i[2]
+        # the stored past estimates move with the correction (the next late GPS compares
+        # with what the estimate now says that time was)
+        self._shift_history(p0, v0)
+
+    def _shift_history(self, p0, v0) -> None:
+        """Move the stored past estimates by the correction just made (from p0, v0)."""
+        p, v = self.p, self.v
+        dp = [p[k] - p0[k] for k in range(3)]
+        dv = [v[k] - v0[k] for k in range(3)]
+        self._hist = deque(((tuple(a + d for a, d in zip(hp, dp)),
+                             tuple(a + d for a, d in zip(hv, dv))) for hp, hv in self._hist),
+                           maxlen=self._lag + 1)
+
+    def _height(self, st) -> None:
+        fail = self._fail
+        if fail.active and fail.type_of(fl.BARO) == fl.OFF:
+            return
+        h = -st.pos_ned[2] + self._g(0.0, self.baro_sd)   # baro height above home [m]
+        if fail.active and fail.type_of(fl.BARO) == fl.STUCK:
+            h = self._held.setdefault("baro", h)
+        else:
+            self._held.pop("baro", None)
+        if self._stale("baro", h, STALE_IMU):
+            return
+        self._baro_h = h
+        i = (-h - self.baro_off) - self.p[2]
+        self.p[2] += self.k_baro * self.dt * i
+        self.v[2] += 0.5 * self.k_baro * self.k_baro * self.dt * i
+        self.baz -= self.k_bz * self.dt * i
