@@ -387,6 +387,16 @@ class VehicleView(Protocol):
     def mission_land_start(self) -> Result: ...   # MAV_CMD_DO_LAND_START
 
 
+    # --- issue 13: wind estimate, sensor and system failure injection ---
+    # (wind_ned [m/s] NED, var_horiz, var_vert [m^2/s^2]): the vehicle's own estimate
+    def wind_estimate(self) -> tuple[Vec3, float, float]: ...
+    # a FAILURE_UNIT / FAILURE_TYPE pair `sitl.failures.supported` accepts (OK clears);
+    # value: GPS WRONG offset [m]; duration_s [s sim] (0: until cleared)
+    def inject_failure(self, unit: int, ftype: int, value: float = 0.0,
+                       duration_s: float = 0.0) -> None: ...
+    def failure_type(self, unit: int) -> int: ...   # FAILURE_TYPE active on unit (0: none)
+
+
 class PayloadView(Protocol):
     """The vehicle's camera, gimbal and spare output channels (`sitl.payload.Payload`).
     Angles in deg as MAVLink gives them (pitch + up, yaw + right, relative to the heading

@@ -19,6 +19,7 @@ LAYERS = (
     ("sensors", ("sitl.sensors",)),
     ("control", ("sitl.control",)),
     ("commander", ("sitl.commander", "sitl.mission", "sitl.failsafe", "sitl.battery",
+                   "sitl.failures", "sitl.failure_reactions",
                    "sitl.payload")),     # issue 11: camera, gimbal, spare outputs
     ("vehicle", ("sitl.vehicle",)),
     ("io", ("sitl.mavlink", "sitl.telemetry", "sitl.web")),   # sitl.web: the fault console

@@ -15,6 +15,7 @@ from typing import Callable
 from pymavlink.dialects.v20 import common as mav
 
 from sitl.mavlink import camera, diagnosis as diag_tm, telemetry as tm
+from sitl.mavlink import world
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,7 @@ TABLE: tuple[StreamDef, ...] = (
     _def("GIMBAL_MANAGER_STATUS", 1.0, camera.gimbal_manager_status),
     _def("GIMBAL_MANAGER_INFORMATION", 0.0, camera.gimbal_manager_information),
     _def("NAMED_VALUE_FLOAT", diag_tm.RATE_HZ, diag_tm.named_value_float),  # issue 14: lam_hat
+    _def("WIND_COV", 1.0, world.wind_cov),      # issue 13: the vehicle's wind estimate
 )
 BY_NAME = {d.name: d for d in TABLE}
 BY_ID = {d.msg_id: d for d in TABLE}

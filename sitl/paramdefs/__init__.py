@@ -6,8 +6,8 @@ declared only once across all areas (checked at import).
 from __future__ import annotations
 
 from sitl.params import Param
-from sitl.paramdefs import (app, commander, control, diagnosis, failsafe, logs, mavlink,
-                            model, payload, sensors, web)
+from sitl.paramdefs import (app, commander, control, diagnosis, estimator, failsafe, logs,
+                            mavlink, model, payload, sensors, web, wind)
 
 AREAS = {
     "model": model.PARAMS,
@@ -21,6 +21,8 @@ AREAS = {
     "payload": payload.PARAMS,     # issue 11: camera and gimbal
     "logs": logs.PARAMS,   # issue 12: ULog (SDLOG_*)
     "web": web.PARAMS,
+    "wind": wind.PARAMS,
+    "estimator": estimator.PARAMS,
 }
 
 ALL: tuple[Param, ...] = tuple(p for ps in AREAS.values() for p in ps)

@@ -8,7 +8,8 @@ issue 14), and
 ``touchdown_speed``: the worst vertical speed at ground contact as the model saw it
 since the vehicle was last in the air (`VehicleView.touchdown_speed`; 0 in flight). The
 velocity columns cannot give it: the contact clamps the velocity within one physics
-step, between two rows.
+step, between two rows. Then the true wind at the vehicle, ``wind_n, wind_e, wind_d``
+[m/s] NED (`VehicleView.wind_ned`; 0 in still air).
 Floats are written with 15 significant digits (``%.15g``: clean decimals, 1e-15 relative;
 three times cheaper than ``repr``), so two runs with the same trajectory write
 byte-identical files.
@@ -35,18 +36,19 @@ COLUMNS = (
     "lam_hat1", "lam_hat2", "lam_hat3", "lam_hat4", "lam_sd1", "lam_sd2", "lam_sd3", "lam_sd4",
     "degraded1", "degraded2", "degraded3", "degraded4", "diag_held",
     "touchdown_speed",
+    "wind_n", "wind_e", "wind_d",    # issue 13: the true wind at the vehicle [m/s] NED
 )
 # one row: t_s (15 digits), mode, armed, landed_state, 19 floats, on_ground, 12 floats,
-# 8 estimator floats, 5 flags, touchdown_speed
+# 8 estimator floats, 5 flags, touchdown_speed, 3 wind floats
 _ROW = ("%.15g,%s,%d,%d," + ",".join(["%.15g"] * 19) + ",%d," + ",".join(["%.15g"] * 20)
-        + "," + ",".join(["%d"] * 5) + ",%.15g\n")
+        + "," + ",".join(["%d"] * 5) + ",%.15g" * 4 + "\n")
 _NO_DIAG = (float("nan"),) * 8 + (0, 0, 0, 0, 1)
 UNITS = {
     "t_s": "s", "n": "m", "e": "m", "d": "m", "vn": "m/s", "ve": "m/s", "vd": "m/s",
     "roll": "rad", "pitch": "rad", "yaw": "rad", "p": "rad/s", "q": "rad/s", "r": "rad/s",
     "lat": "deg", "lon": "deg", "alt": "m AMSL",
     **{f"f_cmd{i}": "N" for i in range(1, 5)}, **{f"f_act{i}": "N" for i in range(1, 5)},
-    "touchdown_speed": "m/s",
+    "touchdown_speed": "m/s", "wind_n": "m/s", "wind_e": "m/s", "wind_d": "m/s",
 }
 
 
@@ -69,7 +71,7 @@ class TruthCsv(LogFile):
                            + s.pos_ned + s.v_ned + s.q_frd_ned + s.euler + s.omega_frd
                            + (s.lat_deg, s.lon_deg, s.alt_amsl, int(s.on_ground))
                            + s.f_cmd + s.f_actual + s.lam + _diag(v.diagnosis)
-                           + (v.touchdown_speed,)))
+                           + (v.touchdown_speed,) + v.wind_ned))
         self.rows += 1
 
 

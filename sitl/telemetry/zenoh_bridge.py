@@ -9,6 +9,7 @@
 | sitl/<sysid>/events | each event (= each STATUSTEXT) | t, severity, kind, text, data              |
 | sitl/<sysid>/camera | each photo                    | t, index, lat, lon, alt, alt_rel, pos_ned, q, trigger |
 | sitl/<sysid>/diagnosis | 10 Hz sim time (issue 14)  | t, lam_hat, sigma, degraded, held (motor estimator; absent while FD_EST_EN 0) |
+| sitl/<sysid>/wind   | 10 Hz sim time                | t, wind_ned (true wind at the vehicle [m/s]) |
 
 ``t`` is sim time [s]. Frames NED/FRD, SI units, angles in rad, lat/lon in deg, alt AMSL [m].
 The session is a Zenoh peer listening on tcp/127.0.0.1:(7447 + instance) with multicast
@@ -26,6 +27,7 @@ from sitl.api import VehicleView
 
 ZENOH_PORT_BASE = 7447
 DIAG_PERIOD_US = 100_000    # [us] sitl/<sysid>/diagnosis at 10 Hz sim time
+WIND_PERIOD_US = 100_000    # [us] sim time between wind samples (issue 13)
 
 
 def zenoh_port(instance: int) -> int:
@@ -125,12 +127,13 @@ class VehiclePublisher:
         enc = zenoh.Encoding.APPLICATION_JSON
         self._pub = {k: session.declare_publisher(base + k, encoding=enc)
                      for k in ("pose", "motors", "status", "faults", "events", "camera",
-                               "diagnosis")}
+                               "diagnosis", "wind")}
         self.status_period_us = status_period_us
         self._next_status = 0
         self._last_status_key = None
         self._last_faults = None
         self._next_diag = 0        # [us] issue 14: next diagnosis sample
+        self._next_wind = 0     # [us] sim time of the next wind sample
         vehicle.subscribe(self.event)
 
     def pose_payload(self) -> str:
@@ -176,6 +179,9 @@ class VehiclePublisher:
                 "failed_motors": [i + 1 for i, x in enumerate(lam) if x < 1.0],
                 "active": active}))
 
+        if t >= self._next_wind:
+            self._next_wind = t - t % WIND_PERIOD_US + WIND_PERIOD_US
+            self._pub["wind"].put(dumps({"t": t / 1e6, "wind_ned": list(v.wind_ned)}))
         if t >= self._next_diag:
             self._next_diag = t - t % DIAG_PERIOD_US + DIAG_PERIOD_US
             payload = self.diagnosis_payload()
