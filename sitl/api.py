@@ -31,12 +31,14 @@ class Mode(enum.Enum):
     MANUAL = 1 << 16
     ALTCTL = 2 << 16
     POSCTL = 3 << 16
+    ORBIT = (3 << 16) | (1 << 24)     # POSCTL.ORBIT, as PX4 reports its Orbit mode
     STABILIZED = 7 << 16
     TAKEOFF = (4 << 16) | (2 << 24)
     HOLD = (4 << 16) | (3 << 24)  # AUTO.LOITER
     MISSION = (4 << 16) | (4 << 24)
     RTL = (4 << 16) | (5 << 24)
     LAND = (4 << 16) | (6 << 24)
+    FOLLOW_TARGET = (4 << 16) | (8 << 24)
     OFFBOARD = 6 << 16
 
     @property
@@ -357,6 +359,31 @@ class VehicleView(Protocol):
     def wind_ned(self) -> Vec3: ...               # [m/s] true wind at the vehicle, NED
     @property
     def diagnosis(self) -> MotorDiagnosis | None: ...   # None: no motor estimator running
+
+    # --- issue 11: fence, rally, orbit, follow ---
+    # Fence (MISSION_TYPE_FENCE) and rally points (MISSION_TYPE_RALLY): stored whole or not
+    # at all; a refusal's reason is a sitl.mission.store.Rejection (its .field names the
+    # field at fault). fence_status(): FENCE_STATUS (breached, count, FENCE_BREACH type,
+    # t_ms of the last breach, FENCE_MITIGATE).
+    def fence_check(self, item: MissionItem) -> str | None: ...
+    def fence_set(self, items: list[MissionItem]) -> Result: ...
+    def fence_clear(self) -> Result: ...
+    @property
+    def fence_items(self) -> Sequence[MissionItem]: ...
+    def fence_status(self) -> tuple[bool, int, int, int, int]: ...
+    def rally_check(self, item: MissionItem) -> str | None: ...
+    def rally_set(self, items: list[MissionItem]) -> Result: ...
+    def rally_clear(self) -> Result: ...
+    @property
+    def rally_items(self) -> Sequence[MissionItem]: ...
+    # MAV_CMD_DO_ORBIT: radius [m] (+ clockwise), speed [m/s], ORBIT_YAW_BEHAVIOUR, centre
+    # (n, e) [m local NED], d [m local NED]; None = the running orbit's value or the default
+    def orbit(self, radius: float | None, speed: float | None, yaw_mode: int | None,
+              centre_ne: tuple[float, float] | None, d: float | None) -> Result: ...
+    # (radius [m] + clockwise, centre n, e, d [m local NED]) while orbiting, else None
+    def orbit_status(self) -> tuple[float, float, float, float] | None: ...
+    # FOLLOW_TARGET: the target at ned [m local NED], velocity [m/s] or None, arrival wall_s
+    def follow_target(self, ned: Vec3, vel_ned: Vec3 | None, wall_s: float) -> None: ...
 
 
 # --- named MAVLink constants shared by the vehicle, the MAVLink layer and the clients ---

@@ -193,6 +193,7 @@ class Vehicle:
                                      home_ned=c.home_ned, last_sticks_us=c.sticks.t_us):
             self.emit(fs.severity, fs.text, fs.event_kind, failsafe=fs.kind)
             apply_failsafe(fs, c)
+        c.geofence_step()       # the stored fence (issue 11)
         self._ftc_motor = self._report_motor(self._ftc_motor,
                                              self.controller.ftc_engaged_motor, _FTC_REPORT)
         self._yaw_lost = self._report_motor(
@@ -276,6 +277,7 @@ class Vehicle:
 
     def link_wall_time(self, wall_s: float) -> None:
         self.failsafe.wall_now(wall_s)
+        self.commander.follow_wall_time(wall_s)
 
     # --- read-outs (read-only; the string names the part and attribute read)
     mode = _reads("commander.mode")                        # Mode
@@ -294,7 +296,11 @@ class Vehicle:
     touchdown_speed = _reads("_td_worst")
 
     def geofence_status(self) -> tuple[bool, bool]:
-        return self.failsafe.geofence_status()
+        """(enabled, breached) of GF_MAX_HOR/VER_DIST and of the stored fence together."""
+        on, breached = self.failsafe.geofence_status()
+        f = self.commander.fence_status()
+        fence_on = bool(self.commander.fence_items) and self.params["GF_ACTION"] != 0
+        return on or fence_on, breached or (fence_on and f.breached)
 
     def battery_reading(self) -> BatteryReading:
         b, p = self.battery, self.params
@@ -317,3 +323,38 @@ class Vehicle:
         """Active injected failures other than motor effectiveness (that is `state.lam`):
         none are modelled yet."""
         return ()
+
+    # --- issue 11: fence, rally, orbit, follow ---
+    def fence_check(self, item: MissionItem):
+        return self.commander.fence_check(item)
+
+    def fence_set(self, items: list[MissionItem]) -> Result:
+        return self.commander.fence_set(items)
+
+    def fence_clear(self) -> Result:
+        return self.commander.fence_clear()
+
+    fence_items = _reads("commander.fence_items")          # list[MissionItem]
+
+    def fence_status(self):
+        return self.commander.fence_status()
+
+    def rally_check(self, item: MissionItem):
+        return self.commander.rally_check(item)
+
+    def rally_set(self, items: list[MissionItem]) -> Result:
+        return self.commander.rally_set(items)
+
+    def rally_clear(self) -> Result:
+        return self.commander.rally_clear()
+
+    rally_items = _reads("commander.rally_items")          # list[MissionItem]
+
+    def orbit(self, radius, speed, yaw_mode, centre_ne, d) -> Result:
+        return self.commander.orbit(radius, speed, yaw_mode, centre_ne, d)
+
+    def orbit_status(self):
+        return self.commander.orbit_status()
+
+    def follow_target(self, ned, vel_ned, wall_s: float) -> None:
+        self.commander.follow_target(ned, vel_ned, wall_s)

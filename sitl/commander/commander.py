@@ -19,6 +19,7 @@ from typing import Callable
 
 from sitl.commander import modes
 from sitl.api import LandedState, Mode, OffboardSetpoint, Result, Severity
+from sitl.commander.geo import Geo, GeoRequests
 from sitl.commander.missions import MissionRequests
 from sitl.control import setpoint as spk
 from sitl.control.flight_task import FlightTask, Limits, Sticks, TaskContext, TaskEvent
@@ -31,7 +32,7 @@ from sitl.mission.executor import MissionProgress
 from sitl.commander.modes import MODE_NAMES, OFFBOARD_FRESH_US, FailsafeView  # noqa: F401 (re-export)
 
 
-class Commander(MissionRequests):
+class Commander(MissionRequests, GeoRequests):
     TABLE = modes.TABLE     # mode -> ModeSpec(enter_guard, arm_guard, make_task, on_ground)
 
     def __init__(self, params, home, m: float, g: float, f_max: float, dt: float,
@@ -44,6 +45,7 @@ class Commander(MissionRequests):
         self.ground = GroundState(params, m * g)
         self.mission = MissionStore()
         self.progress = MissionProgress()
+        self.geo = Geo(home)           # fence, rally points, followed target, orbit request
         params.subscribe(self._on_param)
         self.armed = False
         self.mode = Mode.HOLD
@@ -79,6 +81,7 @@ class Commander(MissionRequests):
             self.offboard
         c.speed_override = self.progress.speed_override
         c.mission_items, c.mission_seq = self.mission.items, self.progress.resume_seq
+        c.rally_ned = self.geo.rally.points_ned
         return c
 
     # --- the outer-loop step ----------------------------------------------------------

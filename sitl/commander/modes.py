@@ -14,6 +14,7 @@ from typing import Callable, Protocol
 
 from sitl.api import Mode, VehicleState
 from sitl.control.flight_task import FlightTask, Limits, Sticks, stopping_point
+from sitl.control.follow import FollowTask
 from sitl.control.tasks import GotoTask, LandTask, ManualTask, OffboardTask, RtlTask
 from sitl.control.trajectory import Shaper
 from sitl.mission.store import MissionStore
@@ -22,7 +23,8 @@ from sitl.mission.executor import MissionTask
 MODE_NAMES = {Mode.MANUAL: "Manual", Mode.ALTCTL: "Altitude", Mode.POSCTL: "Position",
               Mode.STABILIZED: "Stabilized", Mode.TAKEOFF: "Takeoff", Mode.HOLD: "Hold",
               Mode.MISSION: "Mission", Mode.RTL: "Return", Mode.LAND: "Land",
-              Mode.OFFBOARD: "Offboard"}
+              Mode.OFFBOARD: "Offboard", Mode.ORBIT: "Orbit",
+              Mode.FOLLOW_TARGET: "Follow Target"}
 OFFBOARD_FRESH_US = 500_000     # a setpoint stream (> 2 Hz) must be running to enter OFFBOARD
 MAX_ARM_TILT = math.radians(30.0)
 MAX_ARM_RATE = 0.5              # [rad/s]
@@ -41,10 +43,13 @@ class CommanderView(Protocol):
     task: FlightTask | None
     mode: Mode
     failsafe: "FailsafeView"
+    geo: object                     # sitl.commander.geo.Geo (fence, rally, target, orbit)
 
     @property
     def landed(self) -> bool: ...
     def sticks_lost(self) -> bool: ...
+    def fence_arm_refusal(self) -> str | None: ...
+    def orbit_task(self, prev: Shaper) -> FlightTask: ...
 
 
 class FailsafeView(Protocol):
@@ -82,6 +87,10 @@ def not_armable(c: CommanderView, mode: Mode) -> str | None:
     return f"{MODE_NAMES[mode]} mode is not armable"
 
 
+def in_air_guard(c: CommanderView, mode: Mode) -> str | None:
+    return "vehicle not in the air" if c.landed else None
+
+
 def offboard_guard(c: CommanderView, mode: Mode) -> str | None:
     t = c.last_setpoint_us
     ok = t is not None and (c.t_us - t <= OFFBOARD_FRESH_US or c.failsafe.setpoint_wall_alive)
@@ -106,6 +115,14 @@ def land_task(c: CommanderView, prev: Shaper) -> FlightTask:
 
 def rtl_task(c: CommanderView, prev: Shaper) -> FlightTask:
     return RtlTask()
+
+
+def orbit_task(c: CommanderView, prev: Shaper) -> FlightTask:
+    return c.orbit_task(prev)
+
+
+def follow_task(c: CommanderView, prev: Shaper) -> FlightTask:
+    return FollowTask(c.geo.target)
 
 
 def mission_task(c: CommanderView, prev: Shaper) -> FlightTask:
@@ -164,13 +181,15 @@ TABLE: dict[Mode, ModeSpec] = {
     Mode.RTL: ModeSpec(no_guard, not_armable, rtl_task, never),
     Mode.LAND: ModeSpec(no_guard, not_armable, land_task, never),
     Mode.OFFBOARD: ModeSpec(offboard_guard, offboard_guard, offboard_task, always),
+    Mode.ORBIT: ModeSpec(in_air_guard, not_armable, orbit_task, never),
+    Mode.FOLLOW_TARGET: ModeSpec(in_air_guard, not_armable, follow_task, never),
 }
 
 
 def prearm_refusal(c: CommanderView) -> str | None:
     """None if arming now would pass the pre-arm checks (the mode's arm guard, level and
     still), else the reason."""
-    why = TABLE[c.mode].arm_guard(c, c.mode)
+    why = TABLE[c.mode].arm_guard(c, c.mode) or c.fence_arm_refusal()
     if why:
         return why
     st = c.state

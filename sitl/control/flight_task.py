@@ -93,9 +93,10 @@ class TaskContext:
     offboard: the latest OffboardSetpoint; speed_override: DO_CHANGE_SPEED [m/s] (NaN:
     MPC_XY_CRUISE); mission_items: the stored mission; mission_seq: the item a mission task
     starts at; sp: the setpoint the controller got last (a new task starts its own record
-    from it)."""
+    from it); rally_ned: the rally points [m, local NED] (Return's safe points besides home)."""
     __slots__ = ("st", "dt", "lim", "params", "home", "home_ned", "landed", "sticks",
-                 "offboard", "speed_override", "mission_items", "mission_seq", "sp")
+                 "offboard", "speed_override", "mission_items", "mission_seq", "sp",
+                 "rally_ned")
 
     def __init__(self, lim: Limits, params, home, dt: float, sp: Setpoint) -> None:
         self.st = None
@@ -108,6 +109,7 @@ class TaskContext:
         self.speed_override = NAN
         self.mission_items: list = []
         self.mission_seq = 0
+        self.rally_ned: tuple = ()
 
     @property
     def speed(self) -> float:

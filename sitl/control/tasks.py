@@ -107,12 +107,13 @@ class LandTask(FlightTask):
         return NO_EVENTS
 
 
-def return_height(ctx: TaskContext, st) -> float:
+def return_height(ctx: TaskContext, st, dest=None) -> float:
     """PX4's return altitude above home [m]: RTL_RETURN_ALT, lowered inside RTL_MIN_DIST to
-    the cone RTL_CONE_ANG, at least 2 NAV_ACC_RAD away from home (2 x the distance inside
-    NAV_ACC_RAD); never below the current height."""
+    the cone RTL_CONE_ANG over the destination ``dest`` (n, e, d) [m] (None: home), at
+    least 2 NAV_ACC_RAD away from it (2 x the distance inside NAV_ACC_RAD); never below
+    the current height."""
     p = ctx.params
-    hn, he, _ = ctx.home_ned
+    hn, he, _ = ctx.home_ned if dest is None else dest
     dist = math.hypot(st.pos_ned[0] - hn, st.pos_ned[1] - he)
     acc = p["NAV_ACC_RAD"]
     if dist <= acc:
@@ -126,15 +127,25 @@ def return_height(ctx: TaskContext, st) -> float:
     return max(h, -st.pos_ned[2])
 
 
+def closest_safe_point(ctx: TaskContext, st) -> tuple[float, float, float]:
+    """PX4's RTL_TYPE 0 destination: home or the rally point (n, e, d) [m] horizontally
+    closest to the vehicle."""
+    n, e, _ = st.pos_ned
+    return min((ctx.home_ned, *ctx.rally_ned), key=lambda p: math.hypot(p[0] - n, p[1] - e))
+
+
 class RtlTask(LegTask):
-    """PX4 RTL: climb to RTL_RETURN_ALT (if lower), return over home, descend to
-    RTL_DESCEND_ALT, wait RTL_LAND_DELAY, land. Each phase is a leg (a Goto or Land task)."""
+    """PX4 RTL: climb to RTL_RETURN_ALT (if lower), return over the closest safe point
+    (home or a rally point, chosen at activation), descend to RTL_DESCEND_ALT, wait
+    RTL_LAND_DELAY, land there. Each phase is a leg (a Goto or Land task). The ground is
+    flat: heights are above home wherever the vehicle lands."""
 
     def __init__(self) -> None:
         super().__init__()
         self.phase = "climb"
         self.t_wait = 0.0
         self.h_return = NAN
+        self.dest = (0.0, 0.0, 0.0)      # [m] where it returns to
 
     return_height = staticmethod(return_height)
 
@@ -142,14 +153,15 @@ class RtlTask(LegTask):
         super().activate(ctx, prev)
         st = ctx.st
         x, y, z = stopping_point(ctx.lim, st)
-        self.h_return = return_height(ctx, st)
+        self.dest = closest_safe_point(ctx, st)
+        self.h_return = return_height(ctx, st, self.dest)
         self._to(ctx, GotoTask(x, y, -self.h_return))
         self.phase = "climb"
         return NO_EVENTS
 
     def update(self, ctx) -> tuple[TaskEvent, ...]:
         L, st = ctx.lim, ctx.st
-        hn, he, _ = ctx.home_ned
+        hn, he, _ = self.dest
         if self.phase == "climb" and self.leg.reached(st, 1e9, L.alt_rad):
             self.phase = "return"
             dn, de = hn - st.pos_ned[0], he - st.pos_ned[1]
