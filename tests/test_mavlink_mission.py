@@ -126,8 +126,8 @@ def test_positioned_item_out_of_range_refused(rig, as_float, lat):
     assert not rig.node._errors
 
 
-def test_fence_and_rally_unsupported(rig):
-    for mt in (1, 2):
+def test_unknown_mission_type_unsupported(rig):
+    for mt in (3, 254):    # fence (1) and rally (2): tests/test_geo_protocol.py
         r = rig.send(mav.MAVLink_mission_count_message(rig.sysid, 1, 3, mt))
         ack = of_type(r, "MISSION_ACK")
         assert ack[0].type == mav.MAV_MISSION_UNSUPPORTED and ack[0].mission_type == mt

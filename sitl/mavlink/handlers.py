@@ -12,10 +12,11 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mav
 
 from sitl.api import Mode, Severity
-from sitl.mavlink import commands, offboard, params_proto
+from sitl.mavlink import commands, geo, offboard, params_proto
 from sitl.mavlink.commands import Cmd, Denied
 
 MAV_TYPE_GCS = mav.MAV_TYPE_GCS
+COMMANDS = {**commands.TABLE, **geo.COMMANDS}     # COMMAND_LONG / _INT id -> handler
 
 
 @dataclass
@@ -44,7 +45,7 @@ def handle_command(node, msg, ctx: Ctx) -> None:
     if not node.for_us(msg, ctx):
         return
     c = _cmd_from_msg(msg, ctx)
-    fn = commands.TABLE.get(c.command)
+    fn = COMMANDS.get(c.command)
     if fn is None:
         result = commands.UNSUPPORTED
     else:
@@ -190,6 +191,7 @@ def table(mission) -> dict:
         "COMMAND_ACK": handle_ignore,
     }
     t.update(params_proto.HANDLERS)
+    t.update(geo.HANDLERS)
     for name, fn in mission.handlers().items():
         t[name] = (lambda f: lambda node, msg, ctx: f(msg, ctx))(fn)
     return t

@@ -14,7 +14,7 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mav
 
-from sitl.mavlink import telemetry as tm
+from sitl.mavlink import geo, telemetry as tm
 
 
 @dataclass(frozen=True)
@@ -25,10 +25,11 @@ class StreamDef:
     build: Callable[[object], object]
     cls: type | None = None      # with args: the message class ...
     args: Callable[[object], tuple] | None = None  # ... and its constructor arguments
+    when: Callable[[object], bool] | None = None   # streamed only while this holds
 
 
-def _def(name: str, hz: float, build) -> StreamDef:
-    return StreamDef(name, getattr(mav, f"MAVLINK_MSG_ID_{name}"), hz, build)
+def _def(name: str, hz: float, build, when=None) -> StreamDef:
+    return StreamDef(name, getattr(mav, f"MAVLINK_MSG_ID_{name}"), hz, build, when=when)
 
 
 def _fast(name: str, hz: float, args) -> StreamDef:
@@ -60,6 +61,8 @@ TABLE: tuple[StreamDef, ...] = (
     _def("AUTOPILOT_VERSION", 0.0, tm.autopilot_version),
     _def("ALTITUDE", 0.0, tm.altitude),
     _def("ODOMETRY", 0.0, tm.odometry),
+    _def("FENCE_STATUS", 1.0, geo.fence_status),
+    _def("ORBIT_EXECUTION_STATUS", 5.0, geo.orbit_execution_status, when=geo.orbiting),
 )
 BY_NAME = {d.name: d for d in TABLE}
 BY_ID = {d.msg_id: d for d in TABLE}
@@ -144,7 +147,7 @@ class Streams:
                         due.append(link)
                 if sl[1] < nxt:
                     nxt = sl[1]
-            if due is None:
+            if due is None or (d.when is not None and not d.when(self.node)):
                 continue
             try:
                 if d.args is not None:
