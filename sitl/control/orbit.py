@@ -80,7 +80,11 @@ class OrbitTask(FlightTask):
             self._approach(ctx)
         if not self.approach:
             self._orbit(ctx)
-        s.step_yaw(self._yaw_target(), L.yawrate_auto, dt)
+        target = self._yaw_target()
+        s.step_yaw(target, L.yawrate_auto, dt)
+        if not self.approach and q.yaw_mode in (YAW_TO_CENTRE, YAW_TANGENT) and \
+                abs(wrap_pi(target - s.yaw)) < 1e-6:
+            s.yawspeed = self.v / self.r      # turning with the orbit: feed it forward
         self.sp.trajectory(s.x, s.y, s.z, s.vx, s.vy, s.vz, s.ax, s.ay, s.az, s.yaw,
                            s.yawspeed)
         return NO_EVENTS
