@@ -276,7 +276,8 @@ class Link:
             self.params[m.param_id] = decode_param(m.param_value, m.param_type)
             self.param_types[m.param_id] = m.param_type
         elif tp in ("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"):
-            if getattr(m, "mission_type", 0) == 0 and m.target_system == self.source_system:
+            # any mission type: a client uploads one list (mission, fence, rally) at a time
+            if m.target_system == self.source_system:
                 if tp == "MISSION_ACK":
                     self.mission_acks.append(m.type)
                 else:

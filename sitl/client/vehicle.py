@@ -188,17 +188,18 @@ class VehicleClient(Link):
 
     # ---- missions ---------------------------------------------------------------------
     def upload_mission(self, items: list[dict], sim_s: float = 30.0,
-                       resend_s: float = 1.0) -> None:
+                       resend_s: float = 1.0, mission_type: int = 0) -> None:
         """Upload MISSION_ITEM_INTs (dicts with frame, command, p1..p4, x, y, z) answering
         the vehicle's MISSION_REQUEST_INT by seq until its MISSION_ACK; the COUNT is sent
-        again after ``resend_s`` [s sim] without a request (a lost datagram)."""
+        again after ``resend_s`` [s sim] without a request (a lost datagram).
+        ``mission_type``: MAV_MISSION_TYPE (0 mission, 1 geofence, 2 rally points)."""
         self.mission_requests.clear()
         self.mission_acks.clear()
         t_end = self.t + sim_s
         while not self.mission_acks:
             if self.t >= t_end:
                 raise WaitTimeout("mission upload: no MISSION_ACK")
-            self.conn.mav.mission_count_send(self.sysid, 1, len(items), 0)
+            self.conn.mav.mission_count_send(self.sysid, 1, len(items), mission_type)
             while True:
                 try:
                     self.wait(lambda: self.mission_requests or self.mission_acks, resend_s,
@@ -214,7 +215,7 @@ class VehicleClient(Link):
                         self.sysid, 1, seq, it["frame"], it["command"], 0, 1,
                         it.get("p1", 0.0), it.get("p2", 0.0), it.get("p3", 0.0),
                         it.get("p4", math.nan), it.get("x", 0), it.get("y", 0),
-                        it.get("z", 0.0), 0)
+                        it.get("z", 0.0), mission_type)
         if self.mission_acks[-1] != mavlink.MAV_MISSION_ACCEPTED:
             last = f" ({self.texts[-1][2]})" if self.texts else ""
             raise LinkError(f"mission upload refused: MISSION_ACK type "
