@@ -90,7 +90,7 @@ async def _orbit_follow(instance: int, out: dict):
         await action.hold()
         await w.until(lambda: _speed(w) < 0.2, 20, "stopped")
         pn, pe, _ = w.ned()
-        t0 = w.t_us
+        t0 = w.t_us     # the target starts moving when the first position is sent
         R, V = 40.0, 2.0
 
         def target(t):
@@ -103,13 +103,17 @@ async def _orbit_follow(instance: int, out: dict):
             return follow.set_target_location(TargetLocation(lat, lon, HOME.alt_amsl, 0, 0, 0))
         await follow.start()
         await w.until(lambda: w.v["flight_mode"] == FlightMode.FOLLOW_ME, 5, "Follow Me")
+        while True:            # NotActive until MAVSDK has seen the mode in a HEARTBEAT
+            t0 = w.t_us
+            try:
+                await send_target()
+                break
+            except FollowMeError:
+                await asyncio.sleep(0.05)
         errs = []
         t_end = t0 + 30e6
         while w.t_us < t_end:
-            try:
-                await send_target()
-            except FollowMeError:
-                pass           # before MAVSDK has seen the mode: NotActive
+            await send_target()
             t = (w.t_us - t0) * 1e-6
             if t > 5.0:
                 tn, te = target(t)
@@ -130,7 +134,7 @@ async def _orbit_follow(instance: int, out: dict):
 
 def test_mavsdk_orbit_and_follow_me():
     out = {}
-    with emulator(110, speed="4") as proc:
+    with emulator(110, speed="2") as proc:     # Follow Me: the target's latency is wall time
         try:
             run(_orbit_follow(110, out))
         except BaseException:
@@ -177,10 +181,13 @@ async def _geofence(instance: int, out: dict):
         assert fast > 4.8 and far - 30.0 < 3.0, (fast, far)
         assert any("Geofence" in t and "Hold" in t for t in w.texts)
         assert w.v["flight_mode"] == FlightMode.HOLD and _speed(w) < 0.2
-        # without prediction, east: the breach at the crossing, then Hold
+        # without prediction, from home east: the breach at the crossing, then Hold
+        lat, lon, _ = HOME.ned_to_lla(0, 0, 0.0)
+        await action.goto_location(lat, lon, HOME.alt_amsl + 10.0, 90.0)
+        await w.until(lambda: math.hypot(*w.ned()[:2]) < 0.5 and _speed(w) < 0.2, 30, "home")
         await param.set_param_int("GF_PREDICT", 0)
         n_texts = len(w.texts)
-        lat, lon, _ = HOME.ned_to_lla(w.ned()[0], 80, 0.0)
+        lat, lon, _ = HOME.ned_to_lla(0, 80, 0.0)
         await action.goto_location(lat, lon, HOME.alt_amsl + 10.0, 90.0)
         t_cross = t_text = None
         t_end = w.t_us + 20e6
@@ -233,12 +240,13 @@ async def _plans(instance: int, out: dict):
         await raw.upload_rally_points(plan.rally_items)
         down = await raw.download_rallypoints()
         assert [(d.x, d.y) for d in down] == [(r.x, r.y) for r in plan.rally_items]
-        await raw.upload_geofence([])             # no fence for the rally flight
+        await GeofenceAsync(system).clear_geofence()     # no fence for the rally flight
+        assert await raw.download_geofence() == []
         await action.arm()
         await raw.start_mission()
-        await w.until(lambda: w.v["flight_mode"] == FlightMode.RETURN_TO_LAUNCH, 120,
-                      "the plan's Return")
-        await w.until(lambda: not w.v["armed"], 150, "landing and disarm")
+        await w.until(lambda: w.v["flight_mode"] == FlightMode.MISSION, 10, "Mission")
+        # the plan ends in NAV_RETURN_TO_LAUNCH (flown in Mission, as PX4): to the rally point
+        await w.until(lambda: not w.v["armed"], 240, "landing and disarm")
         r0 = plan.rally_items[0]
         rn, re, _ = HOME.lla_to_ned(r0.x * 1e-7, r0.y * 1e-7, HOME.alt_amsl)
         n, e, _ = w.ned()

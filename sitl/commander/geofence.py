@@ -5,7 +5,7 @@ outside geofence". GF_MAX_HOR_DIST / GF_MAX_VER_DIST stay with the failsafe moni
 
 `step` runs at the outer-loop rate, right after the physics step, so a breach is seen
 within one outer-loop period of the crossing. With GF_PREDICT the point where the vehicle
-would stop braking at MPC_ACC_HOR (plus one period of travel) is checked too: the
+would stop braking at 0.8 MPC_ACC_HOR (plus one period of travel) is checked too: the
 breach fires before the crossing and Hold stops at the fence, as PX4's pre-emptive
 geofence does. One breach per episode; it ends when the vehicle (and its stopping point)
 are back inside. Hold on a breach holds at the stopping point (the commander's goto),
@@ -26,6 +26,9 @@ _TEXT = {Action.NONE: "warning", Action.HOLD: "Hold", Action.RTL: "Return",
 # FENCE_BREACH, FENCE_MITIGATE
 BREACH_NONE, BREACH_BOUNDARY = 0, 3
 MITIGATE_UNKNOWN, MITIGATE_NONE, MITIGATE_ENABLED = 0, 1, 2
+# The prediction brakes at this fraction of MPC_ACC_HOR: the vehicle lags its braking
+# setpoint by a few tenths of a metre, which must not carry it past the fence.
+PREDICT_ACC = 0.8
 
 
 class FenceStatus(NamedTuple):
@@ -79,7 +82,7 @@ class GeofenceMonitor:
         if not out and params["GF_PREDICT"]:
             vn, ve, _ = st.v_ned
             v = math.hypot(vn, ve)
-            k = v / (2.0 * lim.acc_hor) + dt if v > 0.0 else 0.0
+            k = v / (2.0 * PREDICT_ACC * lim.acc_hor) + dt if v > 0.0 else 0.0
             ahead = not fence.inside(n + vn * k, e + ve * k)
         if not (out or ahead):
             self.breached = False

@@ -4,9 +4,11 @@ keeps the vehicle FLW_TGT_DST from it at the angle FLW_TGT_FA from its course, F
 above home (or above the target with FLW_TGT_ALT_M = 2), facing it.
 
 `TargetTrack` (owned by the commander, fed by the link) is an alpha-beta tracker in local
-NED: each measurement corrects the predicted position by alpha and the velocity by
-beta / dt (alpha = 1 - 0.9 FLW_TGT_RS, beta = alpha^2 / (2 - alpha): critically damped);
-a measured velocity (est_capabilities bit VEL) is blended in instead. Between
+NED: each measurement, dt after the last, corrects the predicted position by alpha and the
+velocity by beta / dt, with alpha = 1 - exp(-2 dt / tau), beta = alpha^2 / (2 - alpha)
+(critically damped, stable at any message rate) and the time constant tau = 0.2 s +
+5 s * FLW_TGT_RS (lower: more responsive, as PX4's responsiveness); a measured velocity
+(est_capabilities bit VEL) is blended in by alpha instead. Between
 measurements the target is extrapolated at its estimated velocity. No measurement for
 LOST_S of sim time (and, when the link gives wall times, LOST_WALL_S of wall time): the
 target is lost and the task holds where it stops, as PX4 does.
@@ -25,6 +27,7 @@ MIN_COURSE_SPEED = 0.5  # [m/s] below this the target's course is not updated
 COURSE_TAU = 1.0        # [s] time constant of the course (offset direction) filter
 CHASE_DIST = 3.0        # [m] farther than this from the follow point: shaped chase first
 EST_VEL = 2             # est_capabilities bit 1: the message carries a velocity
+TAU_MIN, TAU_PER_RS = 0.2, 5.0   # [s] the tracker's time constant at FLW_TGT_RS 0, per unit
 
 
 class TargetTrack:
@@ -50,7 +53,8 @@ class TargetTrack:
             self.n, self.e, self.d = n, e, d
             self.vn, self.ve, self.vd = vel_ned if vel_ned is not None else (0.0, 0.0, 0.0)
         elif dt > 1e-4:
-            alpha = 1.0 - 0.9 * min(max(rs, 0.0), 1.0)
+            tau = TAU_MIN + TAU_PER_RS * min(max(rs, 0.0), 1.0)
+            alpha = 1.0 - math.exp(-2.0 * dt / tau)
             beta = alpha * alpha / (2.0 - alpha)
             pn, pe, pd = self.n + self.vn * dt, self.e + self.ve * dt, self.d + self.vd * dt
             rn, re, rd = n - pn, e - pe, d - pd
