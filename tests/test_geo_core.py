@@ -244,3 +244,23 @@ def test_new_modes_need_the_air_and_are_not_armable(mode):
     run_for(v, 0.2)
     r = v.commander.set_mode(mode)
     assert not r.ok and "not in the air" in r.reason
+
+
+def test_max_distance_fence_keeps_working_alongside():
+    # a polygon far larger than GF_MAX_HOR_DIST: the distance limit acts first
+    v = hover_at(10.0, params={"GF_MAX_HOR_DIST": 15.0, "GF_PREDICT": 0})
+    c = v.commander
+    big = [(-200.0, -200.0), (200.0, -200.0), (200.0, 200.0), (-200.0, 200.0)]
+    assert c.fence_set(renumber(polygon(v.home, big))).ok
+    assert c.goto(40, 0, -10).ok
+    wait_until(v, lambda v: any("Geofence horizontal" in e.text for e in kinds(v, "failsafe")),
+               20)
+    assert c.fence_status().count == 0 and v.geofence_status() == (True, True)
+    # held at ~16 m: a polygon whose north edge is at 10 m breaches at once, on its own
+    run_for(v, 3.0)
+    assert 15.0 < v.state.pos_ned[0] < 20.0
+    assert c.fence_set(renumber(polygon(v.home, [(-20, -20), (10, -20), (10, 20),
+                                                 (-20, 20)]))).ok
+    run_for(v, 0.05)
+    assert c.fence_status().breached and c.fence_status().count == 1
+    assert kinds(v, "failsafe")[-1].text == "Geofence breached: failsafe Hold"
