@@ -192,7 +192,7 @@ class VehicleClient(Link):
         """Upload MISSION_ITEM_INTs (dicts with frame, command, p1..p4, x, y, z) answering
         the vehicle's MISSION_REQUEST_INT by seq until its MISSION_ACK; the COUNT is sent
         again after ``resend_s`` [s sim] without a request (a lost datagram).
-        mission_type: MAV_MISSION_TYPE (0 mission, 1 fence, 2 rally)."""
+        ``mission_type``: MAV_MISSION_TYPE (0 mission, 1 geofence, 2 rally points)."""
         self.mission_requests.clear()
         self.mission_acks.clear()
         t_end = self.t + sim_s

@@ -93,10 +93,10 @@ class TaskContext:
     offboard: the latest OffboardSetpoint; speed_override: DO_CHANGE_SPEED [m/s] (NaN:
     MPC_XY_CRUISE); mission_items: the stored mission; mission_seq: the item a mission task
     starts at; mission_jumps: DO_JUMP item -> jumps made so far; sp: the setpoint the controller got last (a new task starts its own record
-    from it)."""
+    from it); rally_ned: the rally points [m, local NED] (Return's safe points besides home)."""
     __slots__ = ("st", "dt", "lim", "params", "home", "home_ned", "landed", "sticks",
                  "offboard", "speed_override", "mission_items", "mission_seq", "mission_jumps",
-                 "sp")
+                 "sp", "rally_ned")
 
     def __init__(self, lim: Limits, params, home, dt: float, sp: Setpoint) -> None:
         self.st = None
@@ -110,6 +110,7 @@ class TaskContext:
         self.mission_items: list = []
         self.mission_seq = 0
         self.mission_jumps: dict = {}
+        self.rally_ned: tuple = ()
 
     @property
     def speed(self) -> float:

@@ -12,12 +12,13 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mav
 
 from sitl.api import Mode, Severity
-from sitl.mavlink import camera, commands, offboard, params_proto
+from sitl.mavlink import camera, commands, geo, offboard, params_proto
 from sitl.mavlink.commands import Cmd, Denied
 
 commands.TABLE.update(camera.COMMANDS)   # issue 11: camera, gimbal, ROI, servo, land start
 
 MAV_TYPE_GCS = mav.MAV_TYPE_GCS
+commands.TABLE.update(geo.COMMANDS)      # issue 11: DO_ORBIT
 
 
 @dataclass
@@ -201,6 +202,7 @@ def table(mission) -> dict:
         "COMMAND_ACK": handle_ignore,
     }
     t.update(params_proto.HANDLERS)
+    t.update(geo.HANDLERS)
     for name, fn in mission.handlers().items():
         t[name] = (lambda f: lambda node, msg, ctx: f(msg, ctx))(fn)
     return t

@@ -14,7 +14,7 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mav
 
-from sitl.mavlink import camera, diagnosis as diag_tm, telemetry as tm
+from sitl.mavlink import camera, diagnosis as diag_tm, geo, telemetry as tm
 from sitl.mavlink import world
 
 
@@ -26,10 +26,11 @@ class StreamDef:
     build: Callable[[object], object]
     cls: type | None = None      # with args: the message class ...
     args: Callable[[object], tuple] | None = None  # ... and its constructor arguments
+    when: Callable[[object], bool] | None = None   # streamed only while this holds
 
 
-def _def(name: str, hz: float, build) -> StreamDef:
-    return StreamDef(name, getattr(mav, f"MAVLINK_MSG_ID_{name}"), hz, build)
+def _def(name: str, hz: float, build, when=None) -> StreamDef:
+    return StreamDef(name, getattr(mav, f"MAVLINK_MSG_ID_{name}"), hz, build, when=when)
 
 
 def _fast(name: str, hz: float, args) -> StreamDef:
@@ -67,6 +68,8 @@ TABLE: tuple[StreamDef, ...] = (
     _def("GIMBAL_MANAGER_INFORMATION", 0.0, camera.gimbal_manager_information),
     _def("NAMED_VALUE_FLOAT", diag_tm.RATE_HZ, diag_tm.named_value_float),  # issue 14: lam_hat
     _def("WIND_COV", 1.0, world.wind_cov),      # issue 13: the vehicle's wind estimate
+    _def("FENCE_STATUS", 1.0, geo.fence_status),
+    _def("ORBIT_EXECUTION_STATUS", 5.0, geo.orbit_execution_status, when=geo.orbiting),
 )
 BY_NAME = {d.name: d for d in TABLE}
 BY_ID = {d.msg_id: d for d in TABLE}
@@ -159,7 +162,7 @@ class Streams:
                         due += (link,)
                 if sl[1] < nxt:
                     nxt = sl[1]
-            if due is None:
+            if due is None or (d.when is not None and not d.when(self.node)):
                 continue
             try:
                 if d.args is not None:
