@@ -142,6 +142,8 @@ def test_screenshot_of_a_flight_with_a_fault(page, sim):
     """Motor 1 at 0.5 (from the slider test) and a glitch on motor 2, in flight."""
     out = Path(os.environ.get("SITL_ARTIFACTS") or sim.proc.log_tmp)
     out.mkdir(parents=True, exist_ok=True)
+    sim.set_param("GF_MAX_HOR_DIST", 12.0)                  # a fence on the track
+    wait_js(page, "() => sitl.geo && sitl.geo.fence_r === 12")
     wait_js(page, "() => sitl.charts[0].pts.length > 60 && sitl.state.alt > 5")
     shot = out / "console-fault.png"
     page.screenshot(path=str(shot), full_page=True)

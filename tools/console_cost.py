@@ -27,6 +27,15 @@ REPO = Path(__file__).resolve().parent.parent
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
         "--disable-component-update", "--disable-sync", "--no-first-run"]
 TICK = os.sysconf("SC_CLK_TCK")
+WS_READER = """
+import asyncio, sys, aiohttp
+async def main():
+    async with aiohttp.ClientSession() as s:
+        async with s.ws_connect(sys.argv[1]) as ws:
+            async for _ in ws:
+                pass
+asyncio.run(main())
+"""
 
 
 def cpu_s(pid: int) -> float | None:
@@ -41,7 +50,10 @@ def one_run(browser, a, with_tab: bool) -> dict:
     tmp = tempfile.mkdtemp(prefix="sitl-console-cost-")
     errf = Path(tmp) / "stderr.txt"
     with open(errf, "w") as err:
-        proc = subprocess.Popen([sys.executable, "-m", "sitl", "run", "--web", "--no-zenoh",
+        wrap = []
+        if a.callgrind:   # instructions, not CPU time: deaf to the machine's load
+            wrap = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={tmp}/cg.out"]
+        proc = subprocess.Popen(wrap + [sys.executable, "-m", "sitl", "run", "--web", "--no-zenoh",
                                  "--no-log", "--instance", str(a.instance), "--speed", a.speed,
                                  "--duration", str(a.duration),
                                  "--state-dir", str(Path(tmp) / "state")],
@@ -53,9 +65,12 @@ def one_run(browser, a, with_tab: bool) -> dict:
             time.sleep(0.01)
         c0, w0 = cpu_s(proc.pid), time.monotonic()
         page = None
-        if with_tab:
+        if with_tab and a.client == "browser":
             page = browser.new_page()
             page.goto(url)
+        elif with_tab:   # a bare WebSocket reader in another process: no rendering
+            page = subprocess.Popen([sys.executable, "-c", WS_READER, url.replace(
+                "http://", "ws://").replace("/?", "/ws?")])
         last = c0
         while proc.poll() is None:
             c = cpu_s(proc.pid)
@@ -63,11 +78,15 @@ def one_run(browser, a, with_tab: bool) -> dict:
             time.sleep(0.02)
         wall = time.monotonic() - w0
         if page is not None:
-            page.close()
+            page.close() if a.client == "browser" else page.kill()
     text = errf.read_text()
     sim = float(re.search(r"([\d.]+) s sim in", text).group(1))
     m = re.search(r"fault console: (\d+) tab\(s\), (\d+) state frames, (\d+) ms CPU", text)
-    return {"tab": with_tab, "cpu": last - c0, "sim": sim, "wall": wall,
+    ir = 0
+    if a.callgrind:
+        ir = int(re.search(r"^(?:summary|totals): (\d+)", (Path(tmp) / "cg.out").read_text(),
+                           re.M).group(1))
+    return {"tab": with_tab, "cpu": last - c0, "sim": sim, "wall": wall, "ir": ir,
             "tabs": int(m.group(1)), "frames": int(m.group(2)), "web_cpu": int(m.group(3)) / 1e3}
 
 
@@ -77,6 +96,10 @@ def main() -> int:
     ap.add_argument("--duration", type=float, default=20.0, help="sim seconds per run")
     ap.add_argument("--pairs", type=int, default=3)
     ap.add_argument("--instance", type=int, default=187)
+    ap.add_argument("--callgrind", action="store_true",
+                    help="run the emulator under callgrind and compare instruction counts")
+    ap.add_argument("--client", choices=("browser", "ws"), default="browser",
+                    help="what is attached: a Chromium tab, or a bare WebSocket reader")
     a = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
@@ -86,8 +109,8 @@ def main() -> int:
         for k in range(2 * a.pairs):
             rows.append(one_run(b, a, with_tab=k % 2 == 1))
         b.close()
-    print(f"--speed {a.speed} --duration {a.duration:g}: {len(rows)} runs; load average "
-          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    print(f"--speed {a.speed} --duration {a.duration:g}, {a.client}: {len(rows)} runs; load "
+          f"average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     print("tab  cpu_s   sim_s  wall_s  cpu%    cpu/sim  frames  console_cpu_s")
     for r in rows:
         print(f"{'yes' if r['tab'] else ' no'}  {r['cpu']:5.2f}  {r['sim']:6.1f}  {r['wall']:6.2f}"
@@ -98,6 +121,11 @@ def main() -> int:
     pp = [100 * (y["cpu"] / y["wall"] - x["cpu"] / x["wall"]) for x, y in zip(off, on)]
     rel = [100 * ((y["cpu"] / y["sim"]) / (x["cpu"] / x["sim"]) - 1) for x, y in zip(off, on)]
     own = [100 * r["web_cpu"] / r["cpu"] for r in on]
+    if a.callgrind:
+        ir = [100 * (y["ir"] / x["ir"] - 1) for x, y in zip(off, on)]
+        print("instructions (callgrind, whole process):", ", ".join(
+            f"{x['ir']} -> {y['ir']}" for x, y in zip(off, on)),
+              f"; with a tab {statistics.median(ir):+.2f} %")
     rate = [r["frames"] / r["wall"] for r in on]
     print(f"with a tab, per pair (median): CPU {statistics.median(pp):+.2f} percentage points "
           f"of a core; CPU per sim second {statistics.median(rel):+.1f} %")

@@ -8,7 +8,7 @@
   not apply: the console is a local trusted client of the process, like its config file.
 - Live data: one WebSocket per browser tab. The tab gets a ``state`` frame of its selected
   vehicle at a wall-clock rate (<= 30 Hz, whatever --speed; at --speed max also within
-  1.5 % of the process's CPU, so the simulation is never slowed more), ``events`` as they
+  1 % of the process's CPU, so the simulation is never slowed more), ``events`` as they
   happen, ``geo`` when the mission or fence changes. Frames are sampled between physics chunks, so
   the console costs the simulation only the sampling itself; with no tab open it costs
   nothing (no task runs). A closed tab ends its task.
@@ -33,7 +33,7 @@ STATIC = Path(__file__).resolve().parent / "static"
 PORT_BASE = 8080          # the console of instance i listens on 8080 + i
 MAX_RATE_HZ = 30.0        # [Hz wall] state frames per tab at most
 MAX_MSG_BYTES = 4096      # a request is small; more is refused by aiohttp
-MAX_SHARE = 0.015         # at --speed max the tabs take at most this share of the CPU
+MAX_SHARE = 0.01          # at --speed max the tabs take at most this share of the CPU
 GEO_EVERY_S = 1.0         # [s wall] how often the mission / fence is compared
 COOKIE = "sitl_console_token"
 CONTENT_TYPES = {".html": "text/html", ".js": "text/javascript", ".css": "text/css",
