@@ -316,3 +316,31 @@ def test_config_key_serves_the_console_on_its_port(tmp_path):
         assert len(token) >= 40                      # 32 random bytes, URL-safe
         assert _http(url, "/", token)[0] == 200
         assert _http(url, "/", None)[0] == 403
+
+
+def test_at_speed_max_frames_come_at_wall_clock_rate():
+    """Sim time runs many times faster than wall time; the console's frames do not."""
+    import asyncio
+
+    import aiohttp
+
+    async def read(url: str, wall_s: float):
+        frames = []
+        async with aiohttp.ClientSession() as s:
+            async with s.ws_connect(url) as ws:
+                t_end = time.monotonic() + wall_s
+                while time.monotonic() < t_end:
+                    msg = await ws.receive(timeout=5)
+                    f = json.loads(msg.data)
+                    if f["type"] == "state":
+                        frames.append((time.monotonic(), f["t"], f["speed"]))
+        return frames
+
+    with emulator(188, "--web", "--no-log", speed="max") as proc:
+        url = console_url(proc).replace("http://", "ws://").replace("/?", "/ws?")
+        frames = asyncio.run(read(url, 3.0))
+    (w0, t0, speed), (w1, t1, _) = frames[0], frames[-1]
+    assert speed is None                                   # the page shows "max"
+    rate = (len(frames) - 1) / (w1 - w0)
+    assert 1.0 <= rate <= 31.0, rate                        # [frames per wall second]
+    assert (t1 - t0) / (w1 - w0) > 1.5, (t1 - t0, w1 - w0)  # while the sim outruns wall time

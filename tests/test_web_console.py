@@ -126,3 +126,22 @@ def test_the_page_sends_only_requests_the_console_knows():
     sent = set(re.findall(r'send\("(\w+)"', js)) | set(re.findall(r'data-op="(\w+)"', html))
     assert sent and sent <= set(OPS) | {"select"}, sent - set(OPS)
     assert set(OPS) <= sent | {"select"}, set(OPS) - sent   # every control has its button
+
+
+def test_at_max_speed_the_tabs_keep_within_their_cpu_share(rig):
+    import time
+
+    from sitl.web.server import MAX_SHARE, ConsoleServer
+    srv = ConsoleServer([(rig.node.vehicle, rig.node)], None, 8188)
+    srv.tabs = {object(), object()}                     # two tabs open
+    # the process got 20 % of a core over the last second; a frame costs 1 ms
+    srv._cpu_mark = (time.monotonic() - 1.0, time.process_time() - 0.2, 0.2)
+    period = srv._period(0.001)
+    assert period == pytest.approx(2 * 0.001 / (MAX_SHARE * 0.2), rel=0.05)
+    assert 2 * 0.001 / period <= MAX_SHARE * 0.2 * 1.05    # the tabs' CPU per wall second
+    cheap = ConsoleServer([(rig.node.vehicle, rig.node)], None, 8189)
+    cheap.tabs = {object()}
+    assert cheap._period(1e-5) == pytest.approx(1 / 30)   # never above 30 Hz
+    realtime = ConsoleServer([(rig.node.vehicle, rig.node)], 1.0, 8189)
+    realtime.tabs = {object()}
+    assert realtime._period(0.01) == pytest.approx(1 / 30)  # real time: the sim sleeps anyway
