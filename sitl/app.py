@@ -284,7 +284,7 @@ class App:
             try:
                 return await self.run(until_us=until_us)
             finally:
-                self.close()
+                await self.aclose()
         return asyncio.run(main())
 
     async def aclose(self) -> None:

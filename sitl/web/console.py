@@ -100,7 +100,6 @@ class VehicleConsole:
         self.events: collections.deque[dict] = collections.deque(maxlen=EVENTS_KEPT)
         self._seq = itertools.count(1)
         self._capture: list[str] | None = None
-        self._state_cache: tuple[int, str] | None = None
         view.subscribe(self._on_event)
         node.add_text_tap(self._on_text)
 
@@ -204,8 +203,9 @@ class VehicleConsole:
             said = self._capture
         finally:
             self._capture = None
+        said = [t[:MAX_TEXT] for t in dict.fromkeys(said) if t not in text]
         if said:
-            text += " - " + "; ".join(s[:MAX_TEXT] for s in said)
+            text += " - " + "; ".join(said)
         return ok, text
 
     def _lambda(self, req):
