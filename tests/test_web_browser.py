@@ -321,6 +321,7 @@ def test_config_key_serves_the_console_on_its_port(tmp_path):
 def test_at_speed_max_frames_come_at_wall_clock_rate():
     """Sim time runs many times faster than wall time; the console's frames do not."""
     import asyncio
+    import concurrent.futures
 
     import aiohttp
 
@@ -338,7 +339,9 @@ def test_at_speed_max_frames_come_at_wall_clock_rate():
 
     with emulator(188, "--web", "--no-log", speed="max") as proc:
         url = console_url(proc).replace("http://", "ws://").replace("/?", "/ws?")
-        frames = asyncio.run(read(url, 3.0))
+        # in a thread of its own: Playwright's sync API keeps a loop running in this one
+        with concurrent.futures.ThreadPoolExecutor(1) as pool:
+            frames = pool.submit(asyncio.run, read(url, 3.0)).result(timeout=60)
     (w0, t0, speed), (w1, t1, _) = frames[0], frames[-1]
     assert speed is None                                   # the page shows "max"
     rate = (len(frames) - 1) / (w1 - w0)
