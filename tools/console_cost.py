@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import shutil
 import statistics
 import subprocess
 import sys
@@ -86,6 +87,7 @@ def one_run(browser, a, with_tab: bool) -> dict:
     if a.callgrind:
         ir = int(re.search(r"^(?:summary|totals): (\d+)", (Path(tmp) / "cg.out").read_text(),
                            re.M).group(1))
+    shutil.rmtree(tmp, ignore_errors=True)
     return {"tab": with_tab, "cpu": last - c0, "sim": sim, "wall": wall, "ir": ir,
             "tabs": int(m.group(1)), "frames": int(m.group(2)), "web_cpu": int(m.group(3)) / 1e3}
 
