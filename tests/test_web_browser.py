@@ -191,6 +191,11 @@ def test_wrong_token_gets_nothing(browser, sim):
             status, body = _http(sim.url, path, token)
             assert status == 403 and "wrong or missing token" in body, (path, token, body)
     assert _http(sim.url, "/", good, {"Host": "evil.example:80"})[0] == 421   # rebinding
+    port = sim.url.split(":")[2].split("/")[0]
+    for cookie in (f"sitl_console_{port}=wrong", f"sitl_console_8080={good}"):
+        assert _http(sim.url, "/static/console.js", None, {"Cookie": cookie})[0] == 403
+    assert _http(sim.url, "/static/console.js", None,
+                 {"Cookie": f"sitl_console_{port}={good}"})[0] == 200   # the page's cookie
     pg = browser.new_page()
     try:
         resp = pg.goto(sim.url.replace(good, "not-the-token"))

@@ -35,7 +35,7 @@ MAX_RATE_HZ = 30.0        # [Hz wall] state frames per tab at most
 MAX_MSG_BYTES = 4096      # a request is small; more is refused by aiohttp
 MAX_SHARE = 0.01          # at --speed max the tabs take at most this share of the CPU
 GEO_EVERY_S = 1.0         # [s wall] how often the mission / fence is compared
-COOKIE = "sitl_console_token"
+COOKIE = "sitl_console_{}"   # per port: cookies are per host, and consoles differ by port
 CONTENT_TYPES = {".html": "text/html", ".js": "text/javascript", ".css": "text/css",
                  ".png": "image/png", ".svg": "image/svg+xml"}
 
@@ -58,6 +58,7 @@ class ConsoleServer:
         self.port = port
         self.period_s = 1.0 / min(MAX_RATE_HZ, rate_hz)
         self.token = token or secrets.token_urlsafe(32)
+        self.cookie = COOKIE.format(port)
         self.hosts = {f"127.0.0.1:{port}", f"localhost:{port}"}
         self.origins = {f"http://{h}" for h in self.hosts}
         self.files = {p.name: p for p in STATIC.iterdir() if p.suffix in CONTENT_TYPES}
@@ -103,7 +104,7 @@ class ConsoleServer:
 
     # --- access -------------------------------------------------------------------------
     def _authorised(self, request: web.Request) -> bool:
-        given = request.query.get("token") or request.cookies.get(COOKIE) or ""
+        given = request.query.get("token") or request.cookies.get(self.cookie) or ""
         return hmac.compare_digest(given.encode(), self.token.encode())
 
     @web.middleware
@@ -132,7 +133,7 @@ class ConsoleServer:
         resp = web.FileResponse(STATIC / "index.html",
                                 headers={"Content-Type": "text/html; charset=utf-8"})
         if request.query.get("token"):
-            resp.set_cookie(COOKIE, self.token, httponly=True, samesite="Strict", path="/")
+            resp.set_cookie(self.cookie, self.token, httponly=True, samesite="Strict", path="/")
         return resp
 
     async def _static(self, request: web.Request) -> web.StreamResponse:
