@@ -142,6 +142,8 @@ def test_screenshot_of_a_flight_with_a_fault(page, sim):
     """Motor 1 at 0.5 (from the slider test) and a glitch on motor 2, in flight."""
     out = Path(os.environ.get("SITL_ARTIFACTS") or sim.proc.log_tmp)
     out.mkdir(parents=True, exist_ok=True)
+    sim.set_param("GF_MAX_HOR_DIST", 12.0)                  # a fence on the track
+    wait_js(page, "() => sitl.geo && sitl.geo.fence_r === 12")
     wait_js(page, "() => sitl.charts[0].pts.length > 60 && sitl.state.alt > 5")
     shot = out / "console-fault.png"
     page.screenshot(path=str(shot), full_page=True)
@@ -189,6 +191,11 @@ def test_wrong_token_gets_nothing(browser, sim):
             status, body = _http(sim.url, path, token)
             assert status == 403 and "wrong or missing token" in body, (path, token, body)
     assert _http(sim.url, "/", good, {"Host": "evil.example:80"})[0] == 421   # rebinding
+    port = sim.url.split(":")[2].split("/")[0]
+    for cookie in (f"sitl_console_{port}=wrong", f"sitl_console_8080={good}"):
+        assert _http(sim.url, "/static/console.js", None, {"Cookie": cookie})[0] == 403
+    assert _http(sim.url, "/static/console.js", None,
+                 {"Cookie": f"sitl_console_{port}={good}"})[0] == 200   # the page's cookie
     pg = browser.new_page()
     try:
         resp = pg.goto(sim.url.replace(good, "not-the-token"))
@@ -314,3 +321,34 @@ def test_config_key_serves_the_console_on_its_port(tmp_path):
         assert len(token) >= 40                      # 32 random bytes, URL-safe
         assert _http(url, "/", token)[0] == 200
         assert _http(url, "/", None)[0] == 403
+
+
+def test_at_speed_max_frames_come_at_wall_clock_rate():
+    """Sim time runs many times faster than wall time; the console's frames do not."""
+    import asyncio
+    import concurrent.futures
+
+    import aiohttp
+
+    async def read(url: str, wall_s: float):
+        frames = []
+        async with aiohttp.ClientSession() as s:
+            async with s.ws_connect(url) as ws:
+                t_end = time.monotonic() + wall_s
+                while time.monotonic() < t_end:
+                    msg = await ws.receive(timeout=5)
+                    f = json.loads(msg.data)
+                    if f["type"] == "state":
+                        frames.append((time.monotonic(), f["t"], f["speed"]))
+        return frames
+
+    with emulator(188, "--web", "--no-log", speed="max") as proc:
+        url = console_url(proc).replace("http://", "ws://").replace("/?", "/ws?")
+        # in a thread of its own: Playwright's sync API keeps a loop running in this one
+        with concurrent.futures.ThreadPoolExecutor(1) as pool:
+            frames = pool.submit(asyncio.run, read(url, 3.0)).result(timeout=60)
+    (w0, t0, speed), (w1, t1, _) = frames[0], frames[-1]
+    assert speed is None                                   # the page shows "max"
+    rate = (len(frames) - 1) / (w1 - w0)
+    assert 1.0 <= rate <= 31.0, rate                        # [frames per wall second]
+    assert (t1 - t0) / (w1 - w0) > 1.5, (t1 - t0, w1 - w0)  # while the sim outruns wall time
