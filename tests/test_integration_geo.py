@@ -234,6 +234,15 @@ async def _plans(instance: int, out: dict):
         assert len(fenced.geofence_items) == 5 and not fenced.rally_items
         await raw.upload_geofence(fenced.geofence_items)
         assert len(await raw.download_geofence()) == 5
+        # the fenced plan flies inside its fence (and round its no-go circle): no breach
+        await raw.upload_mission(fenced.mission_items)
+        await action.arm()
+        await raw.start_mission()
+        await w.until(lambda: w.v["flight_mode"] == FlightMode.MISSION and w.v["in_air"], 20,
+                      "in the air in Mission")
+        await w.until(lambda: not w.v["armed"], 300, "the fenced plan flown")
+        assert not any("Geofence" in t for t in w.texts), w.texts
+        assert math.hypot(*w.ned()[:2]) < 1.5              # its Return: home (no rally points)
         plan = await raw.import_qgroundcontrol_mission(str(PLANS / "rally.plan"))
         assert len(plan.rally_items) == 2
         await raw.upload_mission(plan.mission_items)
@@ -244,7 +253,8 @@ async def _plans(instance: int, out: dict):
         assert await raw.download_geofence() == []
         await action.arm()
         await raw.start_mission()
-        await w.until(lambda: w.v["flight_mode"] == FlightMode.MISSION, 10, "Mission")
+        await w.until(lambda: w.v["flight_mode"] == FlightMode.MISSION and w.v["in_air"], 20,
+                      "in the air in Mission")
         # the plan ends in NAV_RETURN_TO_LAUNCH (flown in Mission, as PX4): to the rally point
         await w.until(lambda: not w.v["armed"], 240, "landing and disarm")
         r0 = plan.rally_items[0]
