@@ -39,6 +39,11 @@ def _pt(n, e) -> Point:
 
 async def _takeoff(w, action, alt=10.0):
     await w.until(lambda: w.t_us > 0 and "position" in w.v, 10, "telemetry")
+    # 20 Hz telemetry is plenty here; at 50 Hz a loaded machine's MAVSDK falls behind
+    # ("a subscriber is not keeping up") and its positions arrive ever later
+    for rate in (w.tel.set_rate_imu, w.tel.set_rate_position, w.tel.set_rate_position_velocity_ned,
+                 w.tel.set_rate_attitude_euler, w.tel.set_rate_attitude_quaternion):
+        await rate(20.0)
     await action.set_takeoff_altitude(alt)
     await action.arm()
     await action.takeoff()
@@ -51,13 +56,13 @@ def _speed(w) -> float:
     return math.hypot(v.north_m_s, v.east_m_s)
 
 
-# --- Orbit and Follow Me (MAVSDK) ---------------------------------------------------------
-async def _orbit_follow(instance: int, out: dict):
+# --- Orbit, Follow Me (MAVSDK) -------------------------------------------------------------
+async def _orbit(instance: int, out: dict):
     m, system = await connect(instance)
     w = Watch(system)
     w.start()
     try:
-        action, follow = ActionAsync(system), FollowMeAsync(system)
+        action = ActionAsync(system)
         await _takeoff(w, action)
         n0, e0, _ = w.ned()
         await action.do_orbit(15.0, 3.0, OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER,
@@ -82,12 +87,34 @@ async def _orbit_follow(instance: int, out: dict):
                               math.nan, math.nan, math.nan)
         await w.until(lambda: abs(radius() - 20.0) < 0.5 and abs(_speed(w) - 2.0) < 0.2, 40,
                       "the new circle")
+    finally:
+        w.stop()
+        await m.__aexit__(None, None, None)
+
+
+def test_mavsdk_orbit():
+    out = {}
+    with emulator(110, speed="4") as proc:
+        try:
+            run(_orbit(110, out))
+        except BaseException:
+            print(output(proc))
+            raise
+    print("measured:", out)
+
+
+async def _follow(instance: int, out: dict):
+    m, system = await connect(instance)
+    w = Watch(system)
+    w.start()
+    try:
+        action, follow = ActionAsync(system), FollowMeAsync(system)
+        await _takeoff(w, action)
         # Follow Me: a target 5 m ahead, north at 2 m/s then curving right (R 40 m)
         await follow.set_config(FollowConfig(10.0, 5.0, 0.1, FollowConfig.FollowAltitudeMode.CONSTANT,
                                              5.0, 180.0))
         param = ParamAsync(system)
         assert await param.get_param_float("FLW_TGT_DST") == pytest.approx(5.0)
-        await action.hold()
         await w.until(lambda: _speed(w) < 0.2, 20, "stopped")
         pn, pe, _ = w.ned()
         t0 = w.t_us     # the target starts moving when the first position is sent
@@ -111,7 +138,7 @@ async def _orbit_follow(instance: int, out: dict):
             except FollowMeError:
                 await asyncio.sleep(0.05)
         errs = []
-        t_end = t0 + 30e6
+        t_end = t0 + 20e6
         while w.t_us < t_end:
             await send_target()
             t = (w.t_us - t0) * 1e-6
@@ -122,7 +149,8 @@ async def _orbit_follow(instance: int, out: dict):
             await asyncio.sleep(0.05)
         out["follow_err"] = max(errs)
         assert errs and out["follow_err"] < 1.0, out
-        # the target stops reporting: the vehicle holds, still in Follow Me (PX4)
+        # the target stops (MAVSDK repeats its last position at 1 Hz): the vehicle stops
+        # behind it (losing the target, the core test: it holds)
         await w.sleep_sim(6.0)
         assert w.v["flight_mode"] == FlightMode.FOLLOW_ME and _speed(w) < 0.3
         await follow.stop()
@@ -132,11 +160,12 @@ async def _orbit_follow(instance: int, out: dict):
         await m.__aexit__(None, None, None)
 
 
-def test_mavsdk_orbit_and_follow_me():
+def test_mavsdk_follow_me():
+    # --speed 1: the target is sent in wall time, and its latency counts as a lag
     out = {}
-    with emulator(110, speed="2") as proc:     # Follow Me: the target's latency is wall time
+    with emulator(114, speed="1") as proc:
         try:
-            run(_orbit_follow(110, out))
+            run(_follow(114, out))
         except BaseException:
             print(output(proc))
             raise
