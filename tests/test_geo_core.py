@@ -202,6 +202,8 @@ def test_orbit_refusals():
                 (math.nan, 1.0, None)):
         r = c.orbit(*bad, None, None)
         assert not r.ok and "Orbit denied" in r.reason, bad
+    r = c.orbit(10.0, 1.0, None, None, -0.5)                 # 0.5 m above home
+    assert not r.ok and "below" in r.reason
     assert c.mode == Mode.HOLD
 
 

@@ -22,6 +22,7 @@ from sitl.mission.fence import FenceStore, RallyStore, check_fence_item, check_r
 from sitl.mission.store import Rejection
 
 MIN_ORBIT_RADIUS = 1.0     # [m] PX4's smallest orbit
+MIN_ORBIT_HEIGHT = 1.0     # [m] above home: an orbit lower than this would fly into the ground
 
 
 class Geo:
@@ -130,12 +131,17 @@ class GeoRequests:
         n0, e0, d0 = self.state.pos_ned
         cn, ce = centre_ne if centre_ne is not None else ((prev.n, prev.e) if prev else (n0, e0))
         dz = d if d is not None else (prev.d if prev else d0)
+        if dz > self.home_ned[2] - MIN_ORBIT_HEIGHT:
+            return self._refuse(f"Orbit denied: altitude {self.home_ned[2] - dz:.1f} m above "
+                                f"home is below {MIN_ORBIT_HEIGHT:g} m")
         req = OrbitRequest(cn, ce, dz, r, cw, v, ym)
         if prev is not None:
             task.change(req)
             return Result.accept()
         self.geo.orbit = req
-        return self.set_mode(Mode.ORBIT)
+        r = self.set_mode(Mode.ORBIT)
+        self.geo.orbit = None          # taken by the task, or refused: never kept for later
+        return r
 
     def orbit_status(self) -> tuple[float, float, float, float] | None:
         """(radius [m] + clockwise, centre n, e, d [m local NED]) while orbiting, else None."""

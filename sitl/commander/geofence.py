@@ -59,7 +59,7 @@ class GeofenceMonitor:
 
     def reset(self) -> None:
         """A new fence was stored: a breach of the old one is over."""
-        self.breached = False
+        self.breached = self.outside = False
 
     def status(self, fence) -> FenceStatus:
         mit = (MITIGATE_UNKNOWN if self.action is None else
