@@ -107,7 +107,7 @@ def test_breach_acts_within_one_outer_period_of_the_crossing():
     seen, v = _cross(predict=0)
     assert seen["v"] > 4.8                           # crossing at cruise speed
     dt = (seen["act"] - seen["cross"]) * 1e-6
-    assert 0.0 <= dt <= v._dt_outer + 1e-9 and dt < 0.1, dt
+    assert 0.0 <= dt <= v.commander.dt + 1e-9 and dt < 0.1, dt
     assert v.commander.mode == Mode.HOLD
     assert kinds(v, "failsafe")[-1].text == "Geofence breached: failsafe Hold"
     st = v.commander.fence_status()
@@ -266,3 +266,36 @@ def test_max_distance_fence_keeps_working_alongside():
     run_for(v, 0.05)
     assert c.fence_status().breached and c.fence_status().count == 1
     assert kinds(v, "failsafe")[-1].text == "Geofence breached: failsafe Hold"
+
+
+def test_random_fence_and_rally_uploads_never_crash_nor_half_store():
+    import random
+    from sitl.api import MissionItem
+    rnd = random.Random(11)
+    v = make_vehicle()
+    c = v.commander
+    good = renumber(polygon(v.home, SQUARE))
+    assert c.fence_set(good).ok and c.rally_set([rally(v.home, 5, 5)]).ok
+    vals = [0.0, -1.0, 3.0, 4.0, 2.5, 1e9, math.nan, math.inf, -math.inf]
+    for _ in range(150):
+        items = []
+        for seq in range(rnd.randint(1, 6)):
+            it = rnd.choice(good + [circle(v.home, 0, 0, 10), rally(v.home, 1, 1),
+                                    return_point(v.home, 0, 0)])
+            it = MissionItem(**{**it.__dict__, "seq": seq})
+            field = rnd.choice(["param1", "param2", "z", "x", "y", "frame", "command"])
+            if field in ("x", "y"):
+                setattr(it, field, rnd.choice([0, 91 * 10 ** 7, -181 * 10 ** 7, it.x]))
+            elif field == "frame":
+                it.frame = rnd.choice([0, 1, 3, 6, 99])
+            elif field == "command":
+                it.command = rnd.choice([16, 5000, 5001, 5003, 5004, 5100, 9999])
+            else:
+                setattr(it, field, rnd.choice(vals))
+            items.append(it)
+        before_f, before_r = list(c.fence_items), list(c.rally_items)
+        r = c.fence_set(items)
+        assert r.ok or (c.fence_items == before_f and r.reason.field)
+        r = c.rally_set(items)
+        assert r.ok or (c.rally_items == before_r and r.reason.field)
+    run_for(v, 0.5)                                   # the tick still runs with what is stored
