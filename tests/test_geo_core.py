@@ -142,7 +142,7 @@ def test_return_lands_at_the_closest_safe_point():
     n, e, _ = v.state.pos_ned
     assert math.hypot(n - 60, e) < 1.0, (n, e)       # the rally point 15 m away, not home
     # nearer home than any rally point: home
-    v = hover_at(10.0)
+    v = hover_at(10.0, params={"RTL_RETURN_ALT": 15.0, "RTL_DESCEND_ALT": 10.0})
     c = v.commander
     assert c.rally_set([rally(v.home, 60, 0)]).ok
     assert c.goto(20, 0, -10).ok
