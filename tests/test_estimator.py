@@ -14,6 +14,8 @@ from sitl.sensors.estimator import RESET_TIMEOUT_S
 from sitl.vehicle import Vehicle
 from tests.flight_helpers import run_for
 
+pytestmark = pytest.mark.slow     # ~2 min of sim flights in all
+
 
 def _hover(alt=10.0, settle=15.0):
     v = Vehicle(load_config(overrides={"estimator": {"source": "ekf"}}), instance=134, seed=2)

@@ -33,8 +33,10 @@ from sitl.sensors import failure_types as fl
 from sitl.sensors.world import MAG_NED, rotate_ned_to_frd
 
 RESET_TIMEOUT_S = 7.0     # [s] EKF2 reset_timeout_max: rejected this long -> reset to GPS
-STALE_IMU, STALE_GPS = 100, 3   # equal samples after which a sensor is stale (PX4's
-                                # DataValidator: 100 at the sensor rate)
+RW_EVERY = 25            # IMU samples per bias random-walk step
+AUX_EVERY = 5            # estimator steps per magnetometer and barometer sample (50 Hz)
+STALE_IMU, STALE_GPS = 20, 3   # equal samples after which a sensor is stale (PX4's
+                                # DataValidator: 100 at the sensor rate; mag/baro at 50 Hz)
 
 
 def _rot(q, v):
@@ -55,17 +57,22 @@ class ImuFeed:
         sq = math.sqrt(1.0 / dt)
         self.gyro_sd = float(sec.get("gyro_noise_density", 3.394e-4)) * sq
         self.accel_sd = float(sec.get("accel_noise_density", 4e-3)) * sq
-        self.gyro_rw = float(sec.get("gyro_bias_walk", 3.8785e-5)) * math.sqrt(dt)
-        self.accel_rw = float(sec.get("accel_bias_walk", 6e-3)) * math.sqrt(dt)
+        # the bias walks in steps of RW_EVERY samples (the same walk, fewer draws)
+        self.gyro_rw = float(sec.get("gyro_bias_walk", 3.8785e-5)) * math.sqrt(dt * RW_EVERY)
+        self.accel_rw = float(sec.get("accel_bias_walk", 6e-3)) * math.sqrt(dt * RW_EVERY)
+        self._rw_cnt = 0
         b0g, b0a = float(sec.get("gyro_bias0", 0.001)), float(sec.get("accel_bias0", 0.05))
         self.bg = [g(0.0, b0g), g(0.0, b0g), g(0.0, b0g)]   # [rad/s] turn-on bias
         self.ba = [g(0.0, b0a), g(0.0, b0a), g(0.0, b0a)]   # [m/s^2]
 
     def sample(self, omega, f):
         g, bg, ba = self._g, self.bg, self.ba
-        for i in range(3):
-            bg[i] += g(0.0, self.gyro_rw)
-            ba[i] += g(0.0, self.accel_rw)
+        self._rw_cnt -= 1
+        if self._rw_cnt <= 0:
+            self._rw_cnt = RW_EVERY
+            for i in range(3):
+                bg[i] += g(0.0, self.gyro_rw)
+                ba[i] += g(0.0, self.accel_rw)
         sg, sa = self.gyro_sd, self.accel_sd
         return ((omega[0] + bg[0] + g(0.0, sg), omega[1] + bg[1] + g(0.0, sg),
                  omega[2] + bg[2] + g(0.0, sg)),
@@ -122,7 +129,7 @@ class Estimator:
         self.baro_off = 0.0              # [m] baro height - GPS height
         self.kp_att, self.ki_att = 2.0, 0.5           # [1/s], [1/s^2] Mahony, on the ground
         self.kp_air, self.ki_air = 0.1, 0.002         # in the air
-        self.k_mag = 0.5                              # [1/s] heading correction
+        self.k_mag = 0.1                              # [1/s] heading correction
         self.k_pos, self.k_vel = 2.0, 1.5             # GPS: position -> p, v [1/s, 1/s^2]
         self.k_gv = 0.5                               # GPS velocity [1/s]
         self.k_baro, self.k_bz = 2.0, 0.2             # height [1/s], accel z bias [1/s^2]
@@ -145,6 +152,8 @@ class Estimator:
         self._held: dict = {}       # what a STUCK sensor repeats
         self._same: dict = {}       # key -> (last value, how many times repeated)
         self._baro_h = 0.0
+        self._aux = 0
+        self._mag_rate = 0.0        # [rad/s] heading correction about NED down
 
     # --- the step ---------------------------------------------------------------------
     def step(self) -> None:
@@ -169,9 +178,15 @@ class Estimator:
         ex = ey = ez = 0.0
         if 0.5 * 9.81 < fn < 1.5 * 9.81:
             vx, vy, vz = f[0] / fn, f[1] / fn, f[2] / fn
-            px, py, pz = rotate_ned_to_frd(q, (0.0, 0.0, -1.0))
+            qw, qx, qy, qz = q      # R^T (0, 0, -1): minus R's third row
+            px, py, pz = (2.0 * (qw * qy - qx * qz), -2.0 * (qy * qz + qw * qx),
+                          2.0 * (qx * qx + qy * qy) - 1.0)
             ex, ey, ez = vy * pz - vz * py, vz * px - vx * pz, vx * py - vy * px
-        mag_ok = not fail.active or fail.type_of(fl.MAG) != fl.OFF
+        self._aux -= 1
+        aux = self._aux <= 0
+        if aux:
+            self._aux = AUX_EVERY
+        mag_ok = aux and (not fail.active or fail.type_of(fl.MAG) != fl.OFF)
         if mag_ok:
             m = rotate_ned_to_frd(st.q_frd_ned, MAG_NED)
             m = (m[0] + g(0.0, self.mag_sd), m[1] + g(0.0, self.mag_sd),
@@ -181,11 +196,17 @@ class Estimator:
             else:
                 self._held.pop("mag", None)
             mag_ok = not self._stale("mag", m, STALE_IMU)
-        if mag_ok:
+        if mag_ok:      # a new heading error, held until the next mag sample
             m = _rot(q, m)
             err = math.atan2(m[1], m[0]) - self.mag_ned_dir
-            err = (err + math.pi) % (2.0 * math.pi) - math.pi
-            cx, cy, cz = rotate_ned_to_frd(q, (0.0, 0.0, -self.k_mag * err))
+            self._mag_rate = -self.k_mag * ((err + math.pi) % (2.0 * math.pi) - math.pi)
+        elif aux:
+            self._mag_rate = 0.0
+        mr = self._mag_rate
+        if mr:          # the correction about NED down, in the body: mr * R^T e_z
+            qw, qx, qy, qz = q
+            cx, cy, cz = (2.0 * mr * (qx * qz - qw * qy), 2.0 * mr * (qy * qz + qw * qx),
+                          mr * (1.0 - 2.0 * (qx * qx + qy * qy)))
             ex, ey, ez = ex + cx, ey + cy, ez + cz
         # on the ground the accelerometer is gravity alone: fast; in the air it also
         # carries the manoeuvre: slow (the gyro holds the attitude, its bias learnt first)
@@ -194,7 +215,7 @@ class Estimator:
         bg[1] -= ki * ey * dt
         bg[2] -= ki * ez * dt
         wx, wy, wz = wx + kp * ex, wy + kp * ey, wz + kp * ez
-        if mag_ok:     # the heading's own gain (k_mag), not the tilt's
+        if mr:         # the heading's own gain (k_mag), not the tilt's
             wx, wy, wz = wx + (1.0 - kp) * cx, wy + (1.0 - kp) * cy, wz + (1.0 - kp) * cz
         w, x, y, z = q
         hd = 0.5 * dt
@@ -211,7 +232,8 @@ class Estimator:
             v[i] += dt * a
         self._hist.append((tuple(p), tuple(v)))
         self._gps(st)
-        self._height(st)
+        if aux:
+            self._height(st)
         nav = self.nav
         nav.pos_ned, nav.v_ned, nav.q_frd_ned = tuple(p), tuple(v), q
         nav.omega_frd = (gyro[0] - bg[0], gyro[1] - bg[1], gyro[2] - bg[2])
@@ -256,6 +278,8 @@ class Estimator:
             if self.rejected_since is None:
                 self.rejected_since = self.t
             if self.t - self.rejected_since < RESET_TIMEOUT_S:
+                for k in (0, 1):    # the velocity has its own gate (EKF2): still fused
+                    v[k] += self.k_gv * dt_g * (vel[k] - vh[k])
                 return
             p0, v0 = tuple(p), tuple(v)
             for k in (0, 1):                            # reset to the GPS
@@ -305,6 +329,7 @@ class Estimator:
             return
         self._baro_h = h
         i = (-h - self.baro_off) - self.p[2]
-        self.p[2] += self.k_baro * self.dt * i
-        self.v[2] += 0.5 * self.k_baro * self.k_baro * self.dt * i
-        self.baz -= self.k_bz * self.dt * i
+        dt = self.dt * AUX_EVERY
+        self.p[2] += self.k_baro * dt * i
+        self.v[2] += 0.5 * self.k_baro * self.k_baro * dt * i
+        self.baz -= self.k_bz * dt * i
