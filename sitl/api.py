@@ -366,6 +366,7 @@ class VehicleView(Protocol):
     def inject_failure(self, unit: int, ftype: int, value: float = 0.0,
                        duration_s: float = 0.0) -> None: ...
     def failure_type(self, unit: int) -> int: ...   # FAILURE_TYPE active on unit (0: none)
+    def estimator_flags(self) -> int: ...           # ESTIMATOR_STATUS_FLAGS bits
 
 
 # --- named MAVLink constants shared by the vehicle, the MAVLink layer and the clients ---

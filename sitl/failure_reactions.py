@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from sitl.api import Mode, Severity
 from sitl.failsafe import Action, Failsafe
-from sitl.failures import BATTERY, GPS, OFF, STUCK
+from sitl.failures import BATTERY, GPS, OFF, STUCK, WRONG
 
 NOAID_TOUT_US = 5_000_000     # [us] EKF2_NOAID_TOUT default: dead reckoning this long
 POS_FS_DELAY_US = 1_000_000   # [us] COM_POS_FS_DELAY default
@@ -69,3 +69,23 @@ class Reactions:
                 out.append(Failsafe("position_lost", Action.LAND, Severity.CRITICAL,
                                     "Failsafe: no position, descending"))
         return out
+
+
+# ESTIMATOR_STATUS flags (ESTIMATOR_STATUS_FLAGS, common.xml)
+_ATT, _VH, _VV, _PHR, _PHA, _PVA = 1, 2, 4, 8, 16, 32
+_PRED_REL, _PRED_ABS, _GLITCH = 256, 512, 1024
+_ALL_OK = _ATT | _VH | _VV | _PHR | _PHA | _PVA | _PRED_REL | _PRED_ABS
+
+
+def estimator_flags(reactions: Reactions, failures) -> int:
+    """What PX4's estimator reports in ESTIMATOR_STATUS.flags: all solutions valid; no
+    horizontal position (nor its prediction) once GPS loss outlasted EKF2_NOAID_TOUT;
+    GPS_GLITCH while a WRONG GPS is rejected by the gate."""
+    if not failures.active:
+        return _ALL_OK
+    flags = _ALL_OK
+    if reactions.pos_invalid:
+        flags &= ~(_VH | _PHR | _PHA | _PRED_REL | _PRED_ABS)
+    if failures.type_of(GPS) == WRONG:
+        flags |= _GLITCH
+    return flags

@@ -19,7 +19,7 @@ from sitl.commander import Commander
 from sitl.commander.landing import LIFTOFF_HEIGHT
 from sitl.control.controller import Controller
 from sitl.failsafe import FailsafeMonitor, apply as apply_failsafe
-from sitl.failure_reactions import Reactions
+from sitl.failure_reactions import Reactions, estimator_flags
 from sitl.failures import BATTERY, RC_SIGNAL, Failures
 from sitl.model.frames import Home, LiveState
 from sitl.model.mixer import Mixer
@@ -309,6 +309,9 @@ class Vehicle:
 
     def failure_type(self, unit: int) -> int:
         return self.failures.type_of(unit)
+
+    def estimator_flags(self) -> int:
+        return estimator_flags(self._reactions, self.failures)
 
     def injected_failures(self) -> tuple[str, ...]:
         """Active injected failures other than motor effectiveness (that is `state.lam`),

@@ -176,3 +176,22 @@ def test_rc_signal_off_is_manual_control_loss():
         run_for(v, 0.05)
     assert any(e.data.get("failsafe") == "manual_lost" for e in v.events)
     assert v.commander.mode != Mode.POSCTL
+
+
+def test_estimator_status_flags_follow_gps_loss_and_glitch(rig):
+    v = rig.vehicle
+    rig.run(1.1)
+    ok = of_type(rig.all_sent("api"), "ESTIMATOR_STATUS")[-1]
+    assert ok.flags & mav.ESTIMATOR_POS_HORIZ_ABS and ok.flags & mav.ESTIMATOR_ATTITUDE
+    assert not ok.flags & mav.ESTIMATOR_GPS_GLITCH
+    _inject(rig, fl.GPS, fl.WRONG, p4=20.0)
+    rig.drain()
+    rig.run(1.1)
+    assert of_type(rig.all_sent("api"), "ESTIMATOR_STATUS")[-1].flags & mav.ESTIMATOR_GPS_GLITCH
+    _inject(rig, fl.GPS, fl.OFF)
+    rig.drain()
+    rig.run(6.5)
+    st = of_type(rig.all_sent("api"), "ESTIMATOR_STATUS")[-1]
+    assert not st.flags & mav.ESTIMATOR_POS_HORIZ_ABS and st.flags & mav.ESTIMATOR_ATTITUDE
+    assert st.pos_horiz_accuracy > 10.0
+    assert v.estimator_flags() == st.flags

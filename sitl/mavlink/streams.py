@@ -62,6 +62,7 @@ TABLE: tuple[StreamDef, ...] = (
     _def("ALTITUDE", 0.0, tm.altitude),
     _def("ODOMETRY", 0.0, tm.odometry),
     _def("WIND_COV", 1.0, world.wind_cov),      # issue 13: the vehicle's wind estimate
+    _def("ESTIMATOR_STATUS", 1.0, world.estimator_status),   # issue 13: solution flags
 )
 BY_NAME = {d.name: d for d in TABLE}
 BY_ID = {d.msg_id: d for d in TABLE}

@@ -57,3 +57,14 @@ def gps_fix(v) -> tuple[int, int]:
     if v.failure_type(fl.GPS) == fl.OFF:
         return mav.GPS_FIX_TYPE_NO_GPS, 0
     return mav.GPS_FIX_TYPE_3D_FIX, 12
+
+
+def estimator_status(n):
+    """ESTIMATOR_STATUS as PX4 sends it: the solution flags (`VehicleView.estimator_flags`)
+    and the test ratios (innovation / gate: 0 here, the figures PX4 derives are not
+    modelled)."""
+    v = n.vehicle
+    flags = v.estimator_flags()
+    h_acc = 0.3 if flags & mav.ESTIMATOR_POS_HORIZ_ABS else 99.0     # [m]
+    return mav.MAVLink_estimator_status_message(v.state.t_us, flags, 0.0, 0.0, 0.0, 0.0, 0.0,
+                                                0.0, h_acc, 0.5)
