@@ -195,3 +195,23 @@ def test_estimator_status_flags_follow_gps_loss_and_glitch(rig):
     assert not st.flags & mav.ESTIMATOR_POS_HORIZ_ABS and st.flags & mav.ESTIMATOR_ATTITUDE
     assert st.pos_horiz_accuracy > 10.0
     assert v.estimator_flags() == st.flags
+
+
+def test_scenario_actions_wind_and_failure(tmp_path):
+    from sitl.scenario.schema import ScenarioError, load_scenario
+    good = tmp_path / "s.yaml"
+    good.write_text("timeline:\n  - wind: {speed: 8, direction: 270, turbulence: 7.7}\n"
+                    "  - arm: true\n  - failure: {unit: gps, type: off, duration: 5}\n"
+                    "  - failure: {unit: gps, type: wrong, value: 20}\n")
+    steps = load_scenario(good).timeline
+    assert steps[0].args == {"values": {"SIM_WIND_SPD": 8.0, "SIM_WIND_DIR": 270.0,
+                                        "SIM_WIND_TURB": 7.7}}
+    assert steps[2].args == {"unit": fl.GPS, "type": fl.OFF, "instance": 0, "duration": 5.0,
+                             "value": 0.0}
+    assert steps[3].args["type"] == fl.WRONG
+    for bad in ("wind: {speed: 99}", "wind: {gusty: 1}", "failure: {unit: gps, type: slow}",
+                "failure: {unit: lidar, type: off}", "failure: {unit: mag, type: off, instance: 2}"):
+        p = tmp_path / "b.yaml"
+        p.write_text(f"timeline:\n  - {bad}\n")
+        with pytest.raises(ScenarioError):
+            load_scenario(p)

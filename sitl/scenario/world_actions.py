@@ -33,6 +33,8 @@ def args(v, k: str, action: str, val: Any) -> dict:
             out[p.name] = v.num(f"{k}.{key}", x, p.lo, p.hi)
         return {"values": out}
     v.mapping(k, val, ("unit", "type", "instance", "duration", "value"), ("unit", "type"))
+    if val["type"] is False:    # YAML 1.1 reads a bare `off` as false
+        val = {**val, "type": "off"}
     unit, ftype = UNITS.get(val["unit"]), TYPES.get(val["type"])
     if unit is None:
         raise v.err(f"{k}.unit", f"unknown unit {val['unit']!r} (known: {', '.join(UNITS)})")
