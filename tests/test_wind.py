@@ -165,3 +165,20 @@ def test_wind_from_config_params_and_section():
     v = Vehicle(cfg)
     assert v.wind.on
     assert v.wind.steady_ned == pytest.approx((-4.0 * math.cos(math.radians(30)), 0.0, -2.0))
+
+
+def test_wind_estimate_follows_a_steady_wind():
+    """WIND_COV's source: the drag-model estimate, in hover in a steady 6 m/s wind from
+    the south-west, within 0.5 m/s of the truth."""
+    v = Vehicle(load_config())
+    v.commander.arm()
+    v.commander.takeoff(10.0)
+    run_for(v, 6.0)
+    v.params.set("SIM_WIND_SPD", 6.0)
+    v.params.set("SIM_WIND_DIR", 225.0)
+    for _ in range(200):       # sampled at 10 Hz, as a stream would
+        run_for(v, 0.1)
+        (wn, we, wd), var_h, _ = v.wind_estimate()
+    tn, te, _ = v.wind_ned
+    assert math.hypot(wn - tn, we - te) < 0.5, ((wn, we), (tn, te))
+    assert tn > 4.0 and te > 4.0 and var_h < 0.5
