@@ -52,6 +52,9 @@ class Failures:
         # unit -> (type, t_us when it ends or NEVER, value): the active sensor/system ones
         self.active: dict[int, tuple[int, int, float]] = {}
         self.next_end_us = NEVER
+        # what the vehicle does about them (`sitl.failure_reactions.Reactions`, a layer
+        # above: set by the vehicle)
+        self.reactions = None
         params.subscribe(self._on_param)
         for name, i in _LAMBDA.items():
             if params[name] != 1.0:

@@ -94,7 +94,7 @@ class Vehicle:
         self.wind = wind_from_params(self.params, cfg.section("wind"), seed + instance)
         # the vehicle's own wind estimate (WIND_COV), sampled by the I/O layer
         self.wind.estimate = WindEstimator(self.model.m, self.model.af.k_t, self.state)
-        self._reactions = Reactions()   # to GPS and battery failures (PX4's failsafes)
+        self.failures.reactions = Reactions()   # to GPS and battery failures (PX4's)
         # sampled lazily by the I/O layer (at each message's rate), never on the tick;
         # a `sitl.api.SensorView`, part of the I/O layers' interface as it is
         self.sensors = Sensors(cfg.section("sensors"), seed + instance, self.home, self.state,
@@ -163,7 +163,8 @@ class Vehicle:
             self._td_worst = td
         elif -st.pos_ned[2] > LIFTOFF_HEIGHT:
             self._td_worst = 0.0
-        fl, rx = self.failures, self._reactions
+        fl = self.failures
+        rx = fl.reactions
         for fs in self.failsafe.step(self.t_us, st, c.armed, c.mode, c.landed_state,
                                      battery_remaining=rx.battery_remaining(
                                          fl, self.battery.remaining),
@@ -311,7 +312,7 @@ class Vehicle:
         return self.failures.type_of(unit)
 
     def estimator_flags(self) -> int:
-        return estimator_flags(self._reactions, self.failures)
+        return estimator_flags(self.failures.reactions, self.failures)
 
     def injected_failures(self) -> tuple[str, ...]:
         """Active injected failures other than motor effectiveness (that is `state.lam`),
