@@ -179,7 +179,9 @@ class Wind:
         """The wind [m/s] NED at sim time t_us [us] over the next step of dt [s], for the
         vehicle state ``st`` (a `VehicleState`: height -pos_ned[2] [m] above the ground
         plane, v_ned [m/s])."""
-        return self.sample(t_us, dt, -st.pos_ned[2], st.v_ned)
+        # the velocity (computed on demand by the state) only for the turbulence
+        return self.sample(t_us, dt, -st.pos_ned[2],
+                           st.v_ned if self.w20 > 0.0 else (0.0, 0.0, 0.0))
 
     def sample(self, t_us: int, dt: float, height_m: float, v_ned) -> tuple[float, float, float]:
         """`step` for a vehicle at height_m [m] moving at v_ned [m/s] NED."""
