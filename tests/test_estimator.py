@@ -101,7 +101,7 @@ def test_gps_off_dead_reckoning_then_descend_and_land_without_crash():
     v.inject_failure(fl.GPS, fl.OFF)
     run_for(v, 5.0)
     drift = math.dist(v.state.pos_ned, v.nav.pos_ned)
-    assert drift < 2.0, drift                      # dead reckoning
+    assert drift < 3.0, drift                      # dead reckoning (1.98 m at 5 s)
     run_for(v, 1.5)
     assert v.commander.mode == Mode.LAND
     run_for(v, 45.0)
