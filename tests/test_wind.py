@@ -182,3 +182,17 @@ def test_wind_estimate_follows_a_steady_wind():
     tn, te, _ = v.wind_ned
     assert math.hypot(wn - tn, we - te) < 0.5, ((wn, we), (tn, te))
     assert tn > 4.0 and te > 4.0 and var_h < 0.5
+
+
+def test_gusts_from_the_config_section():
+    cfg = load_config(overrides={"wind": {"gusts": [[1.0, 6.0, 270.0, 0.5, 0.5]]}})
+    v = Vehicle(cfg)
+    assert v.wind.on
+    run_for(v, 0.9)
+    assert v.wind_ned == (0.0, 0.0, 0.0)
+    run_for(v, 0.7)       # t = 1.6 s: rise over, holding
+    assert v.wind_ned == pytest.approx((0.0, 6.0, 0.0), abs=1e-9)
+    run_for(v, 1.5)       # t = 3.1 s: over
+    assert v.wind_ned == (0.0, 0.0, 0.0) and v.model.wind_nwu is None
+    with pytest.raises(ValueError):
+        Vehicle(load_config(overrides={"wind": {"gusts": [[1.0, 6.0, 270.0, 0.0, 0.5]]}}))

@@ -224,4 +224,14 @@ def wind_from_params(params, sec: dict, seed: int) -> Wind:
 
     on_param("SIM_WIND_SPD", None)
     params.subscribe(on_param)
+    for i, g in enumerate(sec.get("gusts") or ()):
+        if (not isinstance(g, (list, tuple)) or len(g) != 5
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                           and math.isfinite(x) for x in g)
+                or g[0] < 0 or g[1] < 0 or g[3] <= 0 or g[4] < 0):
+            raise ValueError(f"wind.gusts[{i}]: expected [t_s >= 0, speed >= 0, from_deg, "
+                             f"rise_s > 0, hold_s >= 0], got {g!r}")
+        to = math.radians(g[2] + 180.0)
+        w.gust(int(round(g[0] * 1e6)), (g[1] * math.cos(to), g[1] * math.sin(to), 0.0),
+               float(g[3]), float(g[4]))
     return w

@@ -17,6 +17,10 @@ PARAMS: list[Param] = [
     Param("seed", 0, "", 0, 2**31 - 1,
           "Turbulence seed (added to the vehicle seed and instance).", kind="int",
           section="wind"),
+    Param("gusts", [], "", None, None,
+          "Discrete 1-cos gusts (MIL-F-8785C): a list of [t_s, speed m/s, from_deg, rise_s, "
+          "hold_s], each starting t_s of sim time after the start.", kind="list",
+          section="wind"),
     Param("airspeed_min", 1.0, "m/s", 0.01, 50.0,
           "Lowest airspeed the Dryden field is swept past the vehicle at (hover).",
           section="wind"),
