@@ -397,6 +397,7 @@ class VehicleView(Protocol):
     def inject_failure(self, unit: int, ftype: int, value: float = 0.0,
                        duration_s: float = 0.0) -> None: ...
     def failure_type(self, unit: int) -> int: ...   # FAILURE_TYPE active on unit (0: none)
+    def estimator_flags(self) -> int: ...           # ESTIMATOR_STATUS_FLAGS bits
 
     # --- issue 11: fence, rally, orbit, follow ---
     # Fence (MISSION_TYPE_FENCE) and rally points (MISSION_TYPE_RALLY): stored whole or not

@@ -70,6 +70,7 @@ TABLE: tuple[StreamDef, ...] = (
     _def("WIND_COV", 1.0, world.wind_cov),      # issue 13: the vehicle's wind estimate
     _def("FENCE_STATUS", 1.0, geo.fence_status),
     _def("ORBIT_EXECUTION_STATUS", 5.0, geo.orbit_execution_status, when=geo.orbiting),
+    _def("ESTIMATOR_STATUS", 1.0, world.estimator_status),   # issue 13: solution flags
 )
 BY_NAME = {d.name: d for d in TABLE}
 BY_ID = {d.msg_id: d for d in TABLE}

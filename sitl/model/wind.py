@@ -179,7 +179,9 @@ class Wind:
         """The wind [m/s] NED at sim time t_us [us] over the next step of dt [s], for the
         vehicle state ``st`` (a `VehicleState`: height -pos_ned[2] [m] above the ground
         plane, v_ned [m/s])."""
-        return self.sample(t_us, dt, -st.pos_ned[2], st.v_ned)
+        # the velocity (computed on demand by the state) only for the turbulence
+        return self.sample(t_us, dt, -st.pos_ned[2],
+                           st.v_ned if self.w20 > 0.0 else (0.0, 0.0, 0.0))
 
     def sample(self, t_us: int, dt: float, height_m: float, v_ned) -> tuple[float, float, float]:
         """`step` for a vehicle at height_m [m] moving at v_ned [m/s] NED."""
@@ -222,4 +224,14 @@ def wind_from_params(params, sec: dict, seed: int) -> Wind:
 
     on_param("SIM_WIND_SPD", None)
     params.subscribe(on_param)
+    for i, g in enumerate(sec.get("gusts") or ()):
+        if (not isinstance(g, (list, tuple)) or len(g) != 5
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                           and math.isfinite(x) for x in g)
+                or g[0] < 0 or g[1] < 0 or g[3] <= 0 or g[4] < 0):
+            raise ValueError(f"wind.gusts[{i}]: expected [t_s >= 0, speed >= 0, from_deg, "
+                             f"rise_s > 0, hold_s >= 0], got {g!r}")
+        to = math.radians(g[2] + 180.0)
+        w.gust(int(round(g[0] * 1e6)), (g[1] * math.cos(to), g[1] * math.sin(to), 0.0),
+               float(g[3]), float(g[4]))
     return w
