@@ -4,7 +4,7 @@ gimbal manager on the autopilot, component 1, driving a non-MAVLink gimbal devic
 Only encoding and the exchange: the camera and gimbal themselves are the vehicle's
 payload (`sitl.api.PayloadView`, sitl/payload).
 
-- Camera component (100): HEARTBEAT 1 Hz; answers MAV_CMD_REQUEST_MESSAGE (and the legacy
+- Camera component (100): HEARTBEAT with the autopilot's; answers MAV_CMD_REQUEST_MESSAGE (and the legacy
   REQUEST_CAMERA_*) with CAMERA_INFORMATION, CAMERA_SETTINGS, STORAGE_INFORMATION,
   CAMERA_CAPTURE_STATUS; takes IMAGE_START/STOP_CAPTURE, VIDEO_START/STOP_CAPTURE,
   SET_CAMERA_MODE/ZOOM/FOCUS; sends CAMERA_IMAGE_CAPTURED for every photo.
@@ -24,7 +24,6 @@ from sitl.mavlink.commands import ACCEPTED, DENIED, FAILED, TEMP_REJECTED, UNSUP
 
 COMPID = mav.MAV_COMP_ID_CAMERA          # 100
 GIMBAL_DEVICE_ID = 1                     # 1..6: a non-MAVLink gimbal behind the autopilot
-HEARTBEAT_US = 1_000_000
 _CAM_CAPS = (mav.CAMERA_CAP_FLAGS_CAPTURE_VIDEO | mav.CAMERA_CAP_FLAGS_CAPTURE_IMAGE |
              mav.CAMERA_CAP_FLAGS_HAS_MODES | mav.CAMERA_CAP_FLAGS_HAS_BASIC_ZOOM |
              mav.CAMERA_CAP_FLAGS_HAS_BASIC_FOCUS)
@@ -53,7 +52,6 @@ class CameraLink:
         self.enc = Encoder(node.sysid, COMPID)
         if node.signing is not None:
             node.signing.configure_encoder(self.enc.mav)
-        self.next_hb_us = 0
         self.control = (0, 0)     # gimbal manager primary control (sysid, compid)
 
     def encode(self, msg) -> bytes:
@@ -70,12 +68,14 @@ class CameraLink:
     def reply(self, ctx, msg) -> None:
         ctx.link.send_to(self.encode(msg), ctx.addr)
 
-    def poll(self) -> None:
-        t = self.node.vehicle.t_us
-        if t >= self.next_hb_us:
-            self.next_hb_us = t + HEARTBEAT_US
-            self.broadcast(mav.MAVLink_heartbeat_message(
-                mav.MAV_TYPE_CAMERA, mav.MAV_AUTOPILOT_INVALID, 0, 0, mav.MAV_STATE_ACTIVE, 3))
+    def heartbeat(self, links) -> None:
+        """The camera's HEARTBEAT, sent with the autopilot's (just before it, on the same
+        links: pymavlink's mavutil keeps only the newest HEARTBEAT of a system, and its
+        set_mode() reads the autopilot type there)."""
+        data = self.encode(mav.MAVLink_heartbeat_message(
+            mav.MAV_TYPE_CAMERA, mav.MAV_AUTOPILOT_INVALID, 0, 0, mav.MAV_STATE_ACTIVE, 3))
+        for link in links:
+            link.broadcast(data)
 
 
 # --- messages --------------------------------------------------------------------------

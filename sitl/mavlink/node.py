@@ -61,6 +61,7 @@ class MavlinkNode:
             self.streams.add_link(link, vehicle.t_us)
         self.mission = MissionProtocol(self)
         self.camera = camera.CameraLink(self)       # the camera component (compid 100)
+        self.streams.before_heartbeat = self.camera.heartbeat
         self.table = handlers.table(self.mission)
         self._taps: list[Callable[[bytes, int], None]] = []
         self._events: collections.deque[Event] = collections.deque(maxlen=MAX_EVENTS_QUEUED)
@@ -128,7 +129,6 @@ class MavlinkNode:
             for name in names:
                 self.broadcast(param_value(self.vehicle.params, name))
         self.streams.poll(self.vehicle.t_us, self._send_links)
-        self.camera.poll()      # after the autopilot's first HEARTBEAT
 
     def _send_links(self, data: bytes, links: list) -> None:
         # One frame per datagram, on purpose. PX4 packs several, but pymavlink's

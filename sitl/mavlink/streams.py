@@ -81,6 +81,9 @@ class Streams:
         self._rows: list[tuple[StreamDef, list[tuple[object, list[int]]]]] = []
         self._next_due = 0      # [us] nothing is due before this (0: look)
         self.errors = 0
+        # called with the links about to get the autopilot's HEARTBEAT: a component's own
+        # HEARTBEAT sent just before it, so pymavlink's "last HEARTBEAT" stays the vehicle's
+        self.before_heartbeat: Callable[[list], None] | None = None
 
     def _default_period(self, d: StreamDef, link) -> int:
         hz = link.spec.rates.get(d.name, None)
@@ -159,6 +162,8 @@ class Streams:
                 self.errors += 1
                 self.node.log_error(f"stream {d.name}", e)
                 continue
+            if d.name == "HEARTBEAT" and self.before_heartbeat is not None:
+                self.before_heartbeat(due)     # other components' (the camera's) go first
             send(data, due)
         self._next_due = nxt
 
