@@ -203,3 +203,28 @@ def test_survey_plan_photos_count_spacing_and_geotags():
         n2, e2, d2 = v.home.lla_to_ned(lat, lon, alt)
         assert math.dist((n, e, d), (n2, e2, d2)) < 1e-6
     assert [p.index for p in photos] == list(range(44))
+
+
+def test_mission_servo_actuator_digicam_mount_items_run():
+    v = make_vehicle()
+    c = v.commander
+    items = [wp(v, 0, 0, 0, 5, cmd=22), do(1, I.DO_SET_SERVO, 2, 1600),
+             do(2, I.DO_SET_ACTUATOR, 0.2, NAN, NAN, NAN), do(3, I.DO_DIGICAM_CONTROL, x=1),
+             do(4, I.DO_MOUNT_CONTROL, -45, 0, 10), do(5, I.DO_SET_CAM_TRIGG_INTERVAL, 1000),
+             wp(v, 6, 10, 0, 5), do(7, I.DO_SET_CAM_TRIGG_INTERVAL, 0)]
+    assert c.mission_set(items).ok
+    run_for(v, 0.2)
+    c.arm()
+    c.mission_start()
+    wait_until(v, lambda v: c.mission_state == ms.COMPLETE, 40)
+    run_for(v, 1.0)
+    pl = c.payload
+    assert pl.outputs[2] == 1600 and pl.outputs[6] == 1600      # servo 2 -> ch 7, act 1 -> ch 11
+    assert abs(math.degrees(pl.gimbal.pitch) + 45) < 1e-6
+    trig = [p.trigger for p in pl.photos]
+    assert trig[0] == "single" and trig.count("interval") >= 2
+    t = [p.t_us for p in pl.photos if p.trigger == "interval"]
+    assert all(b - a == 1_000_000 for a, b in zip(t, t[1:]))
+    n = len(pl.photos)
+    run_for(v, 3.0)
+    assert len(pl.photos) == n                                   # interval stopped

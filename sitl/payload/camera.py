@@ -71,7 +71,7 @@ class Camera:
                 self.pending_single += 1
             return
         self.interval_us = max(1, int(round(interval_s * 1e6)))
-        self.next_us = t_us
+        self.next_us = -1          # the first photo on the next step, the rest from there
         self.remaining = max(0, int(count))
 
     def stop_interval(self) -> None:
@@ -104,7 +104,7 @@ class Camera:
             self.pending_single = 0
         if self.interval_us and t_us >= self.next_us:
             out.append("interval")
-            self.next_us += self.interval_us
+            self.next_us = (t_us if self.next_us < 0 else self.next_us) + self.interval_us
             if self.next_us <= t_us:
                 self.next_us = t_us + self.interval_us
             if self.remaining:
