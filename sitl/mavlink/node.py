@@ -118,6 +118,7 @@ class MavlinkNode:
         self.vehicle.link_wall_time(now)  # link-loss timeouts also need wall time (clients send in it)
         if self.signing is not None:
             self.signing.refresh(self.enc.mav)
+            self.signing.refresh(self.camera.enc.mav)   # the camera component signs too
             line = self.signing.report(now)
             if line:
                 self.statustext(Severity.WARNING, line)
