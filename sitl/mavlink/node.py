@@ -84,6 +84,7 @@ class MavlinkNode:
             self.streams.add_link(link, vehicle.t_us)
         self.mission = MissionProtocol(self)
         self.camera = camera.CameraLink(self)       # the camera component (compid 100)
+        self.streams.before_heartbeat = self.camera.heartbeat
         self.table = handlers.table(self.mission)
         self.logs = LogProtocol(self)      # log download (the app sets logs.source)
         self.shell = Shell(self)           # the MAVLink shell (SERIAL_CONTROL)
@@ -150,6 +151,7 @@ class MavlinkNode:
         self.vehicle.link_wall_time(now)  # link-loss timeouts also need wall time (clients send in it)
         if self.signing is not None:
             self.signing.refresh(self.enc.mav)
+            self.signing.refresh(self.camera.enc.mav)   # the camera component signs too
             line = self.signing.report(now)
             if line:
                 self.statustext(Severity.WARNING, line)
@@ -161,7 +163,6 @@ class MavlinkNode:
             for name in names:
                 self.broadcast(param_value(self.vehicle.params, name))
         self.streams.poll(self.vehicle.t_us, self._send_links)
-        self.camera.poll()      # after the autopilot's first HEARTBEAT
         self.logs.poll()        # after the streams: a download never delays a heartbeat
         self.shell.poll()
 
