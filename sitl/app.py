@@ -211,7 +211,7 @@ class App:
                 tl = TlogWriter(self.run_dir / f"{name}.tlog", epoch0_us, logs)
                 s.node.add_tap(tl.write)
             if int(s.vehicle.params["SDLOG_MODE"]) >= 0:   # issue 12: ULog per flight
-                ul = FlightUlog(self.run_dir, s.vehicle, epoch0_us)
+                ul = FlightUlog(self.run_dir, s.vehicle, epoch0_us, logs)
                 s.closers.append(ul)
                 s.add_sampler(ULOG_HZ, ul.sample)
                 if s.node is not None:

@@ -105,10 +105,11 @@ class UlogWriter(LogFile):
     """Writes one .ulg: `definitions` (formats, info, parameters) once, then `subscribe`,
     `data`, `log`, `param_changed` in any order. Closed by `close()` (flushes)."""
 
-    def __init__(self, path: str | Path, t0_us: int):
-        self.path = Path(path)
-        self._f = open(self.path, "wb", buffering=1 << 16)
-        self._w = self._f.write
+    def __init__(self, path: str | Path, t0_us: int, logs=None):
+        # the run's shared log handling (sitl.telemetry.logfile): whole-message writes, the
+        # periodic flush, the run's cap and one line on a write error
+        super().__init__(path, "ULog", binary=True, logs=logs)
+        self._w = self.put
         self._w(MAGIC + bytes((VERSION,)) + struct.pack("<Q", int(t0_us)))
         self._w(_msg("B", bytes(16) + bytes(24)))
         self._ids: dict[str, int] = {}
@@ -133,26 +134,22 @@ class UlogWriter(LogFile):
 
     def data(self, topic: Topic, msg_id: int, values: tuple) -> None:
         """One ``D`` message: ``values`` flat in field order (arrays spread)."""
-        if self._f is not None:
+        if self._fd is not None:
             self._w(topic.packer.pack(topic.msg_size, 68, msg_id, *values))
             self.messages += 1
 
     def log(self, level: int, t_us: int, text: str) -> None:
         """An ``L`` message: level 0 (emergency) .. 7 (debug), as MAV_SEVERITY."""
-        if self._f is not None:
+        if self._fd is not None:
             raw = text.encode("utf-8", errors="replace")[:1000]
             self._w(_msg("L", struct.pack("<BQ", 0x30 + (int(level) & 7), int(t_us)) + raw))
 
     def param_changed(self, name: str, value, is_int: bool) -> None:
         """A ``P`` message in the data section: a parameter changed in flight."""
-        if self._f is not None:
+        if self._fd is not None:
             self._w(_msg("P", param_payload(name, value, is_int)))
 
     def sync(self) -> None:
-        if self._f is not None:
+        if self._fd is not None:
             self._w(_msg("S", SYNC_MAGIC))
 
-    @property
-    def size(self) -> int:
-        """Bytes written so far (flushed or not)."""
-        return self._f.tell() if self._f is not None else self.path.stat().st_size

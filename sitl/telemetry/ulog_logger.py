@@ -53,10 +53,12 @@ def info_messages(v: VehicleView) -> dict:
 
 class FlightUlog:
     """The ULog files of one vehicle. ``run_dir``: the run's log folder; ``epoch0_us``:
-    Unix time [us] at sim time 0 (file dates, GPS UTC)."""
+    Unix time [us] at sim time 0 (file dates, GPS UTC); ``logs``: the run's `LogSet` (its
+    cap, flush and error handling cover the ULogs too)."""
 
-    def __init__(self, run_dir: str | Path, vehicle: VehicleView, epoch0_us: int):
+    def __init__(self, run_dir: str | Path, vehicle: VehicleView, epoch0_us: int, logs=None):
         self.dir = Path(run_dir)
+        self.logs = logs
         self.v = vehicle
         self.epoch0_us = int(epoch0_us)
         self.mode = int(vehicle.params["SDLOG_MODE"])
@@ -79,7 +81,7 @@ class FlightUlog:
         self._n += 1
         path = self.dir / f"sysid{v.sysid}-{self._n}.ulg"
         t0 = v.t_us
-        w = UlogWriter(path, t0)
+        w = UlogWriter(path, t0, self.logs)
         store = v.params
         params = [(p.name, store[p.name], p.kind == "int") for p in store.decls]
         w.definitions(tp.ALL_TOPICS, info_messages(v), params)
