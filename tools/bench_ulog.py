@@ -39,7 +39,7 @@ def one_run(mode: int, seconds: float, instance: int) -> tuple[float, int, float
         app.at(10_000_000, lambda: marks.setdefault("t0", time.process_time()))
         app.at(int(seconds * 1e6), lambda: marks.setdefault("t1", time.process_time()))
         app.run_sync(until_us=int(seconds * 1e6) + 10_000)
-        cpu = (marks["t1"] - marks["t0"]) / (seconds - 10.0)
+        cpu = (marks["t1"] - marks["t0"]) / (seconds - 10.0) if seconds > 10.0 else 0.0
         files = list(Path(tmp).glob("*/*.ulg"))
         size = sum(f.stat().st_size for f in files)
         return cpu, size, seconds - 0.5
@@ -52,7 +52,14 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=60.0, help="sim seconds per run")
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--instance", type=int, default=127, help="ports of this instance")
+    ap.add_argument("--one", type=int, choices=(-1, 0), default=None,
+                    help="one run with this SDLOG_MODE and exit (for callgrind: count the "
+                         "instructions of runs with -1 and 0, and of a --seconds 0.6 run for "
+                         "the start-up)")
     a = ap.parse_args(argv)
+    if a.one is not None:
+        one_run(a.one, a.seconds, a.instance)
+        return 0
     cpu = {-1: [], 0: []}
     size = span = 0
     for _ in range(a.reps):

@@ -137,6 +137,11 @@ class UlogWriter(LogFile):
             self._w(topic.packer.pack(topic.msg_size, 68, msg_id, *values))
             self.messages += 1
 
+    def write_raw(self, msg: bytes) -> None:
+        """A whole message packed by the caller (`Topic.packer`: the hot path)."""
+        self._w(msg)
+        self.messages += 1
+
     def log(self, level: int, t_us: int, text: str) -> None:
         """An ``L`` message: level 0 (emergency) .. 7 (debug), as MAV_SEVERITY."""
         if self._f is not None:

@@ -12,9 +12,10 @@ MAV_SEVERITY as the log level), every parameter change as PX4 logs it (a ``P`` m
 every COMMAND_LONG / COMMAND_INT received as ``vehicle_command`` (from the MAVLink node's
 frame tap), and a sync marker each second.
 
-The app calls `sample` at `BASE_HZ` in sim time (exact instants: the truth CSV's too);
-topics due at a sample are looked up in a precomputed schedule, on-change topics checked
-at `CHANGE_HZ`. Reads `sitl.api.VehicleView` only.
+The app calls `sample` at `BASE_HZ` in sim time (exact instants, the truth CSV's too);
+topics due at a sample are looked up in a precomputed schedule on the grid of sim time
+(a 25 Hz topic at every multiple of 40 ms), on-change topics checked at `CHANGE_HZ`.
+Reads `sitl.api.VehicleView` only.
 """
 from __future__ import annotations
 
@@ -29,7 +30,8 @@ from sitl.telemetry import ulog_topics as tp
 from sitl.telemetry.ulog import UlogWriter
 
 BASE_HZ = tp.BASE_HZ
-CHANGE_HZ = 20                    # on-change topics are compared this often [Hz sim]
+PERIOD_US = 1_000_000 // BASE_HZ   # [us] the sampler's period; schedules count from t = 0
+CHANGE_HZ = 10                    # on-change topics are compared this often [Hz sim]
 SW_RELEASE = (1 << 24) | (15 << 16) | (0 << 8) | 255   # as AUTOPILOT_VERSION (PX4 v1.15.0)
 VER_SW = hashlib.sha1(f"sitl {sitl.__version__}".encode()).hexdigest()
 _CMD_LONG = struct.Struct("<7fHBBB")        # COMMAND_LONG payload (33 bytes)
@@ -86,9 +88,10 @@ class FlightUlog:
         self.w = w
         self.files.append((path, (self.epoch0_us + t0) // 1_000_000))
         self.s = tp.Sampler(self.epoch0_us)
+        self.s.mav_type = int(store["MAV_TYPE"])
         self._flew = bool(v.armed)
-        # rows [topic, build, msg_id or None (subscribed at its first sample)]
-        rows = {t.name: [t, b, None] for t, _hz, b in tp.TABLE}
+        # rows [topic, build, msg_id (None: subscribed at its first sample), pack, size]
+        rows = {t.name: [t, b, None, t.packer.pack, t.msg_size] for t, _hz, b in tp.TABLE}
         self._cmd_row = [tp.VEHICLE_COMMAND, None, None]
         self._due = [[rows[t.name] for t, hz, _ in tp.TABLE if hz and k % (BASE_HZ // hz) == 0]
                      for k in range(BASE_HZ)]
@@ -99,8 +102,8 @@ class FlightUlog:
                           else 0, -1 << 62]
                          for t, hz, _ in tp.TABLE if not hz]
         self._k = 0
-        self._t0 = self._last_t = t0
-        self._write_due(self._due[0], force_all=True)
+        self._last_t = t0
+        self._write_due(self._due[0], force_all=True)    # everything once, at the start
 
     def _close(self) -> None:
         if self.w is not None:
@@ -129,13 +132,16 @@ class FlightUlog:
         if t <= self._last_t:
             return                 # opened at this instant (by the arming event)
         self._last_t = t
-        # the schedule counts from the file's start: a 50 Hz topic every 20 ms after it
-        k = self._k = (t - self._t0) * BASE_HZ // 1_000_000 % BASE_HZ
         final = not v.armed and self._flew and self.mode <= BOOT_TO_DISARM
-        self._write_due(self._due[k], force_all=final)   # the last one: the disarmed state
+        n, off = divmod(t, PERIOD_US)
+        if off == 0:               # on the grid of sim time every rate divides
+            self._k = n % BASE_HZ
+            self._write_due(self._due[self._k], force_all=final)
+        elif final:
+            self._write_due((), force_all=True)
         if final:
-            self._close()          # PX4 stops logging at disarm
-        elif k == 0:
+            self._close()          # PX4 stops logging at disarm; the last sample above
+        elif off == 0 and self._k == 0:
             w.sync()
 
     def _write_due(self, due, force_all: bool) -> None:
@@ -143,10 +149,14 @@ class FlightUlog:
         changed or not, with ``force_all``: the first and last sample of a file)."""
         v, s, w = self.v, self.s, self.w
         s.t = v.t_us
+        write = w.write_raw
         for row in due:
             vals = row[1](v, s)
             if vals is not None:
-                self._put(w, row, vals)
+                mid = row[2]
+                if mid is None:
+                    mid = row[2] = w.subscribe(row[0])
+                write(row[3](row[4], 68, mid, *vals))     # the D message, one pack
         if force_all or self._k % self._change_every == 0:
             t = s.t
             for ch in self._changes:
@@ -181,8 +191,10 @@ class FlightUlog:
             self.w.param_changed(name, value, p is not None and p.kind == "int")
 
     def frame(self, frame: bytes, t_us: int) -> None:
-        """MAVLink node tap: COMMAND_LONG / COMMAND_INT received -> vehicle_command."""
-        if self.w is None or len(frame) < 8:
+        """MAVLink node tap: COMMAND_LONG / COMMAND_INT received -> vehicle_command. Every
+        frame sent and received comes here: most leave at the first test."""
+        if len(frame) < 12 or frame[7] not in (75, 76) and frame[5] not in (75, 76) \
+                or self.w is None:
             return
         if frame[0] == 0xFD and len(frame) >= 12:
             mid = frame[7] | frame[8] << 8 | frame[9] << 16

@@ -7,14 +7,19 @@ when ``build`` returns a new value, and once at the start of a file); ``build(v,
 returns the flat field values (``v`` the vehicle view, ``s`` the `Sampler`'s state:
 time, previous samples). Rates divide `BASE_HZ` (the logger's one sampler).
 
-Rates, as PX4's default logger profile (logged_topics.cpp, intervals in ms) with the
-topics it logs at full rate in SITL capped: vehicle_attitude, vehicle_angular_velocity,
-vehicle_rates_setpoint, vehicle_local_position 50 Hz; sensor_combined 100 Hz;
-vehicle_attitude_setpoint, actuator_motors, vehicle_local_position_setpoint 20 Hz;
-vehicle_global_position, vehicle_gps_position, actuator_outputs, failure_detector_status,
-trajectory_setpoint 10 Hz; battery_status, manual_control_setpoint 5 Hz (the latter only
-when sticks arrive); vehicle_status, vehicle_land_detected, home_position on change
-(status and land detector also at 1 Hz, as PX4 republishes them).
+Rates, as PX4's default logger profile (logged_topics.cpp: intervals in ms, for real
+vehicles; SITL logs a few at full rate for replay): vehicle_rates_setpoint 50 Hz (PX4
+20 ms); vehicle_attitude, vehicle_attitude_setpoint 25 Hz (PX4 50 ms);
+vehicle_angular_velocity 25 Hz (PX4 20 ms); vehicle_local_position, actuator_motors,
+sensor_combined 25 Hz (PX4 100 ms, 100 ms, full rate); sitl_truth 25 Hz (the truth CSV
+has it at 100 Hz); vehicle_local_position_setpoint,
+vehicle_global_position, actuator_outputs, failure_detector_status 10 Hz (PX4 100, 200,
+100, 100 ms); trajectory_setpoint, battery_status, vehicle_gps_position 5 Hz (PX4 200,
+200, 100 ms; 5 Hz is the GPS's own rate, GPS_RAW_INT's); manual_control_setpoint at most
+5 Hz, when sticks arrive; vehicle_status, vehicle_land_detected, home_position on change
+(compared at 10 Hz; status and land detector also at 1 Hz, as PX4 republishes them);
+vehicle_command on each command. Every rate divides `BASE_HZ`; the 25 Hz cap of the
+costlier topics keeps the logger under 5 % of the emulator's CPU (tools/bench_ulog.py).
 
 Frames and units are PX4's: local NED [m, m/s, m/s^2], body FRD [rad/s], quaternions
 (w, x, y, z) FRD -> NED, lat/lon [deg], altitudes AMSL [m]. One deviation from PX4's
@@ -28,7 +33,7 @@ import math
 from sitl.api import LandedState, Mode, VehicleView
 from sitl.telemetry.ulog import Topic
 
-BASE_HZ = 100
+BASE_HZ = 50       # the logger's one sampler [Hz sim]: every rate divides it
 NAN = math.nan
 # PX4 vehicle_status.nav_state (NAVIGATION_STATE_*) of each mode
 NAV_STATE = {Mode.MANUAL: 0, Mode.ALTCTL: 1, Mode.POSCTL: 2, Mode.MISSION: 3, Mode.HOLD: 4,
@@ -52,7 +57,9 @@ class Sampler:
         self.w_prev_t = 0
         self.home_ned: tuple | None = None
         self.home: tuple = ()
-        self.origin: tuple | None = None    # (lat, lon) [deg] of the local frame's origin
+        self.origin: tuple | None = None    # (lat, lon [deg], alt [m]) of the local origin
+        self.fd_bits = 0        # the failure detector's bits, as last sampled
+        self.mav_type = 2       # MAV_TYPE (vehicle_status.system_type)
 
 
 def _f(name: str, *fields: str) -> Topic:
@@ -109,13 +116,16 @@ def _accel_ned(st) -> tuple[float, float, float]:
 
 
 def _local_position(v: VehicleView, s: Sampler):
-    _la, _lo, _alt, pos, vel = v.sensors.nav()
+    _la, _lo, _alt, (x, y, z), (vx, vy, vz) = v.sensors.nav()
     st = v.state
-    h = v.home
-    if s.origin is None:     # the local frame never moves
-        s.origin = h.ned_to_lla(0.0, 0.0, 0.0)[:2]
-    return ((s.t, s.t, True, True, True, True) + pos + vel + (vel[2],) + _accel_ned(st)
-            + (st.euler[2], True, True, 0) + s.origin + (h.alt_amsl, -pos[2], True, 0.5, 0.8))
+    o = s.origin
+    if o is None:     # the local frame never moves
+        h = v.home
+        o = s.origin = h.ned_to_lla(0.0, 0.0, 0.0)[:2] + (h.alt_amsl,)
+    ax, ay, az = _accel_ned(st)
+    t = s.t
+    return (t, t, True, True, True, True, x, y, z, vx, vy, vz, vz, ax, ay, az, st.euler[2],
+            True, True, 0, o[0], o[1], o[2], -z, True, 0.5, 0.8)
 
 
 def _local_position_setpoint(v: VehicleView, s: Sampler):
@@ -153,10 +163,10 @@ def _gps(v: VehicleView, s: Sampler):
 
 def _status(v: VehicleView, s: Sampler):
     armed = v.armed
-    mode = v.mode
+    nav = NAV_STATE.get(v.mode, 0)
     return (s.t, v.armed_time_us if armed else 0, ARMING_ARMED if armed else ARMING_DISARMED,
-            NAV_STATE.get(mode, 0), NAV_STATE.get(mode, 0), _fd_flags(v)[0], 1, 1,
-            bool(v.crashed), int(v.params["MAV_TYPE"]), v.sysid, 1, bool(v.prearm_ok))
+            nav, nav, s.fd_bits, 1, 1, bool(v.crashed), s.mav_type, v.sysid, 1,
+            bool(v.prearm_ok))
 
 
 def _land_detected(v: VehicleView, s: Sampler):
@@ -184,11 +194,12 @@ def _actuator_motors(v: VehicleView, s: Sampler):
 def _actuator_outputs(v: VehicleView, s: Sampler):
     fm = v.f_max
     if not v.armed or fm <= 0:
-        out = (float(PWM_DISARMED),) * 4
-    else:
-        out = tuple(float(PWM_MIN + (PWM_MAX - PWM_MIN) * min(1.0, max(0.0, f / fm)))
-                    for f in v.state.f_cmd)
-    return (s.t, 4) + out + _Z12
+        return (s.t, 4) + (float(PWM_DISARMED),) * 4 + _Z12
+    a, b, c, d = v.state.f_cmd
+    k = (PWM_MAX - PWM_MIN) / fm
+    lo, hi = float(PWM_MIN), float(PWM_MAX)
+    return (s.t, 4, min(hi, max(lo, lo + a * k)), min(hi, max(lo, lo + b * k)),
+            min(hi, max(lo, lo + c * k)), min(hi, max(lo, lo + d * k))) + _Z12
 
 
 def _fd_flags(v: VehicleView) -> tuple[int, bool, bool, int]:
@@ -213,6 +224,7 @@ def _fd_flags(v: VehicleView) -> tuple[int, bool, bool, int]:
 
 def _failure_detector(v: VehicleView, s: Sampler):
     bits, fr, fp, mask = _fd_flags(v)
+    s.fd_bits = bits      # vehicle_status.failure_detector_status
     return (s.t, fr, fp, False, False, False, False, False, mask != 0, 0.0, mask)
 
 
@@ -257,11 +269,11 @@ VEHICLE_COMMAND = _f("vehicle_command", "double param5", "double param6", "float
 
 TABLE = (
     (_f("vehicle_attitude", "uint64_t timestamp_sample", "float[4] q", "float[4] delta_q_reset",
-        "uint8_t quat_reset_counter"), 50, _attitude),
+        "uint8_t quat_reset_counter"), 25, _attitude),
     (_f("vehicle_angular_velocity", "uint64_t timestamp_sample", "float[3] xyz",
-        "float[3] xyz_derivative"), 50, _angular_velocity),
+        "float[3] xyz_derivative"), 25, _angular_velocity),
     (_f("vehicle_attitude_setpoint", "float yaw_sp_move_rate", "float[4] q_d",
-        "float[3] thrust_body"), 20, _attitude_setpoint),
+        "float[3] thrust_body"), 25, _attitude_setpoint),
     (_f("vehicle_rates_setpoint", "float roll", "float pitch", "float yaw",
         "float[3] thrust_body", "bool reset_integral"), 50, _rates_setpoint),
     (_f("vehicle_local_position", "uint64_t timestamp_sample", "bool xy_valid", "bool z_valid",
@@ -269,12 +281,12 @@ TABLE = (
         "float vy", "float vz", "float z_deriv", "float ax", "float ay", "float az",
         "float heading", "bool xy_global", "bool z_global", "uint64_t ref_timestamp",
         "double ref_lat", "double ref_lon", "float ref_alt", "float dist_bottom",
-        "bool dist_bottom_valid", "float eph", "float epv"), 50, _local_position),
+        "bool dist_bottom_valid", "float eph", "float epv"), 25, _local_position),
     (_f("vehicle_local_position_setpoint", "float x", "float y", "float z", "float vx",
         "float vy", "float vz", "float[3] acceleration", "float[3] thrust", "float yaw",
-        "float yawspeed"), 20, _local_position_setpoint),
+        "float yawspeed"), 10, _local_position_setpoint),
     (_f("trajectory_setpoint", "float[3] position", "float[3] velocity", "float[3] acceleration",
-        "float[3] jerk", "float yaw", "float yawspeed"), 10, _trajectory_setpoint),
+        "float[3] jerk", "float yaw", "float yawspeed"), 5, _trajectory_setpoint),
     (_f("vehicle_global_position", "uint64_t timestamp_sample", "double lat", "double lon",
         "float alt", "float alt_ellipsoid", "float delta_alt", "uint8_t lat_lon_reset_counter",
         "uint8_t alt_reset_counter", "float eph", "float epv", "float terrain_alt",
@@ -283,13 +295,13 @@ TABLE = (
         "int32_t accelerometer_timestamp_relative", "float[3] accelerometer_m_s2",
         "uint32_t accelerometer_integral_dt", "uint8_t accelerometer_clipping",
         "uint8_t gyro_clipping", "uint8_t accel_calibration_count",
-        "uint8_t gyro_calibration_count"), 100, _sensor_combined),
+        "uint8_t gyro_calibration_count"), 25, _sensor_combined),
     (_f("vehicle_gps_position", "uint64_t timestamp_sample", "uint32_t device_id",
         "double latitude_deg", "double longitude_deg", "double altitude_msl_m",
         "double altitude_ellipsoid_m", "float s_variance_m_s", "uint8_t fix_type", "float eph",
         "float epv", "float hdop", "float vdop", "float vel_m_s", "float vel_n_m_s",
         "float vel_e_m_s", "float vel_d_m_s", "float cog_rad", "bool vel_ned_valid",
-        "uint64_t time_utc_usec", "uint8_t satellites_used"), 10, _gps),
+        "uint64_t time_utc_usec", "uint8_t satellites_used"), 5, _gps),
     (_f("vehicle_status", "uint64_t armed_time", "uint8_t arming_state", "uint8_t nav_state",
         "uint8_t nav_state_user_intention", "uint16_t failure_detector_status",
         "uint8_t hil_state", "uint8_t vehicle_type", "bool failsafe", "uint8_t system_type",
@@ -303,7 +315,7 @@ TABLE = (
         "float time_remaining_s", "float temperature", "uint8_t cell_count", "uint8_t warning",
         "uint8_t id"), 5, _battery),
     (_f("actuator_motors", "uint64_t timestamp_sample", "uint16_t reversible_flags",
-        "float[12] control"), 20, _actuator_motors),
+        "float[12] control"), 25, _actuator_motors),
     (_f("actuator_outputs", "uint32_t noutputs", "float[16] output"), 10, _actuator_outputs),
     (_f("failure_detector_status", "bool fd_roll", "bool fd_pitch", "bool fd_alt", "bool fd_ext",
         "bool fd_arm_escs", "bool fd_battery", "bool fd_imbalanced_prop", "bool fd_motor",
@@ -317,9 +329,9 @@ TABLE = (
         "bool manual_home"), 0, _home),
     (_f("sitl_truth", "double[3] pos_ned", "float[3] v_ned", "float[4] q_frd_ned",
         "float[3] omega_frd", "float[4] lambda", "float[4] f_cmd", "float[4] f_actual",
-        "float[3] wind_ned", "bool on_ground"), 50, _truth),
+        "float[3] wind_ned", "bool on_ground"), 25, _truth),
     (_f("sitl_motor_diagnosis", "float[4] lambda_hat", "float[4] sigma", "bool[4] degraded",
-        "bool held"), 20, _diagnosis),
+        "bool held"), 25, _diagnosis),
 )
 BY_NAME = {t.name: (t, hz, b) for t, hz, b in TABLE}
 #: on-change topics also written at this rate [Hz] (PX4 republishes them)
