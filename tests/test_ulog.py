@@ -225,3 +225,25 @@ def test_writer_formats_and_limits(tmp_path):
     assert u.msg_info_dict["big"] == 1 << 31 and u.msg_info_dict["f"] == 1.5
     assert u.initial_parameters["P"] == 3 and u.start_timestamp == 5
     assert len(u.logged_messages[0].message) == 1000
+
+
+def test_plot_flight_reads_a_ulog(flight, tmp_path):
+    pytest.importorskip("matplotlib")
+    import importlib.util
+    tool = Path(__file__).resolve().parent.parent / "tools" / "plot_flight.py"
+    spec = importlib.util.spec_from_file_location("plot_flight", tool)
+    pf = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(pf)
+    tmp, path, _u = flight
+    c = pf.read_ulog(path)
+    truth = read_truth(tmp / "truth.csv")
+    row = {round(t * 1e6): i for i, t in enumerate(truth["t_s"])}
+    for k in range(0, len(c["t_s"]), 97):
+        i = row[round(c["t_s"][k] * 1e6)]
+        assert abs(c["d"][k] - truth["d"][i]) < 1e-9
+        assert abs(c["yaw"][k] - truth["yaw"][i]) < 1e-5 and c["mode"][k] == truth["mode"][i]
+    p = subprocess.run([sys.executable, str(tool), str(path), "--out", str(tmp_path)],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert sorted(f.name for f in tmp_path.glob("*.png")) == [
+        f"sysid1-1-{n}.png" for n in ("attitude", "lambda", "motors", "position")]

@@ -4,10 +4,13 @@
     python tools/plot_flight.py logs/20260101-120000-i0          # every vehicle in the run
     python tools/plot_flight.py logs/                            # the newest run in logs/
     python tools/plot_flight.py RUN_DIR --out plots/ --sysid 1
+    python tools/plot_flight.py logs/<run>/sysid1-1.ulg          # one flight's ULog
 
-Reads ``RUN_DIR/sysid<N>.csv`` (written by ``sitl run``) and writes
-``sysid<N>-position.png``, ``-attitude.png``, ``-motors.png`` and ``-lambda.png`` into
-RUN_DIR (or --out). Needs matplotlib: ``pip install -e '.[plot]'``.
+Reads ``RUN_DIR/sysid<N>.csv`` (written by ``sitl run``), or a ``.ulg`` (its
+``sitl_truth``, ``vehicle_status`` and ``vehicle_global_position`` topics; needs pyulog:
+``pip install -e '.[ulog]'``) and writes ``<name>-position.png``, ``-attitude.png``,
+``-motors.png`` and ``-lambda.png`` beside it (or in --out). Needs matplotlib:
+``pip install -e '.[plot]'``.
 """
 from __future__ import annotations
 
@@ -58,11 +61,46 @@ def _mode_bands(ax, spans, colors) -> None:
         ax.axvspan(t0, t1, color=colors[m], alpha=0.35, lw=0, zorder=0)
 
 
-def plot_vehicle(csv_path: Path, out_dir: Path, plt) -> list[Path]:
+def read_ulog(path: Path) -> dict[str, list]:
+    """A ULog's ground truth in the truth CSV's columns (at sitl_truth's rate): position,
+    velocity, attitude (from the quaternion), body rates, thrusts, lambda, the mode (from
+    vehicle_status.nav_state) and the altitude (vehicle_global_position)."""
+    import numpy as np
+    from pyulog import ULog
+
+    from sitl.telemetry.ulog_topics import NAV_STATE
+    u = ULog(str(path), ["sitl_truth", "vehicle_status", "vehicle_global_position"])
+    tr = u.get_dataset("sitl_truth").data
+    t = tr["timestamp"]
+    c: dict[str, list] = {"t_s": list(t * 1e-6)}
+    for k, col in enumerate(("n", "e", "d")):
+        c[col] = list(tr[f"pos_ned[{k}]"])
+    for k, col in enumerate(("vn", "ve", "vd")):
+        c[col] = list(tr[f"v_ned[{k}]"])
+    for k, col in enumerate(("p", "q", "r")):
+        c[col] = list(tr[f"omega_frd[{k}]"])
+    qw, qx, qy, qz = (tr[f"q_frd_ned[{k}]"].astype(float) for k in range(4))
+    c["roll"] = list(np.arctan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy)))
+    c["pitch"] = list(np.arcsin(np.clip(2 * (qw * qy - qz * qx), -1, 1)))
+    c["yaw"] = list(np.arctan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz)))
+    for i in (1, 2, 3, 4):
+        c[f"f_cmd{i}"] = list(tr[f"f_cmd[{i - 1}]"])
+        c[f"f_act{i}"] = list(tr[f"f_actual[{i - 1}]"])
+        c[f"lam{i}"] = list(tr[f"lambda[{i - 1}]"])
+    names = {nav: m.name for m, nav in NAV_STATE.items()}
+    st = u.get_dataset("vehicle_status").data
+    idx = np.clip(np.searchsorted(st["timestamp"], t, side="right") - 1, 0, None)
+    c["mode"] = [names.get(int(st["nav_state"][i]), "OTHER") for i in idx]
+    gp = u.get_dataset("vehicle_global_position").data
+    c["alt"] = list(np.interp(t, gp["timestamp"], gp["alt"]))
+    return c
+
+
+def plot_vehicle(path: Path, out_dir: Path, plt) -> list[Path]:
     from matplotlib.patches import Patch
-    c = read_truth(csv_path)
+    c = read_ulog(path) if path.suffix == ".ulg" else read_truth(path)
     t = c["t_s"]
-    stem = csv_path.stem
+    stem = path.stem
     spans = mode_spans(t, c["mode"])
     colors = mode_colors(spans)
     mode_handles = [Patch(facecolor=col, alpha=0.6, label=m) for m, col in colors.items()]
@@ -117,15 +155,20 @@ def _error(msg: str) -> int:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description="Plot a sitl run's ground-truth CSV logs.")
+    ap = argparse.ArgumentParser(description="Plot a sitl run's ground-truth logs (CSV or ULog).")
     ap.add_argument("run_dir", metavar="RUN_DIR",
-                    help="a run folder under the log dir, or the log dir (its newest run)")
+                    help="a run folder under the log dir, the log dir (its newest run), or "
+                         "a .ulg file")
     ap.add_argument("--out", metavar="DIR", default=None, help="write PNGs here (default RUN_DIR)")
     ap.add_argument("--sysid", type=int, default=None, help="only this vehicle")
     a = ap.parse_args(argv)
     pattern = f"sysid{a.sysid}.csv" if a.sysid is not None else "sysid*.csv"
+    given = Path(a.run_dir)
     try:
-        run, csvs = find_run(Path(a.run_dir), pattern)
+        if given.suffix == ".ulg" and given.is_file():
+            run, csvs = given.parent, [given]
+        else:
+            run, csvs = find_run(given, pattern)
     except NoRun as e:
         return _error(str(e))
     if run != Path(a.run_dir):
@@ -144,7 +187,9 @@ def main(argv=None) -> int:
     for p in csvs:
         try:
             written = plot_vehicle(p, out, plt)
-        except (ValueError, KeyError, IndexError) as e:  # truncated or foreign CSV
+        except ImportError as e:
+            return _error(f"{p}: reading a ULog needs pyulog (pip install -e '.[ulog]'): {e}")
+        except Exception as e:  # truncated or foreign CSV / ULog (pyulog raises its own)
             return _error(f"{p}: not a complete truth log ({type(e).__name__}: {e})")
         for w in written:
             print(w)

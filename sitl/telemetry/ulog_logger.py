@@ -37,6 +37,9 @@ VER_SW = hashlib.sha1(f"sitl {sitl.__version__}".encode()).hexdigest()
 _CMD_LONG = struct.Struct("<7fHBBB")        # COMMAND_LONG payload (33 bytes)
 _CMD_INT = struct.Struct("<4fiifHBBBBB")    # COMMAND_INT payload (35 bytes)
 OFF, PER_FLIGHT, BOOT_TO_DISARM, BOOT_TO_SHUTDOWN = -1, 0, 1, 2
+#: events after which the on-change topics (vehicle_status ...) are compared at once
+STATE_EVENTS = frozenset({"arm", "disarm", "mode", "takeoff", "landed", "home_set", "crash",
+                          "failsafe"})
 
 
 def info_messages(v: VehicleView) -> dict:
@@ -144,7 +147,7 @@ class FlightUlog:
         elif off == 0 and self._k == 0:
             w.sync()
 
-    def _write_due(self, due, force_all: bool) -> None:
+    def _write_due(self, due, force_all: bool, changes: bool = False) -> None:
         """The rate topics in ``due``, and the on-change topics (all of them, whether
         changed or not, with ``force_all``: the first and last sample of a file)."""
         v, s, w = self.v, self.s, self.w
@@ -157,7 +160,7 @@ class FlightUlog:
                 if mid is None:
                     mid = row[2] = w.subscribe(row[0])
                 write(row[3](row[4], 68, mid, *vals))     # the D message, one pack
-        if force_all or self._k % self._change_every == 0:
+        if force_all or changes or self._k % self._change_every == 0:
             t = s.t
             for ch in self._changes:
                 row = ch[0]
@@ -165,7 +168,7 @@ class FlightUlog:
                 if vals is None:
                     continue
                 key = vals[1:]
-                beat = ch[2] and self._k % ch[2] == 0
+                beat = not changes and ch[2] and self._k % ch[2] == 0
                 if key != ch[1] and t - ch[4] >= ch[3] or beat or force_all:
                     ch[1], ch[4] = key, t
                     self._put(w, row, vals)
@@ -184,6 +187,8 @@ class FlightUlog:
             self._open()
         if self.w is not None:
             self.w.log(int(ev.severity), ev.t_us, ev.text or ev.kind)
+            if ev.kind in STATE_EVENTS:     # PX4 publishes vehicle_status etc. at once
+                self._write_due((), force_all=False, changes=True)
 
     def on_param(self, name: str, value) -> None:
         if self.w is not None:
