@@ -122,8 +122,8 @@ def add_run_parser(sub) -> None:
                    help="home position: latitude [deg], longitude [deg], altitude AMSL [m] "
                         "(default: the config's home)")
     p.add_argument("--log-dir", metavar="DIR", default="logs",
-                   help="each run writes a folder DIR/<date>-i<instance>/ with a .tlog and a "
-                        "ground-truth CSV per vehicle (default: ./logs)")
+                   help="each run writes a folder DIR/<date>-i<instance>/ with a .tlog, a "
+                        "ground-truth CSV and a ULog per flight per vehicle (default: ./logs)")
     p.add_argument("--no-log", action="store_true", help="write no flight logs")
     p.add_argument("--no-zenoh", action="store_true", help="do not publish telemetry on Zenoh")
     p.add_argument("--zenoh-config", metavar="FILE", default=None,
