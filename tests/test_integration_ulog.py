@@ -165,7 +165,8 @@ def test_pymavlink_log_requests(one):
 @pytest.mark.slow
 def test_download_throughput_while_flying_real_time(tmp_path):
     """A long log of an earlier run, downloaded with MAVSDK while the vehicle flies in real
-    time: >= 1 MB/s, byte-identical, and no heartbeat gap on the side link."""
+    time: byte-identical, >= 1 MB/s and no heartbeat gap on the side link (these two are
+    not judged when the emulator reports that the CPU cannot keep it in real time)."""
     logs = tmp_path / "logs"
     # run 1: a 120 s hover at --speed max makes a ~4 MB log
     cl = VehicleClient(api_port(121), 122)
@@ -234,5 +235,8 @@ def test_download_throughput_while_flying_real_time(tmp_path):
     print(f"\ndownload: {size} B in {dt:.2f} s = {rate / 1e6:.2f} MB/s; "
           f"heartbeats during it: {len(during)}, worst gap {max(gaps, default=0):.2f} s "
           f"(before it: {max(gaps0, default=0):.2f} s); {lag}")
+    if lag:   # the emulator said it could not keep real time: the machine, not the link
+        pytest.skip(f"machine overloaded ({lag[0]}): {rate / 1e6:.2f} MB/s, worst "
+                    f"heartbeat gap {max(gaps, default=0):.2f} s not judged")
     assert rate >= 1e6, rate
     assert len(during) >= int(dt) and max(gaps) < 1.5, gaps

@@ -245,3 +245,27 @@ def test_shell_needs_a_signature_with_signing():
     rig.tx.signing.link_id = 0
     rig.tx.signing.timestamp = rig.node.signing.now() + 1
     assert "commander arm" in shell(rig, "commander arm\n") and rig.vehicle.armed
+
+
+def test_download_cpu_cost_per_megabyte(tmp_rig):
+    """The emulator's CPU per MB served (process time, so a loaded machine does not count):
+    1 MB/s must cost well under a core (here < 30 %), the encoding and the taps included."""
+    rig, ul = flown_rig(0)
+    big = rig.tmp / "sysid3-9.ulg"
+    big.write_bytes(bytes(range(256)) * 8192)          # 2 MiB
+    ul.files.append((big, 0))
+    request_list(rig)
+    for link in rig.node.links:
+        link.sink = lambda d, a: None                  # the bytes go nowhere: cost only
+    got = [0]
+    rig.link.sink = lambda d, a: got.__setitem__(0, got[0] + 1)
+    c0 = time.process_time()
+    rig.feed(rig.frame(mav.MAVLink_log_request_data_message(rig.sysid, 1, 0, 0, 0xFFFFFFFF)))
+    while rig.node.logs._send is not None and rig.node.logs._send.get("active"):
+        rig.node.poll()
+    cpu = time.process_time() - c0
+    n = len(big.read_bytes())
+    assert got[0] >= n // 90
+    per_mb = cpu / (n / 1e6)
+    print(f"\nlog download: {per_mb * 1e3:.0f} ms CPU per MB ({n} B, {got[0]} frames)")
+    assert per_mb < 0.3, per_mb

@@ -28,7 +28,7 @@ from pymavlink.dialects.v20 import common as mav
 DATA_LEN = 90                 # [B] LOG_DATA payload
 RATE_BPS = 8_000_000          # [B/s wall] download pace
 MAX_BURST = 64 * 1024         # [B] at most this much per poll (a chunk after a stall)
-MAX_POLL_S = 0.0015           # [s wall] at most this long sending per poll (the chunk's CPU)
+MAX_POLL_S = 0.003            # [s wall] at most this long sending per poll (a chunk of MAVSDK)
 _LOG_DATA = mav.MAVLink_log_data_message
 _LOG_ENTRY = mav.MAVLink_log_entry_message
 _DATA_HDR = struct.Struct("<IHB")     # LOG_DATA wire order: ofs, id, count, then data[90]
