@@ -247,3 +247,14 @@ def test_plot_flight_reads_a_ulog(flight, tmp_path):
     assert p.returncode == 0, p.stderr
     assert sorted(f.name for f in tmp_path.glob("*.png")) == [
         f"sysid1-1-{n}.png" for n in ("attitude", "lambda", "motors", "position")]
+
+
+def test_a_failing_topic_never_reaches_the_vehicle(tmp_path, monkeypatch):
+    def broken(v, s):
+        raise ZeroDivisionError("a bug in a builder")
+    t, hz, _b = ulog_topics.BY_NAME["vehicle_attitude"]
+    monkeypatch.setattr(ulog_topics, "TABLE", tuple(
+        (tt, h, broken if tt is t else b) for tt, h, b in ulog_topics.TABLE))
+    v, ul = fly(tmp_path, until_s=3.0)
+    assert ul.errors > 0 and v.armed          # the vehicle flew on
+    assert ULog(str(tmp_path / "sysid1-1.ulg")).get_dataset("sitl_truth")

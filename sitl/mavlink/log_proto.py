@@ -117,6 +117,14 @@ class LogProtocol:
 
     # --- sending, paced ----------------------------------------------------------------
     def poll(self) -> None:
+        try:
+            self._poll()
+        except Exception as e:  # a vanished file, a bug: the transfer ends, the node goes on
+            self.node.log_error("log download", e)
+            self._stop_data()
+            self._listing = None
+
+    def _poll(self) -> None:
         now = time.monotonic()
         self._budget = min(MAX_BURST, self._budget + (now - self._last_wall) * RATE_BPS)
         self._last_wall = now

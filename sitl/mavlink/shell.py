@@ -113,6 +113,14 @@ class Shell:
 
     def poll(self) -> None:
         """Running `listener -n N` jobs print their next sample when due (sim time)."""
+        try:
+            self._poll()
+        except Exception as e:  # a bug in a listener: it stops, the node goes on
+            self.node.log_error("shell listener", e)
+            for s in self.sessions.values():
+                s.jobs.clear()
+
+    def _poll(self) -> None:
         t = self.node.vehicle.t_us
         for s in self.sessions.values():
             if not s.jobs:

@@ -19,7 +19,9 @@ Reads `sitl.api.VehicleView` only.
 """
 from __future__ import annotations
 
+import functools
 import hashlib
+import logging
 import platform
 import struct
 from pathlib import Path
@@ -37,9 +39,29 @@ VER_SW = hashlib.sha1(f"sitl {sitl.__version__}".encode()).hexdigest()
 _CMD_LONG = struct.Struct("<7fHBBB")        # COMMAND_LONG payload (33 bytes)
 _CMD_INT = struct.Struct("<4fiifHBBBBB")    # COMMAND_INT payload (35 bytes)
 OFF, PER_FLIGHT, BOOT_TO_DISARM, BOOT_TO_SHUTDOWN = -1, 0, 1, 2
+log = logging.getLogger("sitl.ulog")
+
+
+def _guarded(fn):
+    """The logger's entry points run inside the vehicle's tick and the app's loop: a bug
+    or a full disk is reported (the first few times) and never reaches the vehicle."""
+    @functools.wraps(fn)
+    def call(self, *a):
+        try:
+            return fn(self, *a)
+        except Exception as e:
+            self.errors += 1
+            if self.errors <= 5:
+                log.error("ULog %s: %s: %s", fn.__name__, type(e).__name__, e,
+                          exc_info=self.errors == 1)
+    return call
 #: events after which the on-change topics (vehicle_status ...) are compared at once
 STATE_EVENTS = frozenset({"arm", "disarm", "mode", "takeoff", "landed", "home_set", "crash",
                           "failsafe"})
+
+
+def _none(v, s):
+    return None
 
 
 def info_messages(v: VehicleView) -> dict:
@@ -70,7 +92,7 @@ class FlightUlog:
         self._n = 0
         self._k = 0
         self._flew = False          # armed since this file opened
-        self._boot_done = False     # SDLOG_MODE 1: the boot file is over
+        self.errors = 0
         step = BASE_HZ // CHANGE_HZ
         self._change_every = step
         vehicle.subscribe(self.event)
@@ -121,6 +143,7 @@ class FlightUlog:
             self.w.flush()
 
     # --- sampling ----------------------------------------------------------------------
+    @_guarded
     def sample(self) -> None:
         """Called at BASE_HZ sim time (every sample instant, logging or not)."""
         v = self.v
@@ -154,7 +177,11 @@ class FlightUlog:
         s.t = v.t_us
         write = w.write_raw
         for row in due:
-            vals = row[1](v, s)
+            try:
+                vals = row[1](v, s)
+            except Exception as e:  # one topic's bug: that topic stops, the others go on
+                self._drop(row, e)
+                continue
             if vals is not None:
                 mid = row[2]
                 if mid is None:
@@ -164,7 +191,11 @@ class FlightUlog:
             t = s.t
             for ch in self._changes:
                 row = ch[0]
-                vals = row[1](v, s)
+                try:
+                    vals = row[1](v, s)
+                except Exception as e:
+                    self._drop(row, e)
+                    continue
                 if vals is None:
                     continue
                 key = vals[1:]
@@ -172,6 +203,11 @@ class FlightUlog:
                 if key != ch[1] and t - ch[4] >= ch[3] or beat or force_all:
                     ch[1], ch[4] = key, t
                     self._put(w, row, vals)
+
+    def _drop(self, row, e: Exception) -> None:
+        self.errors += 1
+        log.error("ULog topic %s dropped: %s: %s", row[0].name, type(e).__name__, e)
+        row[1] = _none
 
     @staticmethod
     def _put(w: UlogWriter, row, vals) -> None:
@@ -181,6 +217,7 @@ class FlightUlog:
         w.data(row[0], mid, vals)
 
     # --- what else goes in -------------------------------------------------------------
+    @_guarded
     def event(self, ev: Event) -> None:
         """Every vehicle event as a logged string (an arming also opens the file)."""
         if self.w is None and ev.kind == "arm" and self.mode >= PER_FLIGHT:
@@ -190,11 +227,13 @@ class FlightUlog:
             if ev.kind in STATE_EVENTS:     # PX4 publishes vehicle_status etc. at once
                 self._write_due((), force_all=False, changes=True)
 
+    @_guarded
     def on_param(self, name: str, value) -> None:
         if self.w is not None:
             p = self.v.params.decl(name)
             self.w.param_changed(name, value, p is not None and p.kind == "int")
 
+    @_guarded
     def frame(self, frame: bytes, t_us: int) -> None:
         """MAVLink node tap: COMMAND_LONG / COMMAND_INT received -> vehicle_command. Every
         frame sent and received comes here: most leave at the first test."""
