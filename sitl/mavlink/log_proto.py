@@ -28,7 +28,7 @@ from pymavlink.dialects.v20 import common as mav
 DATA_LEN = 90                 # [B] LOG_DATA payload
 RATE_BPS = 8_000_000          # [B/s wall] download pace
 MAX_BURST = 64 * 1024         # [B] at most this much per poll (a chunk after a stall)
-MAX_POLL_S = 0.003            # [s wall] at most this long sending per poll (a chunk of MAVSDK)
+MAX_POLL_S = 0.003            # [s CPU] at most this long sending per poll (a chunk of MAVSDK)
 _LOG_DATA = mav.MAVLink_log_data_message
 _LOG_ENTRY = mav.MAVLink_log_entry_message
 _DATA_HDR = struct.Struct("<IHB")     # LOG_DATA wire order: ofs, id, count, then data[90]
@@ -37,11 +37,6 @@ _DATA_HDR = struct.Struct("<IHB")     # LOG_DATA wire order: ofs, id, count, the
 class LogSource(Protocol):
     def entries(self) -> list[tuple[Path, int, int]]: ...   # (path, size [B], time_utc [s])
     def erase(self) -> int: ...
-
-
-def _backlog(link) -> int:
-    t = getattr(link, "transport", None)
-    return t.get_write_buffer_size() if t is not None else 0
 
 
 class LogProtocol:
@@ -56,6 +51,7 @@ class LogProtocol:
         self._last_wall = time.monotonic()
         self._budget = 0.0
         self.sent_bytes = 0
+        self.busy_s = 0.0        # [s wall] from each data request to its last piece sent
 
     def handlers(self) -> dict:
         return {"LOG_REQUEST_LIST": self.request_list, "LOG_REQUEST_DATA": self.request_data,
@@ -93,6 +89,8 @@ class LogProtocol:
         s["ctx"] = ctx
         s["ofs"] = msg.ofs
         s["remaining"] = 0 if msg.ofs >= size else min(size - msg.ofs, msg.count)
+        if not s.get("active"):
+            s["t_req"] = time.perf_counter()
         s["active"] = True
         self.poll()     # the first pieces now: a client asking chunk by chunk waits less
 
@@ -151,20 +149,27 @@ class LogProtocol:
     def _send_data(self, s: dict) -> None:
         node, ctx, f = self.node, s["ctx"], s["file"]
         link, addr = ctx.link, ctx.addr
-        w0 = time.perf_counter()
+        cpu = time.thread_time      # CPU, not wall: a busy machine must not cut a chunk
+        c0 = cpu()
         want = int(min(self._budget, s["remaining"]))
         f.seek(s["ofs"])
         block = f.read(want) if want > 0 else b""
         i = 0
+        clock = time.perf_counter
+        n = 0
         while self._budget > 0:
-            if _backlog(link) or time.perf_counter() - w0 > MAX_POLL_S:
-                break                        # the socket is full, or enough for this poll
+            n += 1
+            if not n & 7 and cpu() - c0 > MAX_POLL_S:
+                break                        # enough for this poll
             data = block[i:i + DATA_LEN]
             k = len(data)
             ofs = s["ofs"]
-            link.send_to(node.encode_payload(
+            frame = node.encode_payload(
                 _LOG_DATA, _DATA_HDR.pack(ofs, s["id"], k) + data.ljust(DATA_LEN, b"\0"),
-                (s["id"], ofs, k, list(data.ljust(DATA_LEN, b"\0")))), addr)
+                (s["id"], ofs, k, list(data.ljust(DATA_LEN, b"\0"))))
+            if not link.send_bulk(frame, addr):
+                link.send_to(frame, addr)    # the transport queues it; stop until then
+                self._budget = 0
             i += k
             s["ofs"] = ofs + k
             s["remaining"] -= k
@@ -172,4 +177,5 @@ class LogProtocol:
             self.sent_bytes += k
             if k < DATA_LEN or s["remaining"] <= 0:
                 s["active"] = False          # a short or empty piece ends the answer
+                self.busy_s += clock() - s["t_req"]
                 return

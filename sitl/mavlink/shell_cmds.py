@@ -266,13 +266,17 @@ def _top(sh, s, args) -> str:
     sim = (sh.node.vehicle.t_us - sh.sim0) * 1e-6
     load = 100.0 * cpu / wall
     speed = sh.clock_describe() if sh.clock_describe else "unknown"
+    lg = sh.node.logs
+    served = (f"log download: {lg.sent_bytes / 1e6:.2f} MB served, "
+              f"{lg.sent_bytes / lg.busy_s / 1e6:.2f} MB/s while a request was open\n"
+              if lg.busy_s > 0 else "")
     return (f"Processes: 1 total, 1 running, 0 sleeping\n"
             f"CPU usage: {load:.2f}% tasks, 0.00% sched, {max(0.0, 100.0 - load):.2f}% idle\n"
             f"Uptime: {wall:.3f}s total, sim time {sim:.3f}s (x{sim / wall:.2f}, "
             f"speed {speed})\n\n"
             " PID COMMAND                   CPU(ms) CPU(%)  STATE\n"
             f"{os.getpid():4d} sitl                      {int(cpu * 1000):7d} "
-            f"{load:6.2f}  running\n")
+            f"{load:6.2f}  running\n" + served)
 
 
 def _sitl(sh, s, args) -> str:

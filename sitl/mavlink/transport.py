@@ -176,6 +176,24 @@ class Link:
         except (OSError, ValueError, RuntimeError):
             self.errors += 1
 
+    def send_bulk(self, data: bytes, addr: Addr) -> bool:
+        """`send_to` for bulk data (a log download): straight to the socket while nothing
+        is queued; False when the socket is full (the caller waits for the next poll)."""
+        t = self.transport
+        if self.sink is not None or t is None or t.is_closing() or t.get_write_buffer_size():
+            if t is not None and not t.is_closing() and t.get_write_buffer_size():
+                return False
+            self.send_to(data, addr)
+            return True
+        try:
+            self._sock.sendto(data, addr)
+            self.tx += 1
+        except (BlockingIOError, InterruptedError):
+            return False
+        except (OSError, ValueError):
+            self.errors += 1
+        return True
+
     def broadcast(self, data: bytes) -> None:
         """Send to every current peer of this link (fixed remote included)."""
         t = self.transport
