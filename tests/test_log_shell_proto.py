@@ -8,7 +8,7 @@ from pymavlink.dialects.v20 import common as mav
 
 from sitl.mavlink.signing import SigningPolicy
 from sitl.telemetry.ulog_logger import FlightUlog
-from tests.mavlink_rig import Rig, StrictView, of_type, texts
+from tests.mavlink_rig import Rig, StrictView, of_type
 
 SHELL = mav.SERIAL_CONTROL_DEV_SHELL
 
