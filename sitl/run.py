@@ -135,8 +135,8 @@ def add_run_parser(sub) -> None:
                    help="home position: latitude [deg], longitude [deg], altitude AMSL [m] "
                         "(default: the config's home)")
     p.add_argument("--log-dir", metavar="DIR", default="logs",
-                   help="each run writes a folder DIR/<date>-i<instance>/ with a .tlog and a "
-                        "ground-truth CSV per vehicle (default: ./logs)")
+                   help="each run writes a folder DIR/<date>-i<instance>/ with a .tlog, a "
+                        "ground-truth CSV and a ULog per flight per vehicle (default: ./logs)")
     p.add_argument("--no-log", action="store_true", help="write no flight logs")
     p.add_argument("--log-max-mb", type=_megabytes, default=None, metavar="N",
                    help="cap this run's logs at N MB in all (then they stop, with one line; "

@@ -12,13 +12,16 @@ MAV_SEVERITY as the log level), every parameter change as PX4 logs it (a ``P`` m
 every COMMAND_LONG / COMMAND_INT received as ``vehicle_command`` (from the MAVLink node's
 frame tap), and a sync marker each second.
 
-The app calls `sample` at `BASE_HZ` in sim time (exact instants: the truth CSV's too);
-topics due at a sample are looked up in a precomputed schedule, on-change topics checked
-at `CHANGE_HZ`. Reads `sitl.api.VehicleView` only.
+The app calls `sample` at `BASE_HZ` in sim time (exact instants, the truth CSV's too);
+topics due at a sample are looked up in a precomputed schedule on the grid of sim time
+(a 25 Hz topic at every multiple of 40 ms), on-change topics checked at `CHANGE_HZ`.
+Reads `sitl.api.VehicleView` only.
 """
 from __future__ import annotations
 
+import functools
 import hashlib
+import logging
 import platform
 import struct
 from pathlib import Path
@@ -29,12 +32,36 @@ from sitl.telemetry import ulog_topics as tp
 from sitl.telemetry.ulog import UlogWriter
 
 BASE_HZ = tp.BASE_HZ
-CHANGE_HZ = 20                    # on-change topics are compared this often [Hz sim]
+PERIOD_US = 1_000_000 // BASE_HZ   # [us] the sampler's period; schedules count from t = 0
+CHANGE_HZ = 10                    # on-change topics are compared this often [Hz sim]
 SW_RELEASE = (1 << 24) | (15 << 16) | (0 << 8) | 255   # as AUTOPILOT_VERSION (PX4 v1.15.0)
 VER_SW = hashlib.sha1(f"sitl {sitl.__version__}".encode()).hexdigest()
 _CMD_LONG = struct.Struct("<7fHBBB")        # COMMAND_LONG payload (33 bytes)
 _CMD_INT = struct.Struct("<4fiifHBBBBB")    # COMMAND_INT payload (35 bytes)
 OFF, PER_FLIGHT, BOOT_TO_DISARM, BOOT_TO_SHUTDOWN = -1, 0, 1, 2
+log = logging.getLogger("sitl.ulog")
+
+
+def _guarded(fn):
+    """The logger's entry points run inside the vehicle's tick and the app's loop: a bug
+    or a full disk is reported (the first few times) and never reaches the vehicle."""
+    @functools.wraps(fn)
+    def call(self, *a):
+        try:
+            return fn(self, *a)
+        except Exception as e:
+            self.errors += 1
+            if self.errors <= 5:
+                log.error("ULog %s: %s: %s", fn.__name__, type(e).__name__, e,
+                          exc_info=self.errors == 1)
+    return call
+#: events after which the on-change topics (vehicle_status ...) are compared at once
+STATE_EVENTS = frozenset({"arm", "disarm", "mode", "takeoff", "landed", "home_set", "crash",
+                          "failsafe"})
+
+
+def _none(v, s):
+    return None
 
 
 def info_messages(v: VehicleView) -> dict:
@@ -67,7 +94,7 @@ class FlightUlog:
         self._n = 0
         self._k = 0
         self._flew = False          # armed since this file opened
-        self._boot_done = False     # SDLOG_MODE 1: the boot file is over
+        self.errors = 0
         step = BASE_HZ // CHANGE_HZ
         self._change_every = step
         vehicle.subscribe(self.event)
@@ -88,9 +115,10 @@ class FlightUlog:
         self.w = w
         self.files.append((path, (self.epoch0_us + t0) // 1_000_000))
         self.s = tp.Sampler(self.epoch0_us)
+        self.s.mav_type = int(store["MAV_TYPE"])
         self._flew = bool(v.armed)
-        # rows [topic, build, msg_id or None (subscribed at its first sample)]
-        rows = {t.name: [t, b, None] for t, _hz, b in tp.TABLE}
+        # rows [topic, build, msg_id (None: subscribed at its first sample), pack, size]
+        rows = {t.name: [t, b, None, t.packer.pack, t.msg_size] for t, _hz, b in tp.TABLE}
         self._cmd_row = [tp.VEHICLE_COMMAND, None, None]
         self._due = [[rows[t.name] for t, hz, _ in tp.TABLE if hz and k % (BASE_HZ // hz) == 0]
                      for k in range(BASE_HZ)]
@@ -101,8 +129,8 @@ class FlightUlog:
                           else 0, -1 << 62]
                          for t, hz, _ in tp.TABLE if not hz]
         self._k = 0
-        self._t0 = self._last_t = t0
-        self._write_due(self._due[0], force_all=True)
+        self._last_t = t0
+        self._write_due(self._due[0], force_all=True)    # everything once, at the start
 
     def _close(self) -> None:
         if self.w is not None:
@@ -117,6 +145,7 @@ class FlightUlog:
             self.w.flush()
 
     # --- sampling ----------------------------------------------------------------------
+    @_guarded
     def sample(self) -> None:
         """Called at BASE_HZ sim time (every sample instant, logging or not)."""
         v = self.v
@@ -131,36 +160,56 @@ class FlightUlog:
         if t <= self._last_t:
             return                 # opened at this instant (by the arming event)
         self._last_t = t
-        # the schedule counts from the file's start: a 50 Hz topic every 20 ms after it
-        k = self._k = (t - self._t0) * BASE_HZ // 1_000_000 % BASE_HZ
         final = not v.armed and self._flew and self.mode <= BOOT_TO_DISARM
-        self._write_due(self._due[k], force_all=final)   # the last one: the disarmed state
+        n, off = divmod(t, PERIOD_US)
+        if off == 0:               # on the grid of sim time every rate divides
+            self._k = n % BASE_HZ
+            self._write_due(self._due[self._k], force_all=final)
+        elif final:
+            self._write_due((), force_all=True)
         if final:
-            self._close()          # PX4 stops logging at disarm
-        elif k == 0:
+            self._close()          # PX4 stops logging at disarm; the last sample above
+        elif off == 0 and self._k == 0:
             w.sync()
 
-    def _write_due(self, due, force_all: bool) -> None:
+    def _write_due(self, due, force_all: bool, changes: bool = False) -> None:
         """The rate topics in ``due``, and the on-change topics (all of them, whether
         changed or not, with ``force_all``: the first and last sample of a file)."""
         v, s, w = self.v, self.s, self.w
         s.t = v.t_us
+        write = w.write_raw
         for row in due:
-            vals = row[1](v, s)
+            try:
+                vals = row[1](v, s)
+            except Exception as e:  # one topic's bug: that topic stops, the others go on
+                self._drop(row, e)
+                continue
             if vals is not None:
-                self._put(w, row, vals)
-        if force_all or self._k % self._change_every == 0:
+                mid = row[2]
+                if mid is None:
+                    mid = row[2] = w.subscribe(row[0])
+                write(row[3](row[4], 68, mid, *vals))     # the D message, one pack
+        if force_all or changes or self._k % self._change_every == 0:
             t = s.t
             for ch in self._changes:
                 row = ch[0]
-                vals = row[1](v, s)
+                try:
+                    vals = row[1](v, s)
+                except Exception as e:
+                    self._drop(row, e)
+                    continue
                 if vals is None:
                     continue
                 key = vals[1:]
-                beat = ch[2] and self._k % ch[2] == 0
+                beat = not changes and ch[2] and self._k % ch[2] == 0
                 if key != ch[1] and t - ch[4] >= ch[3] or beat or force_all:
                     ch[1], ch[4] = key, t
                     self._put(w, row, vals)
+
+    def _drop(self, row, e: Exception) -> None:
+        self.errors += 1
+        log.error("ULog topic %s dropped: %s: %s", row[0].name, type(e).__name__, e)
+        row[1] = _none
 
     @staticmethod
     def _put(w: UlogWriter, row, vals) -> None:
@@ -170,21 +219,28 @@ class FlightUlog:
         w.data(row[0], mid, vals)
 
     # --- what else goes in -------------------------------------------------------------
+    @_guarded
     def event(self, ev: Event) -> None:
         """Every vehicle event as a logged string (an arming also opens the file)."""
         if self.w is None and ev.kind == "arm" and self.mode >= PER_FLIGHT:
             self._open()
         if self.w is not None:
             self.w.log(int(ev.severity), ev.t_us, ev.text or ev.kind)
+            if ev.kind in STATE_EVENTS:     # PX4 publishes vehicle_status etc. at once
+                self._write_due((), force_all=False, changes=True)
 
+    @_guarded
     def on_param(self, name: str, value) -> None:
         if self.w is not None:
             p = self.v.params.decl(name)
             self.w.param_changed(name, value, p is not None and p.kind == "int")
 
+    @_guarded
     def frame(self, frame: bytes, t_us: int) -> None:
-        """MAVLink node tap: COMMAND_LONG / COMMAND_INT received -> vehicle_command."""
-        if self.w is None or len(frame) < 8:
+        """MAVLink node tap: COMMAND_LONG / COMMAND_INT received -> vehicle_command. Every
+        frame sent and received comes here: most leave at the first test."""
+        if len(frame) < 12 or frame[7] not in (75, 76) and frame[5] not in (75, 76) \
+                or self.w is None:
             return
         if frame[0] == 0xFD and len(frame) >= 12:
             mid = frame[7] | frame[8] << 8 | frame[9] << 16
