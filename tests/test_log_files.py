@@ -60,7 +60,7 @@ def test_tlog_reads_with_mavlogdump(run_dir):
         msg = log.recv_match(type="HEARTBEAT")
         if msg is None:
             break
-        if msg.get_srcSystem() == SYSID:
+        if msg.get_srcSystem() == SYSID and msg.get_srcComponent() == 1:  # not the camera's
             ts.append(msg._timestamp)
     assert len(ts) >= DURATION - 1
     gaps = [b - a for a, b in zip(ts, ts[1:])]
