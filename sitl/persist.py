@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 import sys
 import time
 from pathlib import Path
@@ -125,24 +126,64 @@ def _set_aside(path: Path, reason: str, warn: Callable[[str], None]) -> None:
              f"aside ({e.strerror}); starting on defaults")
 
 
+class Unreadable(Exception):
+    """A state file that must not be read (or could not be): ``str(e)`` is the reason."""
+
+
+def read_bounded(path: Path, max_bytes: int) -> bytes:
+    """The content of the *regular* file ``path``, at most ``max_bytes``: opened without
+    blocking (a FIFO or a device in its place cannot hang the start), checked with fstat
+    before reading. FileNotFoundError if absent; `Unreadable` with the reason otherwise."""
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0) \
+        | getattr(os, "O_CLOEXEC", 0)
+    try:
+        fd = os.open(path, flags)
+    except FileNotFoundError:
+        raise
+    except OSError as e:
+        raise Unreadable(e.strerror or str(e)) from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise Unreadable("not a regular file")
+        if st.st_size > max_bytes:
+            raise Unreadable(f"larger than {max_bytes} bytes")
+        chunks, n = [], 0
+        while n <= max_bytes:
+            b = os.read(fd, max_bytes + 1 - n)
+            if not b:
+                break
+            chunks.append(b)
+            n += len(b)
+        if n > max_bytes:
+            raise Unreadable(f"larger than {max_bytes} bytes")
+        return b"".join(chunks)
+    except OSError as e:
+        raise Unreadable(e.strerror or str(e)) from None
+    finally:
+        os.close(fd)
+
+
+def parse_json(raw: bytes) -> Any:
+    """JSON from a state file; `Unreadable` for invalid text, invalid JSON, or nesting too
+    deep to parse (json raises RecursionError there, which must not end the start)."""
+    try:
+        return json.loads(raw.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError) as e:
+        raise Unreadable(f"invalid JSON: {e}") from None
+    except RecursionError:
+        raise Unreadable("invalid JSON: nested too deeply") from None
+
+
 def read_saved(path: Path, warn: Callable[[str], None]) -> dict[str, Any]:
     """The saved ``{name: value}`` mapping, or {} (no file, or corrupt: set aside)."""
     _remove_stale_tmp(path)
     try:
-        with open(path, "rb") as f:
-            raw = f.read(MAX_FILE_BYTES + 1)
+        doc = parse_json(read_bounded(path, MAX_FILE_BYTES))
     except FileNotFoundError:
         return {}
-    except OSError as e:
-        _set_aside(path, e.strerror or str(e), warn)
-        return {}
-    if len(raw) > MAX_FILE_BYTES:
-        _set_aside(path, f"larger than {MAX_FILE_BYTES} bytes", warn)
-        return {}
-    try:
-        doc = json.loads(raw.decode("utf-8"))
-    except (UnicodeDecodeError, ValueError) as e:
-        _set_aside(path, f"invalid JSON: {e}", warn)
+    except Unreadable as e:
+        _set_aside(path, str(e), warn)
         return {}
     if (not isinstance(doc, dict) or doc.get("format") != FORMAT
             or not isinstance(doc.get("params"), dict)):

@@ -137,3 +137,42 @@ def test_sigterm_during_start_up_is_a_clean_stop(tmp_path):
         err = "".join(ln for ln in lines if not ln.startswith("import time:"))
         assert proc.returncode == 0, (delay, proc.returncode, err)
         assert "Traceback" not in err, err
+
+
+DEEP = 200_000  # nesting levels: far beyond Python's recursion limit
+
+
+@pytest.mark.parametrize("kind", ["nested", "nested-truncated", "fifo", "folder"])
+def test_broken_state_file_is_set_aside_and_the_start_goes_on(tmp_path, kind):
+    """7: params.json deeply nested (valid or truncated), a FIFO or a folder: one line,
+    the file kept aside, start on defaults (and SIGTERM stops it: no hang)."""
+    inst = 157
+    state = tmp_path / "state"
+    d = state / f"instance-{inst}"
+    d.mkdir(parents=True)
+    f = d / "params.json"
+    if kind == "nested":
+        f.write_text('{"format": 1, "params": ' + "[" * DEEP + "]" * DEEP + "}")
+    elif kind == "nested-truncated":
+        f.write_text('{"format": 1, "params": {"A": ' + "[" * DEEP)
+    elif kind == "fifo":
+        os.mkfifo(f)
+    else:
+        f.mkdir()
+    with run_emulator(inst, tmp_path, "--state-dir", str(state), "--no-log") as proc:
+        c = Client(inst)
+        try:
+            c.connect()
+            assert c.get_param("GF_MAX_HOR_DIST") == 0.0   # the default
+            c.set_param("GF_MAX_HOR_DIST", 55.0)          # and saving works again
+        finally:
+            c.close()
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(20) == 0
+    err = stderr_of(proc)
+    lines = [ln for ln in err.splitlines() if "unreadable" in ln]
+    assert len(lines) == 1 and "kept as params.json.corrupt-" in lines[0], err
+    assert "Traceback" not in err and "recursion" not in err.lower().replace(
+        "nested too deeply", ""), err
+    assert len(list(d.glob("params.json.corrupt-*"))) == 1
+    assert _saved(state, inst) == {"GF_MAX_HOR_DIST": 55.0}
