@@ -186,8 +186,10 @@ class Controller:
         self._att_cnt -= 1
         if self._att_cnt <= 0:
             self._att_cnt = self.att_div
-            if kind == RATES:
-                self.rate_sp = (sp.p, sp.q, sp.r)
+            if kind == RATES:   # limited by MC_*RATE_MAX, as PX4's rate controller does
+                m0, m1, m2 = self.att.rate_max
+                self.rate_sp = (max(-m0, min(m0, sp.p)), max(-m1, min(m1, sp.q)),
+                                max(-m2, min(m2, sp.r)))
             else:
                 dw, dx, dy, dz = self.q_sp
                 self.rate_sp = self.att.update(qw, qx, qy, qz, dw, dx, dy, dz, sp.yawspeed)

@@ -13,6 +13,7 @@ from sitl.control import setpoint as spk
 from sitl.control.attitude import quat_from_euler, yaw_of
 from sitl.control.flight_task import (NO_EVENTS, FlightTask, LegTask, Limits,  # noqa: F401
                                       Sticks, TaskContext, TaskEvent, stopping_point)
+from sitl.control.offboard_limits import limit_accel, limit_velocity
 from sitl.control.trajectory import wrap_pi
 
 NAN = math.nan
@@ -281,8 +282,8 @@ class OffboardTask(FlightTask):
             sp.landing = True
             return NO_EVENTS
         p = _finite3(o.position_ned)
-        v = _finite3(o.velocity_ned)
-        a = _finite3(o.accel_ned)
+        v = limit_velocity(_finite3(o.velocity_ned), ctx.lim)
+        a = limit_accel(_finite3(o.accel_ned), st.v_ned, ctx.lim)
         if all(math.isnan(x) for x in p + v + a):   # nothing usable: hold where it is
             p = st.pos_ned
         yr = o.yaw_rate if o.yaw_rate is not None and math.isfinite(o.yaw_rate) else 0.0
