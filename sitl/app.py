@@ -131,6 +131,7 @@ class App:
         self._started = False
         self._lag_warned = -1e9
         self._locks: list[int] = []
+        self._signing: list = []   # sitl.signing_state.SigningStore per signed vehicle
         socks: list = []   # per vehicle: its bound MAVLink sockets, until its node owns them
         try:
             # Nothing on disk is touched before every port is bound (a second launch that
@@ -163,6 +164,8 @@ class App:
                                          signing_key=signing_key, sockets=sk)
                     if s.persist is not None:  # PARAM_SET echoes wait for the save
                         s.node.save_params = s.persist.save_now
+                    if s.persist is not None and s.node.signing is not None:
+                        self._signing.append(self._signing_store(s))
                 socks = []
             if log_dir is not None:
                 self._open_logs(log_dir, log_max_mb)
@@ -198,6 +201,14 @@ class App:
             if s.node is not None and self.cfg["log.tlog"]:
                 tl = TlogWriter(self.run_dir / f"{name}.tlog", epoch0_us, logs)
                 s.node.add_tap(tl.write)
+
+    def _signing_store(self, s: Slot):
+        """The saved signing stamps of ``s`` (restored now: no replay across restarts)."""
+        from sitl.signing_state import FILE_NAME, SigningStore
+        store = SigningStore(s.node.signing, s.persist.path.parent / FILE_NAME, self._warn)
+        store.load()
+        s.node.signing.refresh(s.node.enc.mav)
+        return store
 
     def _log_problem(self, line: str) -> None:
         """A log stopped (write error, cap): one line on stderr and as STATUSTEXT."""
@@ -280,6 +291,8 @@ class App:
                 self.chunks += 1
                 if not self.chunks & 255:
                     self._check_lag()
+                    for st in self._signing:
+                        st.poll()
                 if until_us is not None and self.t_us >= until_us:
                     self.stop_reason = "duration reached"
                     break
@@ -325,6 +338,7 @@ class App:
             parts.append(("logs", self.logs.close))
         parts += [("saved parameters", s.persist.close) for s in self.slots
                   if s.persist is not None]
+        parts += [("saved signing state", st.close) for st in self._signing]
         if self.bridge is not None:
             parts.append(("Zenoh", self.bridge.close))
         parts += [("state lock", lambda fd=fd: os.close(fd)) for fd in self._locks]

@@ -110,7 +110,9 @@ def _remove_stale_tmp(path: Path) -> None:
         pass
 
 
-def _set_aside(path: Path, reason: str, warn: Callable[[str], None]) -> None:
+def set_aside(path: Path, reason: str, warn: Callable[[str], None],
+              what: str = "saved parameters") -> None:
+    """Rename an unreadable state file to ``<name>.corrupt-<UTC time>``, in one line."""
     stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
     aside = path.with_name(f"{path.name}.corrupt-{stamp}")
     n = 1
@@ -119,10 +121,10 @@ def _set_aside(path: Path, reason: str, warn: Callable[[str], None]) -> None:
         n += 1
     try:
         os.replace(path, aside)
-        warn(f"sitl: saved parameters {path} unreadable ({reason}); kept as {aside.name}, "
+        warn(f"sitl: {what} {path} unreadable ({reason}); kept as {aside.name}, "
              f"starting on defaults")
     except OSError as e:
-        warn(f"sitl: saved parameters {path} unreadable ({reason}) and could not be moved "
+        warn(f"sitl: {what} {path} unreadable ({reason}) and could not be moved "
              f"aside ({e.strerror}); starting on defaults")
 
 
@@ -183,11 +185,11 @@ def read_saved(path: Path, warn: Callable[[str], None]) -> dict[str, Any]:
     except FileNotFoundError:
         return {}
     except Unreadable as e:
-        _set_aside(path, str(e), warn)
+        set_aside(path, str(e), warn)
         return {}
     if (not isinstance(doc, dict) or doc.get("format") != FORMAT
             or not isinstance(doc.get("params"), dict)):
-        _set_aside(path, "not a sitl params file", warn)
+        set_aside(path, "not a sitl params file", warn)
         return {}
     return doc["params"]
 

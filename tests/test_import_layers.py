@@ -21,7 +21,7 @@ LAYERS = (
     ("commander", ("sitl.commander", "sitl.mission", "sitl.failsafe", "sitl.battery")),
     ("vehicle", ("sitl.vehicle",)),
     ("io", ("sitl.mavlink", "sitl.telemetry")),
-    ("app", ("sitl.app", "sitl.clock", "sitl.persist")),
+    ("app", ("sitl.app", "sitl.clock", "sitl.persist", "sitl.signing_state")),
     ("run", ("sitl.run",)),              # `sitl run`: arguments and the run of an App
     ("client", ("sitl.client",)),        # the MAVLink client library (api, frames, pymavlink)
     ("scenario", ("sitl.scenario",)),

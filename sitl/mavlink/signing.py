@@ -33,6 +33,7 @@ KEY_LEN = 32                 # [B] MAVLink 2 secret key
 MAX_STREAMS = 256            # signed streams remembered (link_id, sysid, compid)
 MAX_KEY_FILE_BYTES = 4096    # [B] larger key files are refused unread
 NEW_STREAM_WINDOW = 6_000_000  # [10 us] = 60 s: how far behind our clock a new stream may be
+FUTURE_WINDOW = 6_000_000      # [10 us] = 60 s: how far ahead of our clock a frame may be
 REPORT_PERIOD = 1.0          # [s] at most one refusal STATUSTEXT per period
 _EPOCH_2015 = 1420070400     # [s] Unix time of 2015-01-01 00:00:00 UTC
 _SIGNED = 0x01               # MAVLINK_IFLAG_SIGNED
@@ -75,7 +76,7 @@ READ_ONLY_COMMANDS = frozenset({
     520,  # MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES
 })
 
-REASONS = ("unsigned", "bad signature", "replay", "stale")
+REASONS = ("unsigned", "bad signature", "replay", "stale", "future")
 
 
 class SigningKeyError(Exception):
@@ -132,6 +133,8 @@ class SigningPolicy:
         self.streams: OrderedDict[tuple[int, int, int], int] = OrderedDict()
         self.refused = {r: 0 for r in REASONS}
         self.accepted_signed = 0
+        self.updates = 0        # stream-table changes (for the saved state)
+        self.sent_ts = 0        # last timestamp an encoder signed with (see `refresh`)
         self._reported_total = 0
         self._last_report_s: float | None = None
 
@@ -147,6 +150,7 @@ class SigningPolicy:
         """Keep an encoder's timestamp at least at our clock (pymavlink only adds 1 per
         frame); call now and then (e.g. once per poll)."""
         mav.signing.timestamp = max(mav.signing.timestamp, self.now())
+        self.sent_ts = mav.signing.timestamp
 
     def now(self) -> int:
         self.timestamp = max(self.timestamp, timestamp_now(self.clock))
@@ -163,6 +167,8 @@ class SigningPolicy:
         sig = hashlib.sha256(self.key + bytes(frame[:-6])).digest()[:6]
         if sig != bytes(frame[-6:]):
             return "bad signature"
+        if ts > self.now() + FUTURE_WINDOW:   # would move our clock ahead for every stream
+            return "future"
         key = (link_id, sysid, compid)
         last = self.streams.get(key)
         if last is not None:
@@ -175,9 +181,38 @@ class SigningPolicy:
             if len(self.streams) >= self.max_streams:
                 self.streams.popitem(last=False)
         self.streams[key] = ts
+        self.updates += 1
         if ts > self.timestamp:
             self.timestamp = ts
         return None
+
+    # --- saved with the vehicle's state (sitl/signing_state.py) ---------------------------
+    def key_id(self) -> str:
+        """Names the key without revealing it: saved stamps apply to this key only."""
+        return hashlib.sha256(b"sitl-signing-state" + self.key).hexdigest()[:16]
+
+    def state(self) -> dict:
+        """Our clock and every stream's last timestamp, as JSON-ready data."""
+        return {"key_id": self.key_id(), "timestamp": max(self.timestamp, self.sent_ts),
+                "streams": [[k[0], k[1], k[2], ts] for k, ts in self.streams.items()]}
+
+    def restore(self, doc: Any) -> bool:
+        """Take the saved state back (a frame accepted before a restart stays refused).
+        False (nothing changed) if it is for another key or malformed."""
+        if not isinstance(doc, dict) or doc.get("key_id") != self.key_id():
+            return False
+        ts, rows = doc.get("timestamp"), doc.get("streams")
+        if not isinstance(ts, int) or isinstance(ts, bool) or ts < 0 or not isinstance(rows, list):
+            return False
+        streams: OrderedDict[tuple[int, int, int], int] = OrderedDict()
+        for r in rows[-self.max_streams:]:
+            if (isinstance(r, list) and len(r) == 4
+                    and all(isinstance(x, int) and not isinstance(x, bool) for x in r)
+                    and all(0 <= x <= 255 for x in r[:3]) and 0 <= r[3] < 1 << 48):
+                streams[(r[0], r[1], r[2])] = r[3]
+        self.streams = streams
+        self.timestamp = max(self.timestamp, ts, *streams.values())
+        return True
 
     def needs_signature(self, msg: Any) -> bool:
         """Whether a decoded pymavlink message must be signed to be acted on."""
