@@ -60,7 +60,8 @@ def test_signed_command_accepted_unsigned_and_replayed_refused():
     assert pol.accept(parse(arm_cmd(c)))  # the next one from the same stream
     assert not pol.accept(parse(arm_cmd(client(key=None))))
     assert not pol.accept(parse(arm_cmd(client(key=OTHER))))
-    assert pol.refused == {"unsigned": 1, "bad signature": 1, "replay": 1, "stale": 0}
+    assert pol.refused == {"unsigned": 1, "bad signature": 1, "replay": 1, "stale": 0,
+                           "future": 0}
     assert pol.accepted_signed == 2
 
 
