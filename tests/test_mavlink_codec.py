@@ -67,7 +67,9 @@ def test_peer_table_bounded_and_forgets_silent_peers():
     assert t.heard(("127.0.0.1", 1), now=1.0) is False
     t.heard(("127.0.0.1", 2), now=2.0)
     t.heard(("127.0.0.1", 3), now=3.0)
-    t.heard(("127.0.0.1", 4), now=4.0)           # evicts the least recently heard (1)
+    assert t.heard(("127.0.0.1", 4), now=4.0) is False  # full of peers heard < 5 s ago
+    assert ("127.0.0.1", 4) not in t.addresses() and t.refused == 1
+    t.heard(("127.0.0.1", 4), now=6.5)           # evicts the one silent longest (1, 5.5 s)
     assert ("127.0.0.1", 1) not in t.addresses()
     assert len(t.addresses()) == 4               # 3 learned + the fixed remote
     t.expire(now=8.5)                            # 2 and 3 silent > 5 s

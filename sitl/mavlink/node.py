@@ -206,19 +206,25 @@ class MavlinkNode:
         self.bad_inputs += self.dec.bad - bad0
         if not msgs:
             return
-        if link.heard(addr) and self.started:
-            # First contact: a heartbeat at once speeds up discovery on listen links;
-            # SYS_STATUS goes first, as at start-up (MAVSDK's health reads it).
-            for name in ("SYS_STATUS", "HEARTBEAT"):
-                link.send_to(self.encode(self.streams.build(name)), addr)
+        admitted = False
         for msg in msgs:
-            if self._taps:
-                self._tap(bytes(msg.get_msgbuf()))
             src = msg.get_srcSystem()
             if src == self.sysid and msg.get_srcComponent() == COMPID:
                 continue  # our own frame looped back
-            if self.signing is not None and not self.signing.accept(msg):
-                continue
+            sig = self.signing
+            if sig is not None and not sig.accept(msg):
+                continue  # refused: counted (and reported) by the policy, not logged
+            if not admitted and (sig is None or sig.authentic(msg)):
+                # A peer slot (telemetry) only for an address that sent a frame we accept
+                # (with signing: a validly signed one), so a sweep cannot evict real peers.
+                admitted = True
+                if link.heard(addr) and self.started:
+                    # First contact: a heartbeat at once speeds up discovery on listen
+                    # links; SYS_STATUS goes first, as at start-up (MAVSDK's health reads it).
+                    for name in ("SYS_STATUS", "HEARTBEAT"):
+                        link.send_to(self.encode(self.streams.build(name)), addr)
+            if self._taps:
+                self._tap(bytes(msg.get_msgbuf()))
             h = self.table.get(msg.get_type())
             if h is None:
                 continue

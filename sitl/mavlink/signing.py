@@ -225,11 +225,11 @@ class SigningPolicy:
 
     def accept(self, msg: Any) -> bool:
         """Decide on one received message: True to handle it, False to drop it (counted).
-        Messages that need no signature are accepted unchecked (their timestamps do not
-        enter the stream table; `authentic` checks a GCS heartbeat)."""
+        Messages that need no signature are accepted unchecked (`authentic` tells whether
+        one was validly signed)."""
         if not self.needs_signature(msg):
             return True
-        reason = self.verify(bytes(msg.get_msgbuf()))
+        reason = self._reason(msg)
         if reason is None:
             self.accepted_signed += 1
             return True
@@ -238,7 +238,16 @@ class SigningPolicy:
 
     def authentic(self, msg: Any) -> bool:
         """True if ``msg`` carries a valid, fresh signature (updates the stream table)."""
-        return self.verify(bytes(msg.get_msgbuf())) is None
+        return self._reason(msg) is None
+
+    def _reason(self, msg: Any) -> str | None:
+        """`verify` of the message's frame, once per message (a second verify of the same
+        frame would see its own timestamp and call it a replay)."""
+        try:
+            return msg._sitl_signing
+        except AttributeError:
+            r = msg._sitl_signing = self.verify(bytes(msg.get_msgbuf()))
+            return r
 
     @property
     def refused_total(self) -> int:

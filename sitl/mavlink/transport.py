@@ -4,9 +4,10 @@ link, ICMP tolerance. Bytes only: no MAVLink knowledge here.
 A link is bound to a local port and has
 - optionally a fixed default remote (``out`` links, as PX4 SITL: the client may start
   after the vehicle, so "port unreachable" ICMP errors are expected and ignored), and
-- learned peers: every source address a datagram came from (answers go back to the
-  source). The table is bounded (least recently heard evicted) and forgets peers silent
-  for ``peer_timeout`` seconds of wall time (client retries are in wall time).
+- learned peers: every source address an accepted frame came from (answers go back to
+  the source). The table is bounded (the longest silent evicted, never one heard in the
+  last `PEER_PROTECT_S`) and forgets peers silent for ``peer_timeout`` seconds of wall
+  time (client retries are in wall time).
 """
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ Addr = tuple  # (host, port) as asyncio reports it
 MAX_DATAGRAM = 2048        # [bytes] larger datagrams are not MAVLink from a sane client
 SEND_BUFFER_LIMIT = 1 << 20  # [bytes] drop telemetry when the socket backlog exceeds this
 RECV_BUFFER = 1 << 20        # [bytes] SO_RCVBUF asked for (the kernel may cap it)
+PEER_PROTECT_S = 5.0         # [s wall] a peer heard this recently is never evicted
 
 
 def is_loopback(host: str) -> bool:
@@ -71,17 +73,27 @@ class PeerTable:
         self.timeout_s = timeout_s
         self.fixed = fixed
         self._last: dict[Addr, float] = {}
+        self.refused = 0   # newcomers turned away by a full table of live peers
 
     def heard(self, addr: Addr, now: float | None = None) -> bool:
-        """Note a datagram from ``addr``; True if it is a peer we did not know."""
+        """Note an accepted frame from ``addr``; True if it is a peer we did not know. A
+        full table makes room by evicting the peer silent longest, unless even that one
+        was heard in the last `PEER_PROTECT_S`: then the newcomer gets no slot (a sweep of
+        fresh source ports cannot push out live clients). The fixed remote is never
+        evicted (it is always a destination anyway)."""
         now = time.monotonic() if now is None else now
-        if addr in self._last:
-            self._last[addr] = now
+        last = self._last
+        if addr in last:
+            last[addr] = now
             return False
-        if len(self._last) >= self.max_peers:
-            oldest = min(self._last, key=self._last.__getitem__)
-            del self._last[oldest]
-        self._last[addr] = now
+        if len(last) >= self.max_peers:
+            fixed = self.fixed
+            oldest = min((a for a in last if a != fixed), key=last.__getitem__, default=None)
+            if oldest is None or now - last[oldest] < PEER_PROTECT_S:
+                self.refused += 1
+                return False
+            del last[oldest]
+        last[addr] = now
         return addr != self.fixed
 
     def expire(self, now: float | None = None) -> None:
