@@ -23,7 +23,7 @@ from sitl.mavlink import handlers
 from sitl.mavlink.codec import Decoder, Encoder
 from sitl.mavlink.links import link_specs
 from sitl.mavlink.mission_proto import MissionProtocol
-from sitl.mavlink.params_proto import param_value
+from sitl.mavlink.params_proto import GATES, param_value
 from sitl.mavlink.signing import SigningPolicy
 from sitl.mavlink.streams import Streams
 from sitl.mavlink.transport import Link, bind_socket
@@ -35,6 +35,7 @@ STATUSTEXT_LEN = 50
 PEER_EXPIRE_EVERY_S = 1.0    # [s] wall
 MAX_EVENTS_QUEUED = 256
 MAX_ERRORS_LOGGED = 20
+REFUSED_SUMMARY_S = 10.0     # [s wall] at most one "refused" summary line per period
 _PEEK = socket.MSG_PEEK | socket.MSG_DONTWAIT
 ECHO_BATCH_S = 0.05          # [s wall] longest a PARAM_SET echo waits for more sets to batch
 
@@ -99,11 +100,16 @@ class MavlinkNode:
         # stays true. PARAM_SET echoes its own at once (params_proto.handle_set).
         self.params_changed: dict[str, None] = {}
         self.param_list_sent: dict[tuple, tuple] = {}  # (link, addr) -> (window start [s], n)
+        self.param_list_global = [-1e9, 0]             # all peers: [window start [s], n]
         vehicle.params.subscribe(self._on_param)
         # --- issue 15: an echoed parameter is saved: echoes wait for the save ---
         self.save_params: Callable[[], object] | None = None  # set by the app (persist)
         self._echoes: list = []
         self._echo_since = 0.0   # [s wall] when the first pending echo was queued
+        # --- issue 15: refused traffic counted, one summary line now and then ---
+        self.rate_limited = 0
+        self._refused_seen = 0
+        self._last_summary = time.monotonic()
 
     # --- lifecycle --------------------------------------------------------------------
     async def start(self) -> None:
@@ -141,6 +147,8 @@ class MavlinkNode:
             line = self.signing.report(now)
             if line:
                 self.statustext(Severity.WARNING, line)
+        if now - self._last_summary >= REFUSED_SUMMARY_S:
+            self._refused_summary(now)
         while self._events:
             self._send_event(self._events.popleft())
         if self.params_changed:
@@ -223,6 +231,10 @@ class MavlinkNode:
                     # links; SYS_STATUS goes first, as at start-up (MAVSDK's health reads it).
                     for name in ("SYS_STATUS", "HEARTBEAT"):
                         link.send_to(self.encode(self.streams.build(name)), addr)
+            gate = GATES.get(msg.get_type())
+            if gate is not None and not gate(self, msg, link, addr):
+                self.rate_limited += 1   # refused: counted (summary line), not logged
+                continue
             if self._taps:
                 self._tap(bytes(msg.get_msgbuf()))
             h = self.table.get(msg.get_type())
@@ -319,6 +331,26 @@ class MavlinkNode:
         msgs, self._echoes = self._echoes, []
         for m in msgs:
             self.broadcast(m)
+
+    def refused_counts(self) -> dict[str, int]:
+        """Traffic refused since the start, by reason (never logged frame by frame)."""
+        out = {"malformed": self.bad_inputs, "rate-limited": self.rate_limited,
+               "no peer slot": sum(link.peers.refused for link in self.links)}
+        if self.signing is not None:
+            out.update(self.signing.refused)
+        return out
+
+    def _refused_summary(self, now: float) -> None:
+        """One stderr line per REFUSED_SUMMARY_S when traffic was refused in it."""
+        self._last_summary = now
+        counts = self.refused_counts()
+        total = sum(counts.values())
+        if total == self._refused_seen:
+            return
+        new, self._refused_seen = total - self._refused_seen, total
+        log.warning("sitl: sysid %d refused %d frames in the last %.0f s (since start: %s)",
+                    self.sysid, new, REFUSED_SUMMARY_S,
+                    ", ".join(f"{k} {v}" for k, v in counts.items() if v))
 
     def _datagram_waiting(self) -> bool:
         """True when a datagram (not an ICMP error: those make a socket readable too)

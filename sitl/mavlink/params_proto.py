@@ -20,6 +20,7 @@ from sitl.mavlink.codec import float_to_int_bytewise, int_to_float_bytewise
 from sitl.params import MAV_PARAM_TYPE_INT32, MAV_PARAM_TYPE_REAL32, ParamStore
 
 LIST_MAX_PER_S = 5          # full PARAM_REQUEST_LIST answers per peer per wall second
+LIST_GLOBAL_PER_S = 10      # ... and for all peers together (fresh source ports share it)
 LIST_PEERS_KEPT = 64
 TYPE_NAMES = {MAV_PARAM_TYPE_INT32: "INT32", MAV_PARAM_TYPE_REAL32: "REAL32"}
 
@@ -42,24 +43,41 @@ def param_value(store: ParamStore, name: str) -> mav.MAVLink_param_value_message
                                            store.index(name))
 
 
-def handle_request_list(node, msg, ctx) -> None:
-    """The whole list to the requester, at most LIST_MAX_PER_S times per wall second per
-    peer: one request is ~110 replies, so a flood of requests must not turn into a flood
-    of replies that starves the vehicle, while a script calling MAVSDK's get_all_params
-    a few times in a row is always answered at once."""
-    if not node.for_us(msg, ctx):
-        return
+def admit_list(node, msg, link, addr) -> bool:
+    """Whether a PARAM_REQUEST_LIST may be answered (checked before it is logged: a refused
+    one is counted, not written to the .tlog). At most LIST_MAX_PER_S lists per peer and
+    LIST_GLOBAL_PER_S for all peers per wall second: one request is ~110 replies, so a
+    flood (from one port or a spray of fresh ones) must not turn into a flood of replies
+    that starves the vehicle and fills the disk, while a script calling MAVSDK's
+    get_all_params a few times in a row is answered at once. The per-peer table is
+    bounded (the least recently seen peer forgotten); forgetting cannot lift the global
+    limit."""
+    if getattr(msg, "target_system", 0) not in (0, node.sysid):
+        return True   # not for us: the handler ignores it, no budget used
     now = time.monotonic()
+    g = node.param_list_global            # [window start [s], lists in it]
+    if now - g[0] >= 1.0:
+        g[0], g[1] = now, 0
     sent = node.param_list_sent
-    key = (ctx.link.name, ctx.addr)
+    key = (link.name, addr)
     t0, n = sent.get(key, (-math.inf, 0))
     if now - t0 >= 1.0:
         t0, n = now, 0
-    if n >= LIST_MAX_PER_S:
-        return
-    if len(sent) >= LIST_PEERS_KEPT and key not in sent:
-        sent.clear()   # bounded: forgetting only allows a few more lists
+    if n >= LIST_MAX_PER_S or g[1] >= LIST_GLOBAL_PER_S:
+        return False
+    if key in sent:
+        del sent[key]                     # re-insert: the dict keeps recency order
+    elif len(sent) >= LIST_PEERS_KEPT:
+        del sent[next(iter(sent))]
     sent[key] = (t0, n + 1)
+    g[1] += 1
+    return True
+
+
+def handle_request_list(node, msg, ctx) -> None:
+    """The whole list to the requester (admitted by `admit_list`)."""
+    if not node.for_us(msg, ctx):
+        return
     store = node.vehicle.params
     for p in store.decls:
         node.reply(ctx, param_value(store, p.name))
@@ -119,3 +137,6 @@ HANDLERS = {
     "PARAM_REQUEST_READ": handle_request_read,
     "PARAM_SET": handle_set,
 }
+
+#: Checks before a message is logged and handled: False = refused (counted, not logged).
+GATES = {"PARAM_REQUEST_LIST": admit_list}
