@@ -31,13 +31,13 @@ def can_mount_tmpfs() -> bool:
 @contextlib.contextmanager
 def run_emulator(instance: int, tmp: Path, *args: str, speed: str = "10",
                  small_fs_kb: int | None = None, mount: Path | None = None,
-                 env: dict | None = None) -> Iterator[subprocess.Popen]:
+                 env: dict | None = None, zenoh: bool = False) -> Iterator[subprocess.Popen]:
     """``python -m sitl run --instance N ...`` with stderr in ``tmp/stderr.txt``; with
     ``small_fs_kb`` it runs in a private mount namespace where ``mount`` (a folder) is a
     tmpfs of that size (seen from outside only as ``/proc/<pid>/root/<mount>``). Always
     stopped at exit (SIGTERM, then SIGKILL)."""
     cmd = [sys.executable, "-m", "sitl", "run", "--instance", str(instance), "--speed", speed,
-           "--no-zenoh", *args]
+           *([] if zenoh else ["--no-zenoh"]), *args]
     if small_fs_kb is not None:
         mount.mkdir(parents=True, exist_ok=True)
         cmd = ["unshare", "-m", "sh", "-c",
