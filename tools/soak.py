@@ -22,6 +22,13 @@ the datagrams the kernel dropped at this client's socket (a reader thread emptie
 that a stalled client does not count as a vehicle that missed its heartbeats).
 Targets (exit code 1 if missed): RSS growth < --max-rss-growth MB (5), no exceptions,
 no heartbeat gaps, the emulator still running, at least one mission per 200 s of sim time.
+
+Attacks (issue 15): the emulator runs with --signing-key and the client signs, so the
+fuzzer is a stranger without the key; it also sweeps HEARTBEATs, PARAM_REQUEST_LISTs and
+unsigned arms from fresh ports. Then an attack phase on instance + 1
+(tools/soak_attacks.py): --kill9-cycles kill -9 cycles (zero lost events, every file whole,
+every restart up) and a disk-cap flood (--log-max-mb reached with one line, vehicle
+answers, nothing refused logged).
 """
 from __future__ import annotations
 
@@ -39,6 +46,7 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
+sys.path.insert(1, str(REPO / "tools"))
 
 from pymavlink.dialects.v20 import common as mav  # noqa: E402
 
@@ -90,6 +98,7 @@ class Fuzzer:
         self.mav1 = mav.MAVLink(None, srcSystem=201, srcComponent=1)
         self.mav1.WIRE_PROTOCOL_VERSION = "1.0"
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.signed = False
 
     def _frame(self, msg, v1: bool = False) -> bytes:
         self.mav.srcSystem = self.rng.randint(1, 254)
@@ -97,7 +106,19 @@ class Fuzzer:
 
     def _payload(self, flying: bool) -> bytes:
         r, s = self.rng, self.sysid
-        k = r.randrange(14 if flying else 11)
+        k = r.randrange(17)
+        if not flying and 11 <= k <= 13:  # uploads only while the mission flies
+            k += 3
+        # 14..16: unsigned sweeps from fresh ports: a HEARTBEAT (asks for a peer slot), a
+        # whole parameter list (~110 replies), an arm (refused: unsigned)
+        if k == 14:
+            return self._frame(mav.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3))
+        if k == 15:
+            return self._frame(mav.MAVLink_param_request_list_message(s, 1))
+        if k == 16:  # refused without a signature; with --no-signing never sent
+            if not self.signed:
+                return self._frame(mav.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3))
+            return self._frame(mav.MAVLink_command_long_message(s, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0))
         if k == 0:
             return r.randbytes(r.randint(1, 300))
         if k == 1:  # CRC broken
@@ -262,6 +283,12 @@ def main(argv=None) -> int:
     ap.add_argument("--max-rss-growth", type=float, default=5.0, help="MB (default 5)")
     ap.add_argument("--json", metavar="FILE", help="also write the report here")
     ap.add_argument("--keep-logs", action="store_true", help="keep the emulator's stderr file")
+    ap.add_argument("--no-signing", action="store_true",
+                    help="run without MAVLink signing (default: signed client, unsigned fuzzer)")
+    ap.add_argument("--kill9-cycles", type=int, default=3,
+                    help="attack phase: kill -9 cycles on instance+1 (default 3; 0 = none)")
+    ap.add_argument("--no-disk-cap", action="store_true",
+                    help="skip the attack phase's log-cap flood on instance+1")
     args = ap.parse_args(argv)
 
     def on_term(_sig, _frame):  # stop the emulator too (the finally below)
@@ -277,12 +304,21 @@ def main(argv=None) -> int:
                               capture_output=True, text=True).stdout
     if "--state-dir" in helptext:
         cmd += ["--state-dir", str(tmp / "state")]
+    key = bytes(random.Random(args.seed).randrange(256) for _ in range(32))
+    key_file = tmp / "signing.key"
+    key_file.write_bytes(key)
+    signed = not args.no_signing and "--signing-key" in helptext
+    if signed:
+        cmd += ["--signing-key", str(key_file)]
     w0 = time.monotonic()
     with open(err_path, "wb") as err:
         proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=err)
     soak = Soak(args)
     soak.pid, soak.rss0, soak.rss0_sim_s = proc.pid, None, 0.0
     c = soak.client
+    if signed:
+        c.conn.setup_signing(key, sign_outgoing=True)
+        soak.fuzz.signed = True
     report: dict = {}
     drops, alive, rss1 = -1, False, float("nan")
     try:
@@ -310,6 +346,16 @@ def main(argv=None) -> int:
                 proc.wait()
     text = err_path.read_text(errors="replace")
     exceptions = sum(1 for line in text.splitlines() if _EXC_RE.search(line))
+    refused_lines = sum(1 for line in text.splitlines() if " refused " in line and "frames" in line)
+    attacks: dict = {}
+    if args.kill9_cycles > 0 or not args.no_disk_cap:
+        import soak_attacks
+        c.close()   # the attack phase's clients use other ports (instance + 1)
+        if args.kill9_cycles > 0:
+            attacks.update(soak_attacks.kill9_cycles(args.instance + 1, tmp / "kill9", key,
+                                                     key_file, args.kill9_cycles, args.seed))
+        if not args.no_disk_cap:
+            attacks.update(soak_attacks.disk_cap(args.instance + 1, tmp / "cap", key, key_file))
     hb = c.hb_t_ms
     intervals = [b - a for a, b in zip(hb, hb[1:])]
     gaps = [(hb[k] / 1000.0, iv / 1000.0) for k, iv in enumerate(intervals) if iv > HB_GAP_MS]
@@ -326,9 +372,18 @@ def main(argv=None) -> int:
         "max_heartbeat_interval_s": round(max(intervals, default=0) / 1000.0, 3),
         "fuzz_datagrams": soak.fuzz.sent, "messages_received": c.received,
         "emulator_alive_at_end": alive, "emulator_exit": proc.returncode,
+        "signed": signed, "refused_summary_lines": refused_lines, **attacks,
     }
     ok = (alive and exceptions == 0 and not gaps and report["rss_growth_mb"] < args.max_rss_growth
           and soak.missions >= max(1, int(args.duration // 200)))
+    if "kill9_cycles" in attacks:   # zero lost events, whole files, every restart came up
+        ok = ok and (attacks["kill9_cycles"] == args.kill9_cycles
+                     and attacks["kill9_lost_events"] == 0 and attacks["kill9_broken_files"] == 0
+                     and attacks["kill9_restart_failures"] == 0)
+    if "diskcap_cap_lines" in attacks:
+        ok = ok and (attacks["diskcap_cap_lines"] == 1 and not attacks["diskcap_armed_by_flood"]
+                     and attacks["diskcap_answers_after"]
+                     and attacks["diskcap_refused_logged"] == 0)
     report["ok"] = bool(ok)
     print(json.dumps(report, indent=1))
     if args.json:
