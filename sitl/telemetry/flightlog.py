@@ -19,7 +19,7 @@ import io
 from pathlib import Path
 
 from sitl.api import VehicleView
-from sitl.telemetry.logfile import LogFile, LogSet
+from sitl.telemetry.logfile import BUFFER_BYTES, LogFile, LogSet
 
 COLUMNS = (
     "t_s", "mode", "armed", "landed_state",
@@ -57,10 +57,14 @@ class TruthCsv(LogFile):
             return
         v = self.vehicle
         s = v.state
-        self.put(_ROW % ((s.t_us / 1e6, v.mode.name, int(v.armed), int(v.landed_state))
-                           + s.pos_ned + s.v_ned + s.q_frd_ned + s.euler + s.omega_frd
-                           + (s.lat_deg, s.lon_deg, s.alt_amsl, int(s.on_ground))
-                           + s.f_cmd + s.f_actual + s.lam + (v.touchdown_speed,)))
+        row = _ROW % ((s.t_us / 1e6, v.mode.name, int(v.armed), int(v.landed_state))
+                      + s.pos_ned + s.v_ned + s.q_frd_ned + s.euler + s.omega_frd
+                      + (s.lat_deg, s.lon_deg, s.alt_amsl, int(s.on_ground))
+                      + s.f_cmd + s.f_actual + s.lam + (v.touchdown_speed,))
+        self._buf.append(row)          # `LogFile.put` inlined (the hot path)
+        self._n += len(row)
+        if self._n >= BUFFER_BYTES:
+            self.flush()
         self.rows += 1
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import struct
 from pathlib import Path
 
-from sitl.telemetry.logfile import LogFile, LogSet
+from sitl.telemetry.logfile import BUFFER_BYTES, LogFile, LogSet
 
 _TS = struct.Struct(">Q")
 
@@ -27,7 +27,11 @@ class TlogWriter(LogFile):
         """Log one frame sent or received at sim time ``t_us`` [us]."""
         if self._fd is None:
             return
-        self.put(_TS.pack(self.epoch0_us + t_us) + frame)
+        rec = _TS.pack(self.epoch0_us + t_us) + frame
+        self._buf.append(rec)          # `LogFile.put` inlined: one call less per frame
+        self._n += len(rec)
+        if self._n >= BUFFER_BYTES:
+            self.flush()
         self.frames += 1
 
     __call__ = write
