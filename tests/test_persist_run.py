@@ -74,12 +74,13 @@ def test_corrupt_file_kept_aside_start_on_defaults(tmp_path):
 def test_sigkill_during_param_burst(tmp_path):
     """PARAM_SET bursts (generation g: every name set to g), SIGKILL at a random moment,
     restart: the file parses (no 'unreadable' line) and every value is one that was sent
-    (or the default); values echoed well before the kill (0.5 s wall) are all there."""
+    (or the default); every value echoed before the kill is there (an echo goes out only
+    once the value is saved)."""
     state = tmp_path / "state"
     names = ["GF_MAX_HOR_DIST", "BAT1_CAPACITY"]  # the float params with ranges >= 10000
     rng_delays = [0.3, 0.55, 0.8, 1.1]
     sent: set[float] = set()
-    checked = 0  # rounds in which some generation was echoed 0.5 s before the kill
+    checked = 0  # rounds in which some generation was echoed before the kill
     for k, delay in enumerate(rng_delays):
         cm = session(34, state)
         proc = cm.__enter__()
@@ -101,7 +102,7 @@ def test_sigkill_during_param_burst(tmp_path):
         finally:
             c.close()
             cm.__exit__(None, None, None)
-        settled = [gen for wt, gen in echoed if wt < t_kill - 0.5]
+        settled = [gen for _wt, gen in echoed]
         with session(34, state) as proc2:
             c = Client(34)
             try:
