@@ -23,7 +23,7 @@ LAYERS = (
                    "sitl.payload")),     # issue 11: camera, gimbal, spare outputs
     ("vehicle", ("sitl.vehicle",)),
     ("io", ("sitl.mavlink", "sitl.telemetry", "sitl.web")),   # sitl.web: the fault console
-    ("app", ("sitl.app", "sitl.clock", "sitl.persist")),
+    ("app", ("sitl.app", "sitl.clock", "sitl.persist", "sitl.signing_state")),
     ("run", ("sitl.run",)),              # `sitl run`: arguments and the run of an App
     ("client", ("sitl.client",)),        # the MAVLink client library (api, frames, pymavlink)
     ("scenario", ("sitl.scenario",)),
