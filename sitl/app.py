@@ -103,13 +103,14 @@ class App:
     mavlink    False only for in-process tests and benchmarks without sockets.
     state_dir  saved parameters: None = none (in-process default); the CLI passes a dir.
     wipe_params  delete the saved parameters first; signing_key  32-byte MAVLink 2 secret.
+    lockstep   sim time advances only as far as clients grant (`sitl.lockstep`).
     """
 
     def __init__(self, cfg: Config, clock: Clock, *, instance: int = 0, count: int = 1,
                  seed: int = 0, log_dir: str | Path | None = None, zenoh: bool = False,
                  zenoh_config: str | None = None, mavlink: bool = True, out=sys.stderr,
                  state_dir: str | Path | None = None, wipe_params: bool = False,
-                 signing_key: bytes | None = None):
+                 signing_key: bytes | None = None, lockstep: bool = False):
         from sitl import persist
         from sitl.vehicle import Vehicle  # deferred: `sitl --help` stays light
 
@@ -127,6 +128,11 @@ class App:
         self._closed = False
         self._started = False
         self._lag_warned = -1e9
+        self.lockstep = None
+        self._granted: asyncio.Event | None = None
+        if lockstep:
+            from sitl.lockstep import Lockstep
+            self.lockstep = Lockstep()
         try:
             for k in range(count):
                 vcfg, saved, ppath = cfg, {}, None
@@ -145,7 +151,7 @@ class App:
                 from sitl.mavlink.node import MavlinkNode  # deferred: pymavlink only if used
                 for s in self.slots:
                     s.node = MavlinkNode(s.vehicle, cfg, s.vehicle.instance,
-                                         signing_key=signing_key)
+                                         signing_key=signing_key, lockstep=self.lockstep)
             if log_dir is not None:
                 self._open_logs(log_dir)
             if zenoh:
@@ -220,12 +226,19 @@ class App:
         for s in self.slots:
             if s.zpub is not None:
                 s.zpub.poll()
+        if self.lockstep is not None and self.bridge is not None:
+            from sitl.telemetry.zenoh_lockstep import ZenohLockstep
+            loop = asyncio.get_running_loop()
+            for s in self.slots:
+                zl = ZenohLockstep(self.bridge.session, s.vehicle.sysid, self.lockstep,
+                                   lambda: self.t_us, loop)
+                s.closers.insert(0, zl)
         self.clock.start(self.t_us, self.slots[0].vehicle.dt_us)
 
     async def run(self, stop: asyncio.Event | None = None, until_us: int | None = None) -> str:
         """Run until ``stop`` is set or sim time reaches ``until_us``; returns the reason."""
         await self.start()
-        clock, slots = self.clock, self.slots
+        slots = self.slots
         w0 = time.perf_counter()
         t0 = self.t_us
         try:
@@ -233,9 +246,14 @@ class App:
                 if stop is not None and stop.is_set():
                     self.stop_reason = "stopped"
                     break
-                target = clock.next_target(self.t_us)
+                target = self.clock.next_target(self.t_us)
                 if until_us is not None and target >= until_us:
                     target = until_us
+                if self.lockstep is not None:
+                    target = self.lockstep.limit(target)
+                    if target <= self.t_us:   # paused at the horizon: wait for a grant
+                        await self._pause(stop)
+                        continue
                 self._advance(target)
                 for s in slots:
                     if s.node is not None:
@@ -244,17 +262,38 @@ class App:
                         s.zpub.poll()
                     if s.persist is not None:
                         s.persist.flush()
+                if self.lockstep is not None:
+                    self.lockstep.arrived(self.t_us)   # after the telemetry due there
                 self.chunks += 1
                 if not self.chunks & 255:
                     self._check_lag()
                 if until_us is not None and self.t_us >= until_us:
                     self.stop_reason = "duration reached"
                     break
-                await clock.wait(target)
+                await self.clock.wait(target)
         finally:
             self.wall_s = time.perf_counter() - w0
             self.sim_s = (self.t_us - t0) / 1e6
         return self.stop_reason
+
+    async def _pause(self, stop: asyncio.Event | None) -> None:
+        """Lockstep, at the horizon: answer the grants reached, serve the links until a
+        grant (or ``stop``) comes, then re-anchor the pacing (no catch-up burst)."""
+        ls = self.lockstep
+        ls.arrived(self.t_us)
+        if self._granted is None:
+            self._granted = asyncio.Event()
+            ls.on_grant = self._granted.set
+        while ls.horizon_us <= self.t_us and not (stop is not None and stop.is_set()):
+            self._granted.clear()
+            for s in self.slots:
+                if s.node is not None:
+                    s.node.poll()
+            try:
+                await asyncio.wait_for(self._granted.wait(), 0.1)
+            except asyncio.TimeoutError:
+                pass
+        self.clock.start(self.t_us, self.slots[0].vehicle.dt_us)
 
     def _check_lag(self) -> None:
         """Say so (at most every 10 s) when real-time pacing is over 1 s behind: the CPU

@@ -136,11 +136,12 @@ class FailsafeMonitor:
             self._sp_wall = wall_s
             self.setpoint_wall_alive = True
 
-    def manual_control(self, wall_s: float) -> None:
+    def manual_control(self, wall_s: float | None) -> None:
         """A MANUAL_CONTROL message at wall time wall_s [s] (the sim-time side is the
-        commander's own stick time stamp)."""
-        self._sticks_wall = wall_s
-        self.sticks_wall_alive = True
+        commander's own stick time stamp); None: no wall information (lockstep)."""
+        if wall_s is not None:
+            self._sticks_wall = wall_s
+            self.sticks_wall_alive = True
 
     def wall_now(self, wall_s: float) -> None:
         """Wall time [s] now (the I/O layer calls this after each chunk of ticks)."""

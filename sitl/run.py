@@ -143,6 +143,9 @@ def add_run_parser(sub) -> None:
     p.add_argument("--signing-key", metavar="FILE", default=None,
                    help="MAVLink 2 signing: 32-byte secret (raw, or 64 hex digits); all frames "
                         "sent are signed, unsigned commands and writes are refused")
+    p.add_argument("--lockstep", action="store_true",
+                   help="sim time advances only as far as a client grants it (MAVLink "
+                        "MAV_CMD_USER_1 or Zenoh sitl/<sysid>/lockstep/grant; docs/lockstep.md)")
     p.set_defaults(func=cmd_run)
 
 
@@ -333,7 +336,7 @@ async def _run(args: argparse.Namespace, cfg) -> int:
                   count=args.count, seed=args.seed, log_dir=None if args.no_log else args.log_dir,
                   zenoh=not args.no_zenoh, zenoh_config=args.zenoh_config,
                   state_dir=_state_dir(args), wipe_params=args.wipe_params,
-                  signing_key=args.signing_key_bytes)
+                  signing_key=args.signing_key_bytes, lockstep=args.lockstep)
     except ConfigError as e:  # found while building (e.g. a bad mavlink.links entry)
         print(f"sitl run: error: config {e}", file=sys.stderr)
         return EXIT_USAGE

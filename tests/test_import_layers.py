@@ -14,7 +14,8 @@ ROOT = Path(__file__).resolve().parent.parent / "sitl"
 
 # (layer name, module prefixes), lowest first. One declaration of the order.
 LAYERS = (
-    ("base", ("sitl", "sitl.params", "sitl.paramdefs", "sitl.config", "sitl.api")),
+    ("base", ("sitl", "sitl.params", "sitl.paramdefs", "sitl.config", "sitl.api",
+              "sitl.lockstep")),
     ("model", ("sitl.model",)),
     ("sensors", ("sitl.sensors",)),
     ("control", ("sitl.control",)),

@@ -9,6 +9,7 @@ that stopped talking fails a wait instead of hanging it).
 from __future__ import annotations
 
 import collections
+import math
 import os
 import select
 import socket
@@ -21,6 +22,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
 from sitl.api import LandedState, Mode  # noqa: E402
+from sitl.lockstep import MAV_CMD_SIM_GRANT  # noqa: E402
 from sitl.paramdefs.mavlink import PARAMS as _MAVLINK_PARAMS  # noqa: E402
 
 mavlink = mavutil.mavlink
@@ -140,6 +142,14 @@ class Link:
         self.abort: Callable[[], str | None] = _no_abort
         self.on_pump: Callable[[], None] | None = None
         self._queue: collections.deque | None = None
+        # lockstep (`enable_lockstep`): grant step [ms] (None: off), the sim time the
+        # vehicle was last paused at [ms], a grant not yet answered, anything sent since
+        # the last barrier, and a hook giving the next sim time [s] to stop at exactly
+        self.lockstep_ms: int | None = None
+        self.horizon_ms = 0
+        self._pending_ms: int | None = None
+        self._dirty = True
+        self.lockstep_stop: Callable[[], float | None] | None = None
         if reader_thread:
             self._queue = collections.deque()
             self.max_backlog = 0
@@ -230,7 +240,8 @@ class Link:
             if m.get_srcSystem() == self.sysid and m.get_type() != "BAD_DATA":
                 self._handle(m)
         self.received += n
-        if self.gcs_heartbeat and self.heartbeats and self.t_ms >= self._next_hb_ms:
+        if self.gcs_heartbeat and self.heartbeats and self.t_ms >= self._next_hb_ms \
+                and self._pending_ms is None:   # lockstep: only sent while paused
             self._next_hb_ms = self.t_ms + 1000
             self.last_hb_sent = self.t
             self.send_heartbeat()
@@ -271,6 +282,9 @@ class Link:
         elif tp == "MISSION_ITEM_REACHED":
             self.reached.setdefault(m.seq, self.t)
         elif tp == "COMMAND_ACK":
+            if m.command == MAV_CMD_SIM_GRANT:
+                self._grant_ack(m)
+                return
             self.acks.append((m.command, m.result))
         elif tp == "PARAM_VALUE":
             self.params[m.param_id] = decode_param(m.param_value, m.param_type)
@@ -311,7 +325,10 @@ class Link:
                 raise WaitTimeout(f"timed out after {sim_s} s sim waiting for {what or pred}; "
                                   f"t={self.t:.1f} mode={self.mode} armed={self.armed} "
                                   f"pos={self.pos} texts={[x[2] for x in self.texts[-8:]]}")
-            self.pump(0.02)
+            if self.lockstep_ms and (self.heartbeats or getattr(self.conn, "clients", None)):
+                self._lockstep_advance(end)   # the vehicle was heard: grants reach it
+            else:
+                self.pump(0.02)
             why = self.abort()
             if why:
                 raise LinkError(why)
@@ -320,6 +337,73 @@ class Link:
                 raise LinkError("the emulator process exited")
             if quiet > stall_s:
                 raise LinkError(f"no telemetry for {stall_s:.0f} s (wall time)")
+
+    # ---- lockstep (sitl run --lockstep; sitl/lockstep.py) -----------------------------
+    def enable_lockstep(self, step_s: float = 0.02) -> None:
+        """Drive an emulator started with ``--lockstep``: from now on its sim time advances
+        only while this client waits (`wait`), in grants of ``step_s`` [s sim] (or up to
+        ``lockstep_stop()``, when that is sooner), and everything this client sends goes
+        out while the vehicle is paused, after a barrier has brought every answer to what
+        was sent before. So each action takes effect at an exact sim time, the same in
+        every run and at every --speed."""
+        if self.lockstep_ms is None:
+            self._send_raw = self.conn.mav.send
+            self.conn.mav.send = self._send_paused
+        self.lockstep_ms = max(1, int(round(step_s * 1000)))
+
+    def _send_paused(self, mavmsg, force_mavlink1: bool = False) -> None:
+        self._settle()
+        self._dirty = True
+        self._send_raw(mavmsg, force_mavlink1=force_mavlink1)
+
+    def _grant(self, until_ms: int) -> None:
+        self._pending_ms = until_ms
+        self._send_raw(self.conn.mav.command_long_encode(
+            self.sysid, 1, MAV_CMD_SIM_GRANT, 0, float(until_ms), 0, 0, 0, 0, 0, 0))
+
+    def _grant_ack(self, m) -> None:
+        if m.result != mavlink.MAV_RESULT_ACCEPTED:
+            if m.result != mavlink.MAV_RESULT_IN_PROGRESS:
+                self._pending_ms = None
+                raise LinkError(f"lockstep grant refused (COMMAND_ACK result {m.result}): "
+                                "is the emulator running with --lockstep?")
+            return
+        t = int(m.result_param2)
+        if t > self.horizon_ms:
+            self.horizon_ms = t
+        if t > self.t_ms:
+            self.t_ms = t
+        if self._pending_ms is not None and t >= self._pending_ms:
+            self._pending_ms = None
+
+    def _settle(self, stall_s: float = STALL_S) -> None:
+        """Pump until the outstanding grant (if any) is answered: the vehicle is paused
+        and every message up to the horizon is in."""
+        w_end = time.monotonic() + stall_s
+        while self._pending_ms is not None:
+            self.pump(0.02)
+            if time.monotonic() > w_end:
+                self._pending_ms = None
+                raise LinkError(f"lockstep: no answer to the grant for {stall_s:.0f} s")
+            if not self.alive():
+                raise LinkError("the emulator process exited")
+
+    def _lockstep_advance(self, end_s: float | None) -> None:
+        """One lockstep step of `wait`: a barrier if anything was sent since the last one,
+        else a grant of one step (not past ``end_s`` [s sim] nor ``lockstep_stop()``)."""
+        self._settle()
+        if self._dirty:
+            self._dirty = False
+            self._grant(self.horizon_ms)
+        else:
+            until = self.horizon_ms + self.lockstep_ms
+            for stop_s in (end_s, self.lockstep_stop() if self.lockstep_stop else None):
+                if stop_s is not None:
+                    stop_ms = math.ceil(stop_s * 1000.0 - 1e-6)
+                    if self.horizon_ms < stop_ms < until:
+                        until = stop_ms
+            self._grant(until)
+        self._settle()
 
     def sleep(self, sim_s: float) -> None:
         """Let ``sim_s`` [s] of the vehicle's sim time pass (pumping)."""

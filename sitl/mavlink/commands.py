@@ -330,6 +330,8 @@ def cmd_inject_failure(node, c: Cmd) -> int:
 
 Handler = Callable[[object, Cmd], int]
 
+from sitl.mavlink.lockstep_cmd import MAV_CMD_SIM_GRANT, cmd_sim_grant  # noqa: E402
+
 TABLE: dict[int, Handler] = {
     mav.MAV_CMD_COMPONENT_ARM_DISARM: cmd_arm_disarm,
     mav.MAV_CMD_NAV_TAKEOFF: cmd_takeoff,
@@ -350,4 +352,5 @@ TABLE: dict[int, Handler] = {
     mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: cmd_autopilot_capabilities,
     mav.MAV_CMD_GET_HOME_POSITION: cmd_get_home,
     mav.MAV_CMD_INJECT_FAILURE: cmd_inject_failure,
+    MAV_CMD_SIM_GRANT: cmd_sim_grant,   # lockstep (sitl/mavlink/lockstep_cmd.py)
 }

@@ -40,8 +40,11 @@ class MavlinkNode:
     ``cfg``: the config (``mavlink:`` section); ``instance``: port numbering."""
 
     def __init__(self, vehicle: VehicleView, cfg, instance: int,
-                 signing_key: bytes | None = None):
+                 signing_key: bytes | None = None, lockstep=None):
         self.vehicle = vehicle
+        # sitl.lockstep.Lockstep when sim time waits for clients' grants: then link
+        # liveness is judged in sim time alone (no wall times passed on), as in PX4 lockstep
+        self.lockstep = lockstep
         self.cfg = cfg
         self.instance = instance
         self.sysid = int(vehicle.sysid)
@@ -113,7 +116,8 @@ class MavlinkNode:
             for link in self.links:
                 link.peers.expire(now)
         self.mission.poll()
-        self.vehicle.link_wall_time(now)  # link-loss timeouts also need wall time (clients send in it)
+        if self.lockstep is None:  # link-loss timeouts also need wall time (clients send in it)
+            self.vehicle.link_wall_time(now)
         if self.signing is not None:
             self.signing.refresh(self.enc.mav)
             line = self.signing.report(now)
@@ -253,13 +257,17 @@ class MavlinkNode:
         The failsafe gets sim and wall time: clients send at wall-clock rates."""
         if self.signing is not None and msg is not None and not self.signing.authentic(msg):
             return
-        self.vehicle.gcs_heartbeat(time.monotonic())
+        self.vehicle.gcs_heartbeat(self._wall())
+
+    def _wall(self) -> float | None:
+        """Wall time [s] of an input's arrival; None in lockstep (sim time alone)."""
+        return None if self.lockstep is not None else time.monotonic()
 
     def offboard_setpoint(self, sp) -> None:
-        self.vehicle.offboard_setpoint(sp, time.monotonic())
+        self.vehicle.offboard_setpoint(sp, self._wall())
 
     def manual_control(self, roll: float, pitch: float, yaw: float, throttle: float) -> None:
-        self.vehicle.manual_control(roll, pitch, yaw, throttle, time.monotonic())
+        self.vehicle.manual_control(roll, pitch, yaw, throttle, self._wall())
 
     def _on_param(self, name: str, _value) -> None:
         self.params_changed.setdefault(name)

@@ -206,7 +206,8 @@ def _execute_run(run: dict) -> dict:
     res = run_scenario(sc, speed=run.get("speed", "max"), out_dir=out,
                        pool=tuple(run.get("pool", INSTANCE_POOL)), plot=False,
                        config_extra=campaign_config_extra(),
-                       launcher=run.get("launcher", "spawn"))
+                       launcher=run.get("launcher", "spawn"),
+                       lockstep=run.get("lockstep", True))
     met = res.metrics
     if res.trace is not None and res.record is not None:
         met = compute_metrics(res.record, res.trace, run["recover_threshold"])
@@ -315,6 +316,7 @@ def main_campaign(args) -> int:
     todo = [r for r in runs if r["run_id"] not in done]
     for r in todo:
         r["speed"] = args.speed
+        r["lockstep"] = not getattr(args, "no_lockstep", False)
         if getattr(args, "instances", None):
             r["pool"] = list(args.instances)
         if getattr(args, "keep_runs", False):

@@ -47,6 +47,9 @@ def register(subparsers) -> None:
                    help="first emulator instance number (default: a free one of 18-27)")
     p.add_argument("--jobs", type=pos_int, default=1, help="scenarios run in parallel (default 1)")
     p.add_argument("--no-plot", action="store_true", help="skip the PNG plots")
+    p.add_argument("--no-lockstep", action="store_true",
+                   help="free-running emulator: steps act after the client's own latency "
+                        "(default: lockstep, every step at an exact sim time)")
     p.set_defaults(func=_cmd_test)
 
     c = subparsers.add_parser(
@@ -64,6 +67,8 @@ def register(subparsers) -> None:
     c.add_argument("--cluster", metavar="ADDRESS", default=None,
                    help="Dask scheduler address (tcp://host:port): spread runs over that cluster")
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
+    c.add_argument("--no-lockstep", action="store_true",
+                   help="free-running emulators (default: lockstep, faults at exact sim times)")
     c.add_argument("--instances", type=_pool, default=None, metavar="A-B",
                    help="emulator instance numbers the runs may take (default 18-27)")
     c.add_argument("--launcher", choices=("fork", "spawn"), default=None,

@@ -28,6 +28,9 @@ from sitl.scenario.launch import (INSTANCE_POOL, ForkedEmulator, child_cpu,
 from sitl.scenario.schema import Scenario
 
 START_TIMEOUT = 60.0  # [s wall] for the emulator's first heartbeat (2 cores may be busy)
+#: [s sim] lockstep grant: how long the vehicle runs between two looks of the timeline (an
+#: `on` event acts at most this late, always the same; `at` times are hit exactly)
+LOCKSTEP_STEP_S = 0.05
 
 
 @dataclass
@@ -88,18 +91,22 @@ def _abort_reason() -> str | None:
 
 def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = None,
                  pool=INSTANCE_POOL, plot: bool = True, keep_logs: bool = True,
-                 config_extra: dict | None = None, launcher: str = "spawn") -> ScenarioResult:
+                 config_extra: dict | None = None, launcher: str = "spawn",
+                 lockstep: bool = True) -> ScenarioResult:
     """Run ``sc`` against a fresh emulator; never raises for a failing vehicle (the result
     says what went wrong). ``out_dir`` receives the logs, telemetry, plot and result.json.
     ``launcher``: "spawn" runs ``python -m sitl run`` (default); "fork" runs the same CLI
-    in a forked child (`ForkedEmulator`; campaign workers)."""
+    in a forked child (`ForkedEmulator`; campaign workers). ``lockstep`` (default): the
+    emulator runs ``--lockstep`` and the client grants its sim time (`Link.enable_lockstep`),
+    so every step acts at an exact sim time and a run is the same at any ``speed``."""
     from sitl.client import api_port
     from sitl.scenario.client import LinkError, VehicleClient
     from sitl.scenario.timeline import Timeline, TimelineError
 
     t_wall0 = time.monotonic()
     cpu0 = time.process_time()
-    if sc.max_speed is not None and (speed == "max" or float(speed) > sc.max_speed):
+    if not lockstep and sc.max_speed is not None and \
+            (speed == "max" or float(speed) > sc.max_speed):
         # A step that must follow another within a fraction of a second (sim) cannot rely
         # on the client's wall-time latency times a large speed factor.
         speed = f"{sc.max_speed:g}"
@@ -116,8 +123,12 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
             argv = ["run", "--instance", str(inst), "--speed", str(speed), "--log-dir",
                     str(work / "logs"), "--no-zenoh", "--config", str(cfg),
                     "--state-dir", str(work / "state")]  # no saved params: reproducible
+            if lockstep:
+                argv.append("--lockstep")
             # Bind our port before the vehicle starts so its first packets are not lost.
             client = VehicleClient(api_port(inst), sysid=1 + inst)
+            if lockstep:
+                client.enable_lockstep(LOCKSTEP_STEP_S)
             so_path, se_path = work / "emulator-stdout.txt", work / "emulator-stderr.txt"
             with open(so_path, "wb") as so, open(se_path, "wb") as se:
                 if launcher == "fork":
@@ -324,7 +335,7 @@ def main_test(args) -> int:
         k, sc = k_sc
         sub = re.sub(r"[^A-Za-z0-9._-]+", "_", sc.name if sc.name not in dup else f"{sc.name}-{k}")
         return run_scenario(sc, speed=args.speed, out_dir=report_dir / sub, pool=pool,
-                            plot=plot)
+                            plot=plot, lockstep=not getattr(args, "no_lockstep", False))
 
     if args.jobs > 1:
         from concurrent.futures import ThreadPoolExecutor  # each run is a child process

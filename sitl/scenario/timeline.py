@@ -42,6 +42,16 @@ class Timeline:
         self._in_schedule = False
         self._seq_of_wp: dict[int, int] = {}
         self._last_wp_seq: int | None = None
+        self._at_s: float | None = None    # [s sim] the `at` the timeline waits for
+        client.lockstep_stop = self._next_stop
+
+    def _next_stop(self) -> float | None:
+        """Lockstep: the next sim time [s] a step is due at (`at`), granted exactly."""
+        times = [self.t0 + st.at for st in self.pending if st.at is not None]
+        if self._at_s is not None:
+            times.append(self._at_s)
+        times = [t for t in times if t > self.c.t]
+        return min(times) if times else None
 
     # ---- geometry -----------------------------------------------------------------
     def _home(self) -> tuple[float, float, float]:
@@ -152,7 +162,9 @@ class Timeline:
     def run(self) -> None:
         for st in self.sc.timeline:
             if st.at is not None:
+                self._at_s = self.t0 + st.at
                 self.wait(lambda: self.c.t >= self.t0 + st.at, math.inf, f"t={st.at:g} s", st.key)
+                self._at_s = None
             elif st.after is not None:
                 t0 = self.c.t
                 self.wait(lambda: self.c.t >= t0 + st.after, math.inf,
