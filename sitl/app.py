@@ -147,6 +147,10 @@ class App:
                 if ppath is not None:
                     self.slots[-1].persist = persist.ParamPersist(v.params, ppath, self._warn)
                     self.slots[-1].persist.attach(saved)
+            self._speed_sync = False
+            for s in self.slots:   # SIM_SPEED: the speed in use; a change sets the clock
+                s.vehicle.params.set("SIM_SPEED", clock.speed or 0.0)
+                s.vehicle.params.subscribe(self._on_param)
             if mavlink:
                 from sitl.mavlink.node import MavlinkNode  # deferred: pymavlink only if used
                 for s in self.slots:
@@ -275,6 +279,27 @@ class App:
             self.wall_s = time.perf_counter() - w0
             self.sim_s = (self.t_us - t0) / 1e6
         return self.stop_reason
+
+    def _on_param(self, name: str, value) -> None:
+        if name == "SIM_SPEED" and not self._speed_sync:
+            self.set_speed(None if value == 0 else float(value))
+
+    def set_speed(self, speed: float | None) -> None:
+        """Change the speed factor now (None: as fast as possible). Sim time goes on from
+        where it is; the new clock's pacing starts from this instant (no catch-up, no
+        wait), so the trajectory is the one of any other speed. Every vehicle's SIM_SPEED
+        shows it."""
+        from sitl.clock import make_clock
+        clock = make_clock(speed, len(self.slots))
+        if self._started:
+            clock.start(self.t_us, self.slots[0].vehicle.dt_us)
+        self.clock = clock
+        self._speed_sync = True
+        try:
+            for s in self.slots:
+                s.vehicle.params.set("SIM_SPEED", speed or 0.0)
+        finally:
+            self._speed_sync = False
 
     async def _pause(self, stop: asyncio.Event | None) -> None:
         """Lockstep, at the horizon: answer the grants reached, serve the links until a

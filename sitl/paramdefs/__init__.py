@@ -6,7 +6,7 @@ declared only once across all areas (checked at import).
 from __future__ import annotations
 
 from sitl.params import Param
-from sitl.paramdefs import app, commander, control, failsafe, mavlink, model, sensors
+from sitl.paramdefs import app, clock, commander, control, failsafe, mavlink, model, sensors
 
 AREAS = {
     "model": model.PARAMS,
@@ -16,6 +16,7 @@ AREAS = {
     "mavlink": mavlink.PARAMS,
     "sensors": sensors.PARAMS,
     "app": app.PARAMS,
+    "clock": clock.PARAMS,   # issue 17: SIM_SPEED
 }
 
 ALL: tuple[Param, ...] = tuple(p for ps in AREAS.values() for p in ps)
