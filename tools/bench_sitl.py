@@ -64,7 +64,8 @@ from pymavlink import mavutil  # noqa: E402
 # velocity, Euler angles, body rates; thrust along body z, linear drag) in plain floats,
 # the same arithmetic and the same per-stage list building as the shared ref_rk4.py, so
 # that its steps/s match (checked in every run when that file is there).
-_YM, _YIXX, _YIYY, _YIZZ, _YL, _YKYAW, _YKD, _YG = 0.5, 5.9e-3, 5.9e-3, 1.16e-3, 0.255, 0.0024, 0.25, 9.81
+_YM, _YIXX, _YIYY, _YIZZ = 0.5, 5.9e-3, 5.9e-3, 1.16e-3            # [kg], [kg m^2]
+_YL, _YKYAW, _YKD, _YG = 0.255, 0.0024, 0.25, 9.81                   # [m], [m], [kg/s], [m/s^2]
 
 
 def _yard_f(s, u):

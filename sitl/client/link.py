@@ -9,7 +9,6 @@ that stopped talking fails a wait instead of hanging it).
 from __future__ import annotations
 
 import collections
-import math
 import os
 import select
 import socket
@@ -22,7 +21,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
 from sitl.api import LandedState, Mode  # noqa: E402
-from sitl.lockstep import MAV_CMD_SIM_GRANT  # noqa: E402
+from sitl.client.lockstep import MAV_CMD_SIM_GRANT, LockstepClient  # noqa: E402
 from sitl.paramdefs.mavlink import PARAMS as _MAVLINK_PARAMS  # noqa: E402
 
 mavlink = mavutil.mavlink
@@ -88,12 +87,14 @@ def encode_param(value: float, ptype: int) -> float:
         struct.unpack("<f", struct.pack("<i", int(value)))[0]
 
 
-class Link:
+class Link(LockstepClient):
     """The vehicle ``sysid`` as heard on 127.0.0.1:``port`` (udpin; instance i sends to
     14540+i). ``gcs_heartbeat``: send our GCS HEARTBEAT once per second of sim time, as a
     ground station running at the vehicle's pace would. ``reader_thread``: a thread takes
     datagrams off the socket at once (parsed in `pump`), so a stalled client does not
     make the kernel drop telemetry (soak runs)."""
+
+    link_error = LinkError
 
     def __init__(self, port: int, sysid: int, source_system: int = GCS_SYSID,
                  source_component: int = GCS_COMPID, gcs_heartbeat: bool = True,
@@ -337,73 +338,6 @@ class Link:
                 raise LinkError("the emulator process exited")
             if quiet > stall_s:
                 raise LinkError(f"no telemetry for {stall_s:.0f} s (wall time)")
-
-    # ---- lockstep (sitl run --lockstep; sitl/lockstep.py) -----------------------------
-    def enable_lockstep(self, step_s: float = 0.02) -> None:
-        """Drive an emulator started with ``--lockstep``: from now on its sim time advances
-        only while this client waits (`wait`), in grants of ``step_s`` [s sim] (or up to
-        ``lockstep_stop()``, when that is sooner), and everything this client sends goes
-        out while the vehicle is paused, after a barrier has brought every answer to what
-        was sent before. So each action takes effect at an exact sim time, the same in
-        every run and at every --speed."""
-        if self.lockstep_ms is None:
-            self._send_raw = self.conn.mav.send
-            self.conn.mav.send = self._send_paused
-        self.lockstep_ms = max(1, int(round(step_s * 1000)))
-
-    def _send_paused(self, mavmsg, force_mavlink1: bool = False) -> None:
-        self._settle()
-        self._dirty = True
-        self._send_raw(mavmsg, force_mavlink1=force_mavlink1)
-
-    def _grant(self, until_ms: int) -> None:
-        self._pending_ms = until_ms
-        self._send_raw(self.conn.mav.command_long_encode(
-            self.sysid, 1, MAV_CMD_SIM_GRANT, 0, float(until_ms), 0, 0, 0, 0, 0, 0))
-
-    def _grant_ack(self, m) -> None:
-        if m.result != mavlink.MAV_RESULT_ACCEPTED:
-            if m.result != mavlink.MAV_RESULT_IN_PROGRESS:
-                self._pending_ms = None
-                raise LinkError(f"lockstep grant refused (COMMAND_ACK result {m.result}): "
-                                "is the emulator running with --lockstep?")
-            return
-        t = int(m.result_param2)
-        if t > self.horizon_ms:
-            self.horizon_ms = t
-        if t > self.t_ms:
-            self.t_ms = t
-        if self._pending_ms is not None and t >= self._pending_ms:
-            self._pending_ms = None
-
-    def _settle(self, stall_s: float = STALL_S) -> None:
-        """Pump until the outstanding grant (if any) is answered: the vehicle is paused
-        and every message up to the horizon is in."""
-        w_end = time.monotonic() + stall_s
-        while self._pending_ms is not None:
-            self.pump(0.02)
-            if time.monotonic() > w_end:
-                self._pending_ms = None
-                raise LinkError(f"lockstep: no answer to the grant for {stall_s:.0f} s")
-            if not self.alive():
-                raise LinkError("the emulator process exited")
-
-    def _lockstep_advance(self, end_s: float | None) -> None:
-        """One lockstep step of `wait`: a barrier if anything was sent since the last one,
-        else a grant of one step (not past ``end_s`` [s sim] nor ``lockstep_stop()``)."""
-        self._settle()
-        if self._dirty:
-            self._dirty = False
-            self._grant(self.horizon_ms)
-        else:
-            until = self.horizon_ms + self.lockstep_ms
-            for stop_s in (end_s, self.lockstep_stop() if self.lockstep_stop else None):
-                if stop_s is not None:
-                    stop_ms = math.ceil(stop_s * 1000.0 - 1e-6)
-                    if self.horizon_ms < stop_ms < until:
-                        until = stop_ms
-            self._grant(until)
-        self._settle()
 
     def sleep(self, sim_s: float) -> None:
         """Let ``sim_s`` [s] of the vehicle's sim time pass (pumping)."""

@@ -1,10 +1,12 @@
 """Lockstep grants over Zenoh (sitl/lockstep.py): the same gate as MAVLink's
 MAV_CMD_SIM_GRANT, for a client that drives the emulator on Zenoh.
 
-| key                          | who puts | payload                                        |
-|------------------------------|----------|------------------------------------------------|
-| sitl/<sysid>/lockstep/grant  | client   | the sim time to run until [ms since boot], text |
-| sitl/<sysid>/lockstep/reached| emulator | {"t_ms": sim time reached [ms]} once there (at once for a time passed) |
+| key                           | put by   | payload                                       |
+|-------------------------------|----------|-----------------------------------------------|
+| sitl/<sysid>/lockstep/grant   | client   | sim time to run until [ms since boot], text   |
+| sitl/<sysid>/lockstep/reached | emulator | {"t_ms": sim time reached [ms]}, once there   |
+
+A grant of a time already passed is answered at once (a barrier).
 
 Zenoh calls the subscriber on its own thread: the grant is handed to the app's event loop
 (`call_soon_threadsafe`), where the gate lives. What the emulator publishes at the horizon
