@@ -7,6 +7,7 @@ from the scenario start ``t0`` (client connected and set up).
 """
 from __future__ import annotations
 
+import contextlib
 import math
 
 from sitl.scenario.client import LinkError, VehicleClient, mavlink
@@ -19,6 +20,7 @@ FAILURE_UNIT_SYSTEM_MOTOR = 101
 FAILURE_TYPE_OK, FAILURE_TYPE_OFF, FAILURE_TYPE_WRONG = 0, 1, 4
 ARRIVED_SPEED = 0.5     # [m/s] "arrived" also needs the vehicle nearly stopped
 TAKEOFF_TOL = 0.5       # [m] takeoff_complete: within this of the target height
+COARSE_STEP_S = 0.5     # [s sim] lockstep grant while only time is waited for
 
 
 class TimelineError(Exception):
@@ -44,6 +46,20 @@ class Timeline:
         self._last_wp_seq: int | None = None
         self._at_s: float | None = None    # [s sim] the `at` the timeline waits for
         client.lockstep_stop = self._next_stop
+
+    @contextlib.contextmanager
+    def _coarse(self):
+        """Lockstep, waiting for an `at` with no event-triggered step pending: nothing needs
+        a look between the exact stops (`_next_stop`), so grant up to COARSE_STEP_S at a
+        time (fewer round trips; the flight is the same)."""
+        c = self.c
+        fine = c.lockstep_ms
+        if fine and not any(st.on is not None and st.at is None for st in self.pending):
+            c.lockstep_ms = max(fine, int(COARSE_STEP_S * 1000))
+        try:
+            yield
+        finally:
+            c.lockstep_ms = fine
 
     def _next_stop(self) -> float | None:
         """Lockstep: the next sim time [s] a step is due at (`at`), granted exactly."""
@@ -163,7 +179,9 @@ class Timeline:
         for st in self.sc.timeline:
             if st.at is not None:
                 self._at_s = self.t0 + st.at
-                self.wait(lambda: self.c.t >= self.t0 + st.at, math.inf, f"t={st.at:g} s", st.key)
+                with self._coarse():
+                    self.wait(lambda: self.c.t >= self.t0 + st.at, math.inf, f"t={st.at:g} s",
+                              st.key)
                 self._at_s = None
             elif st.after is not None:
                 t0 = self.c.t
