@@ -179,7 +179,12 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
         tr = trace_from_telemetry(client.tel.pos, client.tel.att)
     if tr is not None and len(tr):
         tr = _clip(tr, rec.end_t)
-        _refine_fault_time(rec, tr)
+        onset = None if truth is None else _fault_event(
+            truth.with_name(truth.stem + "-events.csv"), rec.fault_t)
+        if onset is not None:
+            rec.fault_t = onset    # the step the model applied it (exact in lockstep)
+        else:
+            _refine_fault_time(rec, tr)
         res.trace = tr
         res.metrics = compute_metrics(rec, tr)
         res.checks = evaluate(sc.expect, rec, tr, res.metrics)
@@ -245,6 +250,24 @@ def _crash_event(path: Path, t_end: float) -> float | None:
                 if row.get("kind") == "crash":
                     t = float(row.get("t_s", "nan"))
                     return t if t <= t_end + 1e-6 or t_end <= 0 else None
+    except (OSError, ValueError):
+        pass
+    return None
+
+
+def _fault_event(path: Path, sent_t: float | None) -> float | None:
+    """Sim time of the first ``fault`` event (a lambda set, a failure injected) at or
+    after the client sent the fault at ``sent_t`` [s], from the events CSV; None without."""
+    import csv
+    if sent_t is None:
+        return None
+    try:
+        with open(path, newline="") as f:
+            for row in csv.DictReader(f):
+                if row.get("kind") == "fault":
+                    t = float(row.get("t_s", "nan"))
+                    if sent_t - 1e-9 <= t <= sent_t + 5.0:
+                        return t
     except (OSError, ValueError):
         pass
     return None
