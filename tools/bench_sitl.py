@@ -685,6 +685,7 @@ def main(argv=None) -> int:
     ap.add_argument("--fleet-seconds", type=float, default=10.0,
                     help="measurement window of each fleet size (default 10)")
     ap.add_argument("--fleet-start", type=int, default=40, help="first fleet size tried")
+    ap.add_argument("--fleet-step", type=int, default=5, help="fleet size step")
     ap.add_argument("--fleet-limit", type=int, default=80, help="largest fleet size tried")
     ap.add_argument("--fleet-instance", type=int, default=190,
                     help="first instance of the fleet (default 190: 190..249 hold 60)")
@@ -710,7 +711,7 @@ def main(argv=None) -> int:
             results["ack"] = bench_ack(a.instance)
         elif part == "fleet":
             results["fleet"] = bench_fleet(a.fleet_instance, a.fleet_seconds, start=a.fleet_start,
-                                           limit=a.fleet_limit)
+                                           limit=a.fleet_limit, step=a.fleet_step)
         elif part == "memory":
             results["memory"] = bench_memory(a.instance)
         elif part == "launch":
