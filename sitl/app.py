@@ -107,6 +107,7 @@ class App:
     log_max_mb   cap of this run's logs [MB] (None: the config's log.max_mb; 0: none).
     web_port   serve the fault console (sitl.web, needs MAVLink) on 127.0.0.1:web_port;
                its URL with the access token is ``web.url`` after `start`.
+    lockstep   sim time advances only as far as clients grant (`sitl.lockstep`).
     """
 
     def __init__(self, cfg: Config, clock: Clock, *, instance: int = 0, count: int = 1,
@@ -114,7 +115,7 @@ class App:
                  zenoh_config: str | None = None, mavlink: bool = True, out=sys.stderr,
                  state_dir: str | Path | None = None, wipe_params: bool = False,
                  signing_key: bytes | None = None, log_max_mb: float | None = None,
-                 web_port: int | None = None):
+                 web_port: int | None = None, lockstep: bool = False):
         from sitl import persist
         from sitl.vehicle import Vehicle  # deferred: `sitl --help` stays light
 
@@ -137,6 +138,11 @@ class App:
         self._locks: list[int] = []
         self._signing: list = []   # sitl.signing_state.SigningStore per signed vehicle
         socks: list = []   # per vehicle: its bound MAVLink sockets, until its node owns them
+        self.lockstep = None
+        self._granted: asyncio.Event | None = None
+        if lockstep:
+            from sitl.lockstep import Lockstep
+            self.lockstep = Lockstep()
         try:
             # Nothing on disk is touched before every port is bound (a second launch that
             # fails must not wipe or rewrite the first one's state); the lock comes first.
@@ -162,10 +168,15 @@ class App:
                 if ppath is not None:
                     self.slots[-1].persist = persist.ParamPersist(v.params, ppath, self._warn)
                     self.slots[-1].persist.attach(saved)
+            self._speed_sync = False
+            for s in self.slots:   # SIM_SPEED: the speed in use; a change sets the clock
+                s.vehicle.params.set("SIM_SPEED", clock.speed or 0.0)
+                s.vehicle.params.subscribe(self._on_param)
             if mavlink:
                 for s, sk in zip(self.slots, socks):
                     s.node = MavlinkNode(s.vehicle, cfg, s.vehicle.instance,
-                                         signing_key=signing_key, sockets=sk)
+                                         signing_key=signing_key, sockets=sk,
+                                         lockstep=self.lockstep)
                     if s.persist is not None:  # PARAM_SET echoes wait for the save
                         s.node.save_params = s.persist.save_now
                     s.node.shell.clock_describe = clock.describe
@@ -283,12 +294,19 @@ class App:
                 s.zpub.poll()
         if self.web is not None:
             await self.web.start()
+        if self.lockstep is not None and self.bridge is not None:
+            from sitl.telemetry.zenoh_lockstep import ZenohLockstep
+            loop = asyncio.get_running_loop()
+            for s in self.slots:
+                zl = ZenohLockstep(self.bridge.session, s.vehicle.sysid, self.lockstep,
+                                   lambda: self.t_us, loop)
+                s.closers.insert(0, zl)
         self.clock.start(self.t_us, self.slots[0].vehicle.dt_us)
 
     async def run(self, stop: asyncio.Event | None = None, until_us: int | None = None) -> str:
         """Run until ``stop`` is set or sim time reaches ``until_us``; returns the reason."""
         await self.start()
-        clock, slots = self.clock, self.slots
+        slots = self.slots
         w0 = time.perf_counter()
         t0 = self.t_us
         try:
@@ -296,9 +314,14 @@ class App:
                 if stop is not None and stop.is_set():
                     self.stop_reason = "stopped"
                     break
-                target = clock.next_target(self.t_us)
+                target = self.clock.next_target(self.t_us)
                 if until_us is not None and target >= until_us:
                     target = until_us
+                if self.lockstep is not None:
+                    target = self.lockstep.limit(target)
+                    if target <= self.t_us:   # paused at the horizon: wait for a grant
+                        await self._pause(stop)
+                        continue
                 self._advance(target)
                 for s in slots:
                     if s.node is not None:
@@ -309,6 +332,8 @@ class App:
                         s.persist.flush()
                 if self.logs is not None:
                     self.logs.poll()
+                if self.lockstep is not None:
+                    self.lockstep.arrived(self.t_us)   # after the telemetry due there
                 self.chunks += 1
                 if not self.chunks & 255:
                     self._check_lag()
@@ -317,11 +342,51 @@ class App:
                 if until_us is not None and self.t_us >= until_us:
                     self.stop_reason = "duration reached"
                     break
-                await clock.wait(target)
+                await self.clock.wait(target)
         finally:
             self.wall_s = time.perf_counter() - w0
             self.sim_s = (self.t_us - t0) / 1e6
         return self.stop_reason
+
+    def _on_param(self, name: str, value) -> None:
+        if name == "SIM_SPEED" and not self._speed_sync:
+            self.set_speed(None if value == 0 else float(value))
+
+    def set_speed(self, speed: float | None) -> None:
+        """Change the speed factor now (None: as fast as possible). Sim time goes on from
+        where it is; the new clock's pacing starts from this instant (no catch-up, no
+        wait), so the trajectory is the one of any other speed. Every vehicle's SIM_SPEED
+        shows it."""
+        from sitl.clock import make_clock
+        clock = make_clock(speed, len(self.slots))
+        if self._started:
+            clock.start(self.t_us, self.slots[0].vehicle.dt_us)
+        self.clock = clock
+        self._speed_sync = True
+        try:
+            for s in self.slots:
+                s.vehicle.params.set("SIM_SPEED", speed or 0.0)
+        finally:
+            self._speed_sync = False
+
+    async def _pause(self, stop: asyncio.Event | None) -> None:
+        """Lockstep, at the horizon: answer the grants reached, serve the links until a
+        grant (or ``stop``) comes, then re-anchor the pacing (no catch-up burst)."""
+        ls = self.lockstep
+        ls.arrived(self.t_us)
+        if self._granted is None:
+            self._granted = asyncio.Event()
+            ls.on_grant = self._granted.set
+        while ls.horizon_us <= self.t_us and not (stop is not None and stop.is_set()):
+            self._granted.clear()
+            for s in self.slots:
+                if s.node is not None:
+                    s.node.poll()
+            try:
+                await asyncio.wait_for(self._granted.wait(), 0.1)
+            except asyncio.TimeoutError:
+                pass
+        self.clock.start(self.t_us, self.slots[0].vehicle.dt_us)
 
     def _check_lag(self) -> None:
         """Say so (at most every 10 s) when real-time pacing is over 1 s behind: the CPU

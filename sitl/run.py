@@ -163,6 +163,9 @@ def add_run_parser(sub) -> None:
                    help=f"serve the fault console in the browser on 127.0.0.1:{WEB}+instance "
                         "(config web.port), at the URL with its access token printed at start "
                         "(config web.enabled; needs the web extra: pip install 'sitl[web]')")
+    p.add_argument("--lockstep", action="store_true",
+                   help="sim time advances only as far as a client grants it (MAVLink "
+                        "MAV_CMD_USER_1 or Zenoh sitl/<sysid>/lockstep/grant; docs/lockstep.md)")
     p.set_defaults(func=cmd_run)
 
 
@@ -379,7 +382,7 @@ async def _run(args: argparse.Namespace, cfg) -> int:
                   zenoh=not args.no_zenoh, zenoh_config=args.zenoh_config,
                   state_dir=_state_dir(args), wipe_params=args.wipe_params,
                   signing_key=args.signing_key_bytes, log_max_mb=args.log_max_mb,
-                  web_port=args.web_port)
+                  web_port=args.web_port, lockstep=args.lockstep)
     except ConfigError as e:  # found while building (e.g. a bad mavlink.links entry)
         print(f"sitl run: error: config {e}", file=sys.stderr)
         return EXIT_USAGE

@@ -64,7 +64,8 @@ from pymavlink import mavutil  # noqa: E402
 # velocity, Euler angles, body rates; thrust along body z, linear drag) in plain floats,
 # the same arithmetic and the same per-stage list building as the shared ref_rk4.py, so
 # that its steps/s match (checked in every run when that file is there).
-_YM, _YIXX, _YIYY, _YIZZ, _YL, _YKYAW, _YKD, _YG = 0.5, 5.9e-3, 5.9e-3, 1.16e-3, 0.255, 0.0024, 0.25, 9.81
+_YM, _YIXX, _YIYY, _YIZZ = 0.5, 5.9e-3, 5.9e-3, 1.16e-3            # [kg], [kg m^2]
+_YL, _YKYAW, _YKD, _YG = 0.255, 0.0024, 0.25, 9.81                   # [m], [m], [kg/s], [m/s^2]
 
 
 def _yard_f(s, u):
@@ -684,6 +685,7 @@ def main(argv=None) -> int:
     ap.add_argument("--fleet-seconds", type=float, default=10.0,
                     help="measurement window of each fleet size (default 10)")
     ap.add_argument("--fleet-start", type=int, default=40, help="first fleet size tried")
+    ap.add_argument("--fleet-step", type=int, default=5, help="fleet size step")
     ap.add_argument("--fleet-limit", type=int, default=80, help="largest fleet size tried")
     ap.add_argument("--fleet-instance", type=int, default=190,
                     help="first instance of the fleet (default 190: 190..249 hold 60)")
@@ -709,7 +711,7 @@ def main(argv=None) -> int:
             results["ack"] = bench_ack(a.instance)
         elif part == "fleet":
             results["fleet"] = bench_fleet(a.fleet_instance, a.fleet_seconds, start=a.fleet_start,
-                                           limit=a.fleet_limit)
+                                           limit=a.fleet_limit, step=a.fleet_step)
         elif part == "memory":
             results["memory"] = bench_memory(a.instance)
         elif part == "launch":

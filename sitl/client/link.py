@@ -21,6 +21,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
 from sitl.api import LandedState, Mode  # noqa: E402
+from sitl.client.lockstep import MAV_CMD_SIM_GRANT, LockstepClient  # noqa: E402
 from sitl.paramdefs.mavlink import PARAMS as _MAVLINK_PARAMS  # noqa: E402
 
 mavlink = mavutil.mavlink
@@ -86,12 +87,14 @@ def encode_param(value: float, ptype: int) -> float:
         struct.unpack("<f", struct.pack("<i", int(value)))[0]
 
 
-class Link:
+class Link(LockstepClient):
     """The vehicle ``sysid`` as heard on 127.0.0.1:``port`` (udpin; instance i sends to
     14540+i). ``gcs_heartbeat``: send our GCS HEARTBEAT once per second of sim time, as a
     ground station running at the vehicle's pace would. ``reader_thread``: a thread takes
     datagrams off the socket at once (parsed in `pump`), so a stalled client does not
     make the kernel drop telemetry (soak runs)."""
+
+    link_error = LinkError
 
     def __init__(self, port: int, sysid: int, source_system: int = GCS_SYSID,
                  source_component: int = GCS_COMPID, gcs_heartbeat: bool = True,
@@ -140,6 +143,14 @@ class Link:
         self.abort: Callable[[], str | None] = _no_abort
         self.on_pump: Callable[[], None] | None = None
         self._queue: collections.deque | None = None
+        # lockstep (`enable_lockstep`): grant step [ms] (None: off), the sim time the
+        # vehicle was last paused at [ms], a grant not yet answered, anything sent since
+        # the last barrier, and a hook giving the next sim time [s] to stop at exactly
+        self.lockstep_ms: int | None = None
+        self.horizon_ms = 0
+        self._pending_ms: int | None = None
+        self._dirty = True
+        self.lockstep_stop: Callable[[], float | None] | None = None
         if reader_thread:
             self._queue = collections.deque()
             self.max_backlog = 0
@@ -230,7 +241,8 @@ class Link:
             if m.get_srcSystem() == self.sysid and m.get_type() != "BAD_DATA":
                 self._handle(m)
         self.received += n
-        if self.gcs_heartbeat and self.heartbeats and self.t_ms >= self._next_hb_ms:
+        if self.gcs_heartbeat and self.heartbeats and self.t_ms >= self._next_hb_ms \
+                and self._pending_ms is None:   # lockstep: only sent while paused
             self._next_hb_ms = self.t_ms + 1000
             self.last_hb_sent = self.t
             self.send_heartbeat()
@@ -272,6 +284,9 @@ class Link:
         elif tp == "MISSION_ITEM_REACHED":
             self.reached.setdefault(m.seq, self.t)
         elif tp == "COMMAND_ACK":
+            if m.command == MAV_CMD_SIM_GRANT:
+                self._grant_ack(m)
+                return
             self.acks.append((m.command, m.result))
         elif tp == "PARAM_VALUE":
             self.params[m.param_id] = decode_param(m.param_value, m.param_type)
@@ -313,7 +328,10 @@ class Link:
                 raise WaitTimeout(f"timed out after {sim_s} s sim waiting for {what or pred}; "
                                   f"t={self.t:.1f} mode={self.mode} armed={self.armed} "
                                   f"pos={self.pos} texts={[x[2] for x in self.texts[-8:]]}")
-            self.pump(0.02)
+            if self.lockstep_ms and (self.heartbeats or getattr(self.conn, "clients", None)):
+                self._lockstep_advance(end)   # the vehicle was heard: grants reach it
+            else:
+                self.pump(0.02)
             why = self.abort()
             if why:
                 raise LinkError(why)

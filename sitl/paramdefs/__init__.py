@@ -6,8 +6,8 @@ declared only once across all areas (checked at import).
 from __future__ import annotations
 
 from sitl.params import Param
-from sitl.paramdefs import (app, commander, control, diagnosis, estimator, failsafe, geo,
-                            logs, mavlink, model, payload, sensors, web, wind)
+from sitl.paramdefs import (app, clock, commander, control, diagnosis, estimator, failsafe,
+                            geo, logs, mavlink, model, payload, sensors, web, wind)
 
 AREAS = {
     "model": model.PARAMS,
@@ -24,6 +24,7 @@ AREAS = {
     "wind": wind.PARAMS,
     "estimator": estimator.PARAMS,
     "geo": geo.PARAMS,
+    "clock": clock.PARAMS,   # issue 17: SIM_SPEED
 }
 
 ALL: tuple[Param, ...] = tuple(p for ps in AREAS.values() for p in ps)
