@@ -213,3 +213,13 @@ def test_lam_allocator_is_the_healthy_one_at_lambda_1_and_delivers_with_lam_hat(
     want = (u[0],) + torque_frd_to_flu(*u[1:])
     got = tuple(sum(B[r][i] * delivered[i] for i in range(4)) for r in range(4))
     assert la.sat == 0 and all(abs(a - b) < 1e-9 for a, b in zip(got, want))
+
+
+def test_disarmed_motors_stopped_start_the_next_flight_afresh():
+    sim = Synthetic((0.5, 1.0, 1.0, 1.0), seed=8)
+    est = _estimator(sim)
+    _run(sim, est, 1.0)
+    assert est.degraded[0] and est.lam[0] < 0.6
+    for _ in range(400):          # on the ground, motors stopped: the lag runs down
+        est.tick((0.0, 0.0, 0.0, 0.0), False)
+    assert est.degraded == [False] * 4 and est.lam == [1.0] * 4 and est.held

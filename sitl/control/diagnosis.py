@@ -47,6 +47,7 @@ F_EXCITE = 0.3      # [1] below this fraction of m g predicted collective: hold
 LAM_HI = 1.5        # [1] lam_hat is kept in [0, LAM_HI]
 
 _isfinite = math.isfinite
+_HEALTHY = [False, False, False, False]
 
 
 class EstimatorGains:
@@ -113,8 +114,10 @@ class MotorEstimator:
         self.reset()
 
     def reset(self) -> None:
-        """Forget: lam_hat 1, sigma sqrt(P_INIT) (a new flight or a new airframe)."""
+        """Forget: lam_hat 1, sigma sqrt(P_INIT), nothing degraded (a new flight: done on
+        the ground once the motors are stopped)."""
         self.lam[:] = [1.0, 1.0, 1.0, 1.0]
+        self.degraded[:] = [False, False, False, False]
         self.P[:] = [P_INIT] * 4
         self._w0 = None
         self._buf.clear()
@@ -186,6 +189,8 @@ class MotorEstimator:
         if self.suspended:
             return self._hold("rotor-loss controller")
         if not in_air:
+            if F[0] + F[1] + F[2] + F[3] < 1e-6 and self.degraded != _HEALTHY:
+                self.reset()      # motors stopped (disarmed): the next flight starts afresh
             return self._hold("on the ground")
         sample = self._imu()
         acc, gyr = sample[1], sample[2]
