@@ -137,3 +137,56 @@ def test_mavsdk_sees_the_isolation_statustext():
         except BaseException:
             print(output(proc))
             raise
+
+
+def test_zenoh_diagnosis_key_at_10_hz():
+    import json
+    import threading
+
+    import zenoh
+
+    inst = INSTANCE + 2
+    got, lock = [], threading.Lock()
+
+    def on_sample(s):
+        with lock:
+            got.append(json.loads(s.payload.to_string()))
+
+    def subscriber():
+        conf = zenoh.Config()
+        conf.insert_json5("mode", '"peer"')
+        conf.insert_json5("connect/endpoints", f'["tcp/127.0.0.1:{7447 + inst}"]')
+        conf.insert_json5("listen/endpoints", "[]")
+        conf.insert_json5("scouting/multicast/enabled", "false")
+        return zenoh.open(conf)
+
+    with emulator(inst, speed="2", zenoh=True) as proc:
+        session = None
+        try:
+            for _ in range(50):
+                try:
+                    session = subscriber()
+                    break
+                except Exception:
+                    time.sleep(0.1)
+            assert session is not None, output(proc)
+            session.declare_subscriber(f"sitl/{1 + inst}/diagnosis", on_sample)
+            wall = time.monotonic() + 30
+            while time.monotonic() < wall:
+                with lock:
+                    if len(got) >= 20:
+                        break
+                time.sleep(0.05)
+            with lock:
+                samples = list(got)
+            assert len(samples) >= 20, output(proc)
+            p = samples[-1]
+            assert set(p) == {"t", "lam_hat", "sigma", "degraded", "held"}
+            assert p["lam_hat"] == [1.0] * 4 and p["held"] is True
+            assert p["degraded"] == [False] * 4 and all(0 < s < 0.2 for s in p["sigma"])
+            t = [x["t"] for x in samples]
+            rate = (len(t) - 1) / (t[-1] - t[0])
+            assert rate == pytest.approx(10.0, rel=0.05)
+        finally:
+            if session is not None:
+                session.close()
