@@ -43,6 +43,8 @@ P_RESET = 0.04      # [1] variance added when a window's innovation is beyond th
 P_MIN = 1e-6        # [1] floor of the variances (keeps the filter responsive)
 EPS_M = 0.02        # [1] model-error floor of the moment rows, relative to the row signal
 EPS_F = 0.02        # [1] ... of the collective row (drag k_t w_B is not observed)
+N_EARLY = 5         # [steps] shortest window (closed early on a command step)
+JUMP_N = 0.15       # [N] change of |f1 - f3| + |f2 - f4| within a window that closes it
 F_EXCITE = 0.3      # [1] below this fraction of m g predicted collective: hold
 LAM_HI = 1.5        # [1] lam_hat is kept in [0, LAM_HI]
 
@@ -94,8 +96,11 @@ class MotorEstimator:
         Bi = mixer.B_inv
         self._Ainv = tuple((Bi[i][0], Bi[i][1], -Bi[i][2], -Bi[i][3]) for i in range(4))
         self.n = max(1, int(round(WINDOW_S / dt)))
-        self.T = self.n * dt
-        self.rho = math.exp(-self.T / self.tau) if self.tau > 0.0 else 0.0
+        self.dt = dt
+        self.T = self.n * dt      # [s] a full window (one closed early is shorter)
+        # rotor-lag decay over a window of k steps, k = 0..n
+        self._rho = tuple(math.exp(-k * dt / self.tau) if self.tau > 0.0 else 0.0
+                          for k in range(self.n + 1))
         self._imu = imu
         self.gains = gains
         self.lam = [1.0, 1.0, 1.0, 1.0]
@@ -157,10 +162,11 @@ class MotorEstimator:
         """Window-mean command through the rotor lag (first order on rotor speed, thrust
         ~ speed^2), closed form over T: (F_i [N s], f_hat_i(t1) [N])."""
         n = len(buf)
+        self._T_last = n * self.dt
         c = [sum(col) / n for col in zip(*buf)]
         last = buf[-1]
         buf.clear()
-        T, tau, rho, s = self.T, self.tau, self.rho, self._s
+        T, tau, rho, s = n * self.dt, self.tau, self._rho[n], self._s
         F, fe = [0.0] * 4, [0.0] * 4
         for i in range(4):
             ci = c[i]
@@ -203,7 +209,7 @@ class MotorEstimator:
         if w0 is None:
             self.held, self.hold_reason = True, "starting"
             return None
-        T = self.T
+        T = self._T_last
         F0, F1, F2, F3 = F
         if F0 + F1 + F2 + F3 < F_EXCITE * self.m * self.g * T:
             self.held, self.hold_reason = True, "low thrust"
@@ -309,6 +315,8 @@ class Diagnosis:
                            on * float(sensor_sec.get("accel_noise", 0.0)))
         self._buf = self.est._buf
         self._n = self.est.n
+        self._ac = self._bd = 0.0    # [N] f1 - f3, f2 - f4 at the start of the window
+        self.early = 0               # windows closed early
         self.params = params
         self.alloc = None     # CTL_FTC_MODE 3's LamAllocator, set by the Controller
         self.enabled = params["FD_EST_EN"] == 1
@@ -330,8 +338,19 @@ class Diagnosis:
         once per window."""
         buf = self._buf
         buf.append(f_cmd)
-        if len(buf) < self._n:
-            return
+        n = len(buf)
+        if n < self._n:
+            if n < N_EARLY:
+                return
+            # a step in the roll/pitch command differentials since the window began (the
+            # rate loop reacting to a lost rotor within a step): close the window now, so
+            # a loss is named in ~N_EARLY steps rather than up to a whole window
+            a, b, c, d = f_cmd
+            if abs(a - c - self._ac) + abs(b - d - self._bd) < JUMP_N:
+                return
+            self.early += 1
+        a, b, c, d = f_cmd
+        self._ac, self._bd = a - c, b - d
         if not self.enabled:
             buf.clear()
             return
