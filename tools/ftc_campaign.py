@@ -130,7 +130,9 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--motors", type=int, nargs="+", default=[1, 2, 3, 4])
     ap.add_argument("--out", default="logs/ftc_campaign")
+    ap.add_argument("--modes", type=int, nargs="+", default=list(MODES))
     ap.add_argument("--skip-grid", action="store_true")
+    ap.add_argument("--skip-collective", action="store_true")
     a = ap.parse_args()
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -138,7 +140,7 @@ def main() -> None:
     t_wall = time.monotonic()
     if not a.skip_grid:
         for onset_name, onset in ONSETS.items():
-            for mode in MODES:
+            for mode in a.modes:
                 for motor in a.motors:
                     for lam in LAMBDAS:
                         r = fly([motor], lam, onset, {"CTL_FTC_MODE": mode})
@@ -155,7 +157,7 @@ def main() -> None:
             w.writeheader()
             w.writerows(rows)
     coll = []
-    for alt_mode in (0, 1):
+    for alt_mode in () if a.skip_collective else (0, 1):
         for lam in (1.0, 0.75, 0.6):
             r = fly([1, 2, 3, 4], lam, 15.0, {"CTL_ALT_MODE": alt_mode})
             coll.append((alt_mode, lam, r))

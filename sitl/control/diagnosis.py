@@ -40,10 +40,10 @@ from sitl.api import MotorDiagnosis, Severity
 WINDOW_S = 0.02     # [s] estimation window (50 Hz filter updates)
 P_INIT = 0.01       # [1] initial variance of lam_hat (sigma 0.1)
 P_RESET = 0.04      # [1] variance added when a window's innovation is beyond the gate
+RESET_SHARE = 0.1   # [1] a rotor is re-opened if it has this share of the window's NIS
 P_MIN = 1e-6        # [1] floor of the variances (keeps the filter responsive)
 EPS_M = 0.02        # [1] model-error floor of the moment rows, relative to the row signal
 EPS_F = 0.02        # [1] ... of the collective row (drag k_t w_B is not observed)
-N_EARLY = 5         # [steps] shortest window (closed early on a command step)
 JUMP_N = 0.15       # [N] change of |f1 - f3| + |f2 - f4| within a window that closes it
 F_EXCITE = 0.3      # [1] below this fraction of m g predicted collective: hold
 LAM_HI = 1.5        # [1] lam_hat is kept in [0, LAM_HI]
@@ -254,8 +254,9 @@ class MotorEstimator:
             ri = (a0 * a0 * Rc + ax * ax * Rx + ay * ay * Ry + az_ * az_ * Rz) / (Fi * Fi)
             P[i] += qT
             e = zi / Fi - lam[i]
-            nis += e * e / (P[i] + ri)
-            meas.append((e, ri))
+            ni = e * e / (P[i] + ri)
+            nis += ni
+            meas.append((e, ri, ni))
         self.nis = nis
         reset = nis > g.gate
         if reset:
@@ -264,8 +265,10 @@ class MotorEstimator:
             m = meas[i]
             if m is None:
                 continue
-            e, ri = m
-            Pi = P[i] + P_RESET if reset else P[i]
+            e, ri, ni = m
+            # re-open only the rotors that carry the surprise (isolation: a step on one
+            # motor must not drag the estimates of the others)
+            Pi = P[i] + P_RESET if reset and ni > RESET_SHARE * nis else P[i]
             k = Pi / (Pi + ri)
             li = lam[i] + k * e
             lam[i] = 0.0 if li < 0.0 else (LAM_HI if li > LAM_HI else li)
@@ -340,11 +343,11 @@ class Diagnosis:
         buf.append(f_cmd)
         n = len(buf)
         if n < self._n:
-            if n < N_EARLY:
+            if n & 3 or n < 8:
                 return
-            # a step in the roll/pitch command differentials since the window began (the
-            # rate loop reacting to a lost rotor within a step): close the window now, so
-            # a loss is named in ~N_EARLY steps rather than up to a whole window
+            # every 4th step from the 8th: a step in the roll/pitch command differentials since the
+            # window began (the rate loop reacting to a lost rotor within a step) closes
+            # the window now, so a loss is named in 8-12 steps rather than up to a window
             a, b, c, d = f_cmd
             if abs(a - c - self._ac) + abs(b - d - self._bd) < JUMP_N:
                 return
