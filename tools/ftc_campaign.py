@@ -7,7 +7,8 @@ in-process on `sitl.vehicle.Vehicle` (no sockets, default vehicle and sensor noi
 
 Timeline as ftc_forward_base.yaml: take off to 10 m, at t = 20 s goto 250 m north at the
 cruise speed (5 m/s); the fault lambda_motor = lam at onset 15 s (hover) or 30 s (forward
-flight), flown WATCH_S = 10 s after it (the socket campaign flies on to t = 45 s). Per run: outcome (0 pass, 1 altitude error > 1.5 m, 3 crash),
+flight), flown WATCH_S = 10 s after it (the socket campaign flies on to t = 45 s). Per
+run: outcome (0 pass, 1 altitude error > 1.5 m, 3 crash),
 max altitude error after the fault [m], time to detection [s] (the faulted motor flagged
 degraded by the estimator, or the rotor-loss law engaged, whichever first; blank: never),
 max tilt [deg]. Writes runs.csv, tables.md and heat-map PNGs into --out.

@@ -22,11 +22,15 @@ the noisy gyro usable: rates are never differentiated, so gyro white noise enter
 sqrt(2) sigma_g J per window whatever T, and a gyro bias cancels.
 
 A fault is a step, not a random walk: when a window's normalised innovation (sum over the
-four rotors) exceeds FD_EST_GATE the variances are re-opened (+ P_RESET), so that one window
-re-estimates lambda (a loss is named in the first window after it). The estimate is held
-(`held` True, `hold_reason` says why) on the ground, with too little thrust, while the
-rotor-loss controller spins the vehicle (its dynamics are outside this model), and on a
-NaN/inf IMU sample; lam_hat never becomes NaN.
+four rotors) exceeds FD_EST_GATE the variances of the rotors carrying at least RESET_SHARE
+of it are re-opened (+ P_RESET), so that one window re-estimates their lambda (a loss is
+named in the first window after it) and the others are not dragged along. A window is
+closed early (every 4th step from the 8th) when the roll/pitch command differentials have
+stepped by JUMP_N since it began: the rate loop reacting to a lost rotor.
+
+The estimate is held (`held` True, `hold_reason` says why) on the ground, with too little
+thrust, while the rotor-loss controller spins the vehicle (its dynamics are outside this
+model), and on a NaN/inf IMU sample; lam_hat never becomes NaN.
 
 Cost: `Diagnosis.tick` appends the command (every physics step); once per window the IMU
 is sampled (`Sensors.imu()`, the sensor layer's public sample) and the filter runs.
