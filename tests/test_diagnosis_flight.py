@@ -2,7 +2,6 @@
 sockets): the hover step, a fault in a square mission, complete loss, no false alarm in
 missions (a short version; tools/bench_diagnosis.py flies the 30 minutes), and the
 lam_hat allocation (CTL_FTC_MODE 3) against mode 0 in forward flight."""
-import math
 
 import pytest
 

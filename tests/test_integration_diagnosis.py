@@ -4,7 +4,6 @@ station (`sitl.client.VehicleClient`) reads lam_hat and sigma from NAMED_VALUE_F
 the recovery after it is cleared, and the FD_* ranges refused with the echo; the real
 `mavsdk` package sees the STATUSTEXT."""
 import asyncio
-import math
 import time
 
 import pytest
