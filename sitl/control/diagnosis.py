@@ -22,11 +22,15 @@ the noisy gyro usable: rates are never differentiated, so gyro white noise enter
 sqrt(2) sigma_g J per window whatever T, and a gyro bias cancels.
 
 A fault is a step, not a random walk: when a window's normalised innovation (sum over the
-four rotors) exceeds FD_EST_GATE the variances are re-opened (+ P_RESET), so that one window
-re-estimates lambda (a loss is named in the first window after it). The estimate is held
-(`held` True, `hold_reason` says why) on the ground, with too little thrust, while the
-rotor-loss controller spins the vehicle (its dynamics are outside this model), and on a
-NaN/inf IMU sample; lam_hat never becomes NaN.
+four rotors) exceeds FD_EST_GATE the variances of the rotors carrying at least RESET_SHARE
+of it are re-opened (+ P_RESET), so that one window re-estimates their lambda (a loss is
+named in the first window after it) and the others are not dragged along. A window is
+closed early (every 4th step from the 8th) when the roll/pitch command differentials have
+stepped by JUMP_N since it began: the rate loop reacting to a lost rotor.
+
+The estimate is held (`held` True, `hold_reason` says why) on the ground, with too little
+thrust, while the rotor-loss controller spins the vehicle (its dynamics are outside this
+model), and on a NaN/inf IMU sample; lam_hat never becomes NaN.
 
 Cost: `Diagnosis.tick` appends the command (every physics step); once per window the IMU
 is sampled (`Sensors.imu()`, the sensor layer's public sample) and the filter runs.
@@ -40,13 +44,16 @@ from sitl.api import MotorDiagnosis, Severity
 WINDOW_S = 0.02     # [s] estimation window (50 Hz filter updates)
 P_INIT = 0.01       # [1] initial variance of lam_hat (sigma 0.1)
 P_RESET = 0.04      # [1] variance added when a window's innovation is beyond the gate
+RESET_SHARE = 0.1   # [1] a rotor is re-opened if it has this share of the window's NIS
 P_MIN = 1e-6        # [1] floor of the variances (keeps the filter responsive)
 EPS_M = 0.02        # [1] model-error floor of the moment rows, relative to the row signal
 EPS_F = 0.02        # [1] ... of the collective row (drag k_t w_B is not observed)
+JUMP_N = 0.15       # [N] change of |f1 - f3| + |f2 - f4| within a window that closes it
 F_EXCITE = 0.3      # [1] below this fraction of m g predicted collective: hold
 LAM_HI = 1.5        # [1] lam_hat is kept in [0, LAM_HI]
 
 _isfinite = math.isfinite
+_HEALTHY = [False, False, False, False]
 
 
 class EstimatorGains:
@@ -93,8 +100,11 @@ class MotorEstimator:
         Bi = mixer.B_inv
         self._Ainv = tuple((Bi[i][0], Bi[i][1], -Bi[i][2], -Bi[i][3]) for i in range(4))
         self.n = max(1, int(round(WINDOW_S / dt)))
-        self.T = self.n * dt
-        self.rho = math.exp(-self.T / self.tau) if self.tau > 0.0 else 0.0
+        self.dt = dt
+        self.T = self.n * dt      # [s] a full window (one closed early is shorter)
+        # rotor-lag decay over a window of k steps, k = 0..n
+        self._rho = tuple(math.exp(-k * dt / self.tau) if self.tau > 0.0 else 0.0
+                          for k in range(self.n + 1))
         self._imu = imu
         self.gains = gains
         self.lam = [1.0, 1.0, 1.0, 1.0]
@@ -113,8 +123,10 @@ class MotorEstimator:
         self.reset()
 
     def reset(self) -> None:
-        """Forget: lam_hat 1, sigma sqrt(P_INIT) (a new flight or a new airframe)."""
+        """Forget: lam_hat 1, sigma sqrt(P_INIT), nothing degraded (a new flight: done on
+        the ground once the motors are stopped)."""
         self.lam[:] = [1.0, 1.0, 1.0, 1.0]
+        self.degraded[:] = [False, False, False, False]
         self.P[:] = [P_INIT] * 4
         self._w0 = None
         self._buf.clear()
@@ -154,10 +166,11 @@ class MotorEstimator:
         """Window-mean command through the rotor lag (first order on rotor speed, thrust
         ~ speed^2), closed form over T: (F_i [N s], f_hat_i(t1) [N])."""
         n = len(buf)
+        self._T_last = n * self.dt
         c = [sum(col) / n for col in zip(*buf)]
         last = buf[-1]
         buf.clear()
-        T, tau, rho, s = self.T, self.tau, self.rho, self._s
+        T, tau, rho, s = n * self.dt, self.tau, self._rho[n], self._s
         F, fe = [0.0] * 4, [0.0] * 4
         for i in range(4):
             ci = c[i]
@@ -186,6 +199,8 @@ class MotorEstimator:
         if self.suspended:
             return self._hold("rotor-loss controller")
         if not in_air:
+            if F[0] + F[1] + F[2] + F[3] < 1e-6 and self.degraded != _HEALTHY:
+                self.reset()      # motors stopped (disarmed): the next flight starts afresh
             return self._hold("on the ground")
         sample = self._imu()
         acc, gyr = sample[1], sample[2]
@@ -198,7 +213,7 @@ class MotorEstimator:
         if w0 is None:
             self.held, self.hold_reason = True, "starting"
             return None
-        T = self.T
+        T = self._T_last
         F0, F1, F2, F3 = F
         if F0 + F1 + F2 + F3 < F_EXCITE * self.m * self.g * T:
             self.held, self.hold_reason = True, "low thrust"
@@ -243,8 +258,9 @@ class MotorEstimator:
             ri = (a0 * a0 * Rc + ax * ax * Rx + ay * ay * Ry + az_ * az_ * Rz) / (Fi * Fi)
             P[i] += qT
             e = zi / Fi - lam[i]
-            nis += e * e / (P[i] + ri)
-            meas.append((e, ri))
+            ni = e * e / (P[i] + ri)
+            nis += ni
+            meas.append((e, ri, ni))
         self.nis = nis
         reset = nis > g.gate
         if reset:
@@ -253,8 +269,10 @@ class MotorEstimator:
             m = meas[i]
             if m is None:
                 continue
-            e, ri = m
-            Pi = P[i] + P_RESET if reset else P[i]
+            e, ri, ni = m
+            # re-open only the rotors that carry the surprise (isolation: a step on one
+            # motor must not drag the estimates of the others)
+            Pi = P[i] + P_RESET if reset and ni > RESET_SHARE * nis else P[i]
             k = Pi / (Pi + ri)
             li = lam[i] + k * e
             lam[i] = 0.0 if li < 0.0 else (LAM_HI if li > LAM_HI else li)
@@ -304,6 +322,8 @@ class Diagnosis:
                            on * float(sensor_sec.get("accel_noise", 0.0)))
         self._buf = self.est._buf
         self._n = self.est.n
+        self._ac = self._bd = 0.0    # [N] f1 - f3, f2 - f4 at the start of the window
+        self.early = 0               # windows closed early
         self.params = params
         self.alloc = None     # CTL_FTC_MODE 3's LamAllocator, set by the Controller
         self.enabled = params["FD_EST_EN"] == 1
@@ -325,8 +345,19 @@ class Diagnosis:
         once per window."""
         buf = self._buf
         buf.append(f_cmd)
-        if len(buf) < self._n:
-            return
+        n = len(buf)
+        if n < self._n:
+            if n & 3 or n < 8:
+                return
+            # every 4th step from the 8th: a step in the roll/pitch command differentials since the
+            # window began (the rate loop reacting to a lost rotor within a step) closes
+            # the window now, so a loss is named in 8-12 steps rather than up to a window
+            a, b, c, d = f_cmd
+            if abs(a - c - self._ac) + abs(b - d - self._bd) < JUMP_N:
+                return
+            self.early += 1
+        a, b, c, d = f_cmd
+        self._ac, self._bd = a - c, b - d
         if not self.enabled:
             buf.clear()
             return
