@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parent.parent / "sitl"
 
 # (layer name, module prefixes), lowest first. One declaration of the order.
 LAYERS = (
-    ("base", ("sitl", "sitl.params", "sitl.paramdefs", "sitl.config", "sitl.api",
+    ("base", ("sitl", "sitl.params", "sitl.paramdefs", "sitl.config", "sitl.readouts", "sitl.api",
               "sitl.lockstep")),
     ("model", ("sitl.model",)),
     ("sensors", ("sitl.sensors",)),
@@ -24,8 +24,9 @@ LAYERS = (
                    "sitl.payload")),     # issue 11: camera, gimbal, spare outputs
     ("vehicle", ("sitl.vehicle",)),
     ("io", ("sitl.mavlink", "sitl.telemetry", "sitl.web")),   # sitl.web: the fault console
-    ("app", ("sitl.app", "sitl.clock", "sitl.persist", "sitl.signing_state")),
-    ("run", ("sitl.run",)),              # `sitl run`: arguments and the run of an App
+    ("app", ("sitl.app", "sitl.clock", "sitl.persist", "sitl.signing_state",
+             "sitl.slots")),
+    ("run", ("sitl.run_args", "sitl.run")),              # `sitl run`: arguments and the run of an App
     ("client", ("sitl.client",)),        # the MAVLink client library (api, frames, pymavlink)
     ("scenario", ("sitl.scenario",)),
     ("cli", ("sitl.cli", "sitl.__main__")),

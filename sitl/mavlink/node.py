@@ -12,7 +12,6 @@ from __future__ import annotations
 import asyncio
 import collections
 import logging
-import socket
 import time
 from typing import Callable
 
@@ -20,7 +19,7 @@ from pymavlink.dialects.v20 import common as mav
 
 from sitl import failures
 from sitl.api import Event, Severity, VehicleView
-from sitl.mavlink import camera, failure_cmd, handlers
+from sitl.mavlink import camera, failure_cmd, handlers, transport
 from sitl.mavlink.codec import Decoder, Encoder
 from sitl.mavlink.links import link_specs
 from sitl.mavlink.log_proto import LogProtocol
@@ -39,7 +38,6 @@ PEER_EXPIRE_EVERY_S = 1.0    # [s] wall
 MAX_EVENTS_QUEUED = 256
 MAX_ERRORS_LOGGED = 20
 REFUSED_SUMMARY_S = 10.0     # [s wall] at most one "refused" summary line per period
-_PEEK = socket.MSG_PEEK | socket.MSG_DONTWAIT
 ECHO_BATCH_S = 0.05          # [s wall] longest a PARAM_SET echo waits for more sets to batch
 
 
@@ -359,7 +357,7 @@ class MavlinkNode:
         # A burst (a GCS uploading many parameters) is one save: while more datagrams wait
         # in a socket, handle them first (asyncio reads one per socket per iteration), for
         # at most ECHO_BATCH_S.
-        if time.monotonic() - self._echo_since < ECHO_BATCH_S and self._datagram_waiting():
+        if time.monotonic() - self._echo_since < ECHO_BATCH_S and transport.datagram_waiting(self.links):
             asyncio.get_running_loop().call_soon(self._send_echoes)
             return
         try:
@@ -389,22 +387,6 @@ class MavlinkNode:
         log.warning("sitl: sysid %d refused %d frames in the last %.0f s (since start: %s)",
                     self.sysid, new, REFUSED_SUMMARY_S,
                     ", ".join(f"{k} {v}" for k, v in counts.items() if v))
-
-    def _datagram_waiting(self) -> bool:
-        """True when a datagram (not an ICMP error: those make a socket readable too)
-        waits in one of the links' sockets."""
-        for link in self.links:
-            sock = link.sock
-            if sock is None:
-                continue
-            try:
-                if sock.recv(1, _PEEK):
-                    return True
-            except (BlockingIOError, InterruptedError):
-                pass
-            except OSError:   # a pending ICMP error, now taken: not a datagram
-                pass
-        return False
 
     def _on_param(self, name: str, _value) -> None:
         self.params_changed.setdefault(name)

@@ -269,3 +269,20 @@ class Link:
         if self._presock is not None:
             self._presock.close()
             self._presock = None
+
+
+def datagram_waiting(links) -> bool:
+    """True when a datagram (not an ICMP error: those make a socket readable too) waits in
+    one of the ``links``' sockets."""
+    for link in links:
+        sock = link.sock
+        if sock is None:
+            continue
+        try:
+            if sock.recv(1, socket.MSG_PEEK | socket.MSG_DONTWAIT):
+                return True
+        except (BlockingIOError, InterruptedError):
+            pass
+        except OSError:   # a pending ICMP error, now taken: not a datagram
+            pass
+    return False
