@@ -9,6 +9,7 @@ Tick order (one direction): commander (outer rate) -> controller -> allocation -
 from __future__ import annotations
 
 import collections
+import functools
 import operator
 from typing import Callable
 
@@ -39,11 +40,23 @@ _YAW_REPORT = ((Severity.CRITICAL, "motor {} saturated: yaw authority lost", "ya
                 False),
                (Severity.INFO, "yaw authority regained", "yaw_authority", True))
 
+DIAG_SEED = 1_000_003   # offset of the motor estimator's IMU noise seed
+
 
 def _reads(path: str) -> property:
     """A read-only property giving ``self.<path>`` (e.g. "commander.mode"): the
     `VehicleView` read-outs that are a part's attribute as it is."""
     return property(operator.attrgetter(path), doc=f"``{path}`` (read-only)")
+
+
+def _calls(part: str, fn):
+    """A facade method delegating to ``self.<part>.<fn>``, with fn's signature."""
+    name = fn.__name__
+
+    @functools.wraps(fn)
+    def call(self, *args, **kw):
+        return getattr(getattr(self, part), name)(*args, **kw)
+    return call
 
 
 def _div(rate_hz: int, loop_hz: int) -> int:
@@ -92,26 +105,30 @@ class Vehicle:
         self._td_worst = 0.0    # [m/s] worst touchdown since last above LIFTOFF_HEIGHT
         # motor Lambda (timed, in sim time) and PX4's sensor/system failures
         self.failures = Failures(self.params, self.model, self.emit)
-        self.wind = wind_from_params(self.params, cfg.section("wind"), seed + instance)
+        self.wind = wind_from_params(self.params, cfg.section("wind"), seed)
         # the vehicle's own wind estimate (WIND_COV), sampled by the I/O layer
         self.wind.estimate = WindEstimator(self.model.m, self.model.af.k_t, self.state)
         self.failures.reactions = Reactions()   # to GPS and battery failures (PX4's)
         # sampled lazily by the I/O layer (at each message's rate), never on the tick;
         # a `sitl.api.SensorView`, part of the I/O layers' interface as it is
-        self.sensors = Sensors(cfg.section("sensors"), seed + instance, self.home, self.state,
+        self.sensors = Sensors(cfg.section("sensors"), seed, self.home, self.state,
                                self.failures)
         # what control, the commander and the state messages fly on: the truth, or the
         # onboard estimator's `NavState` (estimator.source: ekf)
         self.nav = self.state
         if cfg["estimator.source"] == "ekf":
             self.nav = Estimator({**cfg.section("sensors"), **cfg.section("estimator")},
-                                 seed + instance, self.home, self.state, self.failures,
+                                 seed, self.home, self.state, self.failures,
                                  rate).nav
             self.sensors.use_estimate(self.nav)
         # --- issue 14: motor diagnosis (lam_hat from commands + IMU; mode 3 allocates with it)
-        self.controller.use_diagnosis(Diagnosis(self.model.af, self.mixer, self.dt,
-                                                self.sensors, cfg.section("sensors"),
-                                                self.params, self.emit))
+        # Its IMU draws its own noise stream: `self.sensors` is sampled by the I/O layer
+        # when clients listen (wall-clock dependent), which must never change the flight.
+        imu = Sensors(cfg.section("sensors"), seed + DIAG_SEED, self.home,
+                      self.state, self.failures)
+        self.controller.use_diagnosis(Diagnosis(self.model.af, self.mixer, self.dt, imu,
+                                                cfg.section("sensors"), self.params,
+                                                self.emit))
 
     # --- events -------------------------------------------------------------------------
     def subscribe(self, fn: Callable[[Event], None]) -> None:
@@ -361,38 +378,16 @@ class Vehicle:
         s = self.commander.sticks
         return (s.roll, s.pitch, s.yaw, s.throttle, s.t_us)
 
-
     # --- issue 11: fence, rally, orbit, follow ---
-    def fence_check(self, item: MissionItem):
-        return self.commander.fence_check(item)
-
-    def fence_set(self, items: list[MissionItem]) -> Result:
-        return self.commander.fence_set(items)
-
-    def fence_clear(self) -> Result:
-        return self.commander.fence_clear()
-
-    fence_items = _reads("commander.fence_items")          # list[MissionItem]
-
-    def fence_status(self):
-        return self.commander.fence_status()
-
-    def rally_check(self, item: MissionItem):
-        return self.commander.rally_check(item)
-
-    def rally_set(self, items: list[MissionItem]) -> Result:
-        return self.commander.rally_set(items)
-
-    def rally_clear(self) -> Result:
-        return self.commander.rally_clear()
-
-    rally_items = _reads("commander.rally_items")          # list[MissionItem]
-
-    def orbit(self, radius, speed, yaw_mode, centre_ne, d) -> Result:
-        return self.commander.orbit(radius, speed, yaw_mode, centre_ne, d)
-
-    def orbit_status(self):
-        return self.commander.orbit_status()
-
-    def follow_target(self, ned, vel_ned, wall_s: float) -> None:
-        self.commander.follow_target(ned, vel_ned, wall_s)
+    fence_check = _calls("commander", Commander.fence_check)      # (item) -> reason | None
+    fence_set = _calls("commander", Commander.fence_set)          # (items) -> Result
+    fence_clear = _calls("commander", Commander.fence_clear)      # () -> Result
+    fence_items = _reads("commander.fence_items")      # list[MissionItem]
+    fence_status = _calls("commander", Commander.fence_status)    # () -> FENCE_STATUS fields
+    rally_check = _calls("commander", Commander.rally_check)      # (item) -> reason | None
+    rally_set = _calls("commander", Commander.rally_set)          # (items) -> Result
+    rally_clear = _calls("commander", Commander.rally_clear)      # () -> Result
+    rally_items = _reads("commander.rally_items")      # list[MissionItem]
+    orbit = _calls("commander", Commander.orbit)
+    orbit_status = _calls("commander", Commander.orbit_status)    # () -> (r, n, e, d) | None
+    follow_target = _calls("commander", Commander.follow_target)  # (ned, vel_ned, wall_s)

@@ -14,9 +14,7 @@ T_END_US = 12_000_000
 
 def _fly(clock, instance, log_dir):
     cfg = load_config()
-    # the sensors' noise is seeded by seed + instance: keep that sum for every run, since
-    # the motor estimator's lam_hat (in the CSV) and the estimator fly on that noise
-    app = App(cfg, clock, instance=instance, seed=18 - instance, log_dir=log_dir)
+    app = App(cfg, clock, instance=instance, seed=7, log_dir=log_dir)
     v = app.slots[0].vehicle
     c = v.commander
     app.at(200_000, lambda: c.arm())

@@ -55,7 +55,7 @@ def test_full_log_disk_stops_the_logs_not_the_vehicle(tmp_path):
     stopped = [ln for ln in err.splitlines() if ln.startswith("sitl: log stopped: ")]
     assert stopped, err
     # one line per log at most, each naming the file and the reason
-    files = [re.search(r" (/\S+\.(csv|tlog)): ", ln) for ln in stopped]
+    files = [re.search(r" (/\S+\.(csv|tlog|ulg)): ", ln) for ln in stopped]
     assert all(files), stopped
     assert len(files) == len({f[1] for f in files}), stopped
     assert all("No space left on device" in ln for ln in stopped), stopped

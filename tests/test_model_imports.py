@@ -20,7 +20,7 @@ def test_no_io_imports_and_short(path):
         top = n.split(".")[0]
         assert top not in FORBIDDEN, f"{path.name} imports {n}"
         assert top in {"sitl", "numpy", "math", "dataclasses", "__future__", "typing",
-                       "functools", "re"}, \
+                       "functools", "re", "random"}, \
             f"{path.name} imports {n}"
     assert len(path.read_text().splitlines()) < 450
 

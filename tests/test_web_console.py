@@ -29,7 +29,9 @@ def test_state_and_geo_are_json_of_the_view(rig):
     s = rig.vc.state()
     assert json.loads(json.dumps(s)) == s
     assert s["type"] == "state" and s["sysid"] == 2 and s["mode"] and s["armed"] is False
-    assert s["lam"] == [1.0] * 4 and s["lam_set"] == [1.0] * 4 and s["lam_hat"] is None
+    assert s["lam"] == [1.0] * 4 and s["lam_set"] == [1.0] * 4
+    d = rig.vehicle.diagnosis       # the motor estimator's belief, as the view gives it
+    assert s["lam_hat"] == (None if d is None else [round(x, 3) for x in d.lam_hat])
     assert s["landed"] == "ON_GROUND" and s["speed"] == 2.0 and len(s["f_cmd"]) == 4
     g = rig.vc.geo()
     assert g["type"] == "geo" and g["waypoints"] == [] and g["home"] == [0.0, 0.0]

@@ -68,14 +68,12 @@ class CameraLink:
     def reply(self, ctx, msg) -> None:
         ctx.link.send_to(self.encode(msg), ctx.addr)
 
-    def heartbeat(self, links) -> None:
-        """The camera's HEARTBEAT, sent with the autopilot's (just before it, on the same
-        links: pymavlink's mavutil keeps only the newest HEARTBEAT of a system, and its
+    def heartbeat(self) -> bytes:
+        """The camera's HEARTBEAT frame, sent with the autopilot's (just before it, on the
+        same links: pymavlink's mavutil keeps only the newest HEARTBEAT of a system, and its
         set_mode() reads the autopilot type there)."""
-        data = self.encode(mav.MAVLink_heartbeat_message(
+        return self.encode(mav.MAVLink_heartbeat_message(
             mav.MAV_TYPE_CAMERA, mav.MAV_AUTOPILOT_INVALID, 0, 0, mav.MAV_STATE_ACTIVE, 3))
-        for link in links:
-            link.broadcast(data)
 
 
 # --- messages --------------------------------------------------------------------------

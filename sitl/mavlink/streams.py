@@ -90,7 +90,7 @@ class Streams:
         self.errors = 0
         # called with the links about to get the autopilot's HEARTBEAT: a component's own
         # HEARTBEAT sent just before it, so pymavlink's "last HEARTBEAT" stays the vehicle's
-        self.before_heartbeat: Callable[[list], None] | None = None
+        self.before_heartbeat: Callable[[], bytes] | None = None
 
     def _default_period(self, d: StreamDef, link) -> int:
         hz = link.spec.rates.get(d.name, None)
@@ -177,13 +177,12 @@ class Streams:
                 self.errors += 1
                 node.log_error(f"stream {d.name}", e)
                 continue
-            if d.name == "HEARTBEAT" and self.before_heartbeat is not None:
-                self.before_heartbeat(due)     # other components' (the camera's) go first
             frames = groups.get(due)
             if frames is None:
-                groups[due] = [data]
-            else:
-                frames.append(data)
+                frames = groups[due] = []
+            if d.name == "HEARTBEAT" and self.before_heartbeat is not None:
+                frames.append(self.before_heartbeat())  # the camera's goes just before ours
+            frames.append(data)
         self._next_due = nxt
         for links, frames in groups.items():
             send(frames, links)

@@ -1,6 +1,6 @@
 """Seeded sensor noise: constant bias + white Gaussian noise per sample, from the
 ``sensors:`` config section; one `random.Random` per vehicle so runs are reproducible
-(seed = sensors.seed + vehicle seed + instance). Every call draws from that one stream, so
+(seed = sensors.seed + vehicle seed). Every call draws from that one stream, so
 the order of the calls is part of the result (see `sitl.sensors.suite`).
 """
 from __future__ import annotations

@@ -22,8 +22,9 @@ GPS_NO_ACC = 9999.0     # [m], [m/s] what a receiver without a fix claims
 
 class Sensors:
     """IMU, magnetometer, barometer and GPS of one vehicle (a `sitl.api.SensorView`).
-    ``sec``: the ``sensors:`` config section; ``seed``: vehicle seed + instance; ``home``:
-    the local frame's origin; ``state``: the vehicle's ground truth, updated in place."""
+    ``sec``: the ``sensors:`` config section; ``seed``: the vehicle seed (not the instance:
+    one seed flies the same on any instance); ``home``: the local frame's origin;
+    ``state``: the vehicle's ground truth, updated in place."""
 
     def __init__(self, sec: dict, seed: int, home: Home, state: VehicleState,
                  failures=None):
