@@ -151,7 +151,9 @@ class LogProtocol:
         link, addr = ctx.link, ctx.addr
         cpu = time.thread_time      # CPU, not wall: a busy machine must not cut a chunk
         c0 = cpu()
-        want = int(min(self._budget, s["remaining"]))
+        # whole pieces for every frame the budget allows: a short piece ends the answer,
+        # so only the end of the file may give one
+        want = int(min((int(self._budget) // (DATA_LEN + 12) + 1) * DATA_LEN, s["remaining"]))
         f.seek(s["ofs"])
         block = f.read(want) if want > 0 else b""
         i = 0
