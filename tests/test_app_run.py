@@ -165,7 +165,8 @@ def test_port_in_use_is_one_line_exit_1(tmp_path):
     s.bind(("127.0.0.1", vehicle_api_port(14)))
     try:
         p = subprocess.run([sys.executable, "-m", "sitl", "run", "--instance", "14",
-                            "--no-zenoh", "--log-dir", str(tmp_path)], cwd=REPO,
+                            "--no-zenoh", "--log-dir", str(tmp_path), "--state-dir",
+                            str(tmp_path)], cwd=REPO,
                            capture_output=True, text=True, timeout=30)
     finally:
         s.close()

@@ -18,7 +18,8 @@ pytestmark = pytest.mark.slow     # ~2 min of sim flights in all
 
 
 def _hover(alt=10.0, settle=15.0):
-    v = Vehicle(load_config(overrides={"estimator": {"source": "ekf"}}), instance=134, seed=2)
+    # seed 136: the noise these figures were taken with (the seed was seed + instance then)
+    v = Vehicle(load_config(overrides={"estimator": {"source": "ekf"}}), instance=134, seed=136)
     v.commander.arm()
     v.commander.takeoff(alt)
     run_for(v, settle)

@@ -211,6 +211,9 @@ def test_4_do_jump_three_extra_laps_mission_current(rig):
 
 def _upload_raw(c, items, mission_type=0, sysid=SYSID):
     """Upload answering MISSION_REQUEST_INT as fast as they come; (MISSION_ACK, wall s)."""
+    # a late repeat of the previous upload's ACK (the vehicle re-acks a repeated last item,
+    # as PX4) must not be taken for this upload's answer: let it arrive first
+    c.pump(0.3)
     start = len(c.log)
     t0 = time.monotonic()
     c.mav.mission_count_send(sysid, 1, len(items), mission_type)
