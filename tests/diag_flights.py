@@ -9,6 +9,7 @@ from sitl.api import MissionItem
 from sitl.config import load_config
 from sitl.mission import store as ms
 from sitl.vehicle import Vehicle
+from tests.flight_helpers import run_for as run, wait_until as until  # noqa: F401
 
 
 def vehicle(seed: int = 0, params: dict | None = None) -> Vehicle:
@@ -16,25 +17,6 @@ def vehicle(seed: int = 0, params: dict | None = None) -> Vehicle:
     for k, val in (params or {}).items():
         assert v.params.set(k, val) is None, k
     return v
-
-
-def run(v: Vehicle, seconds: float, each=None) -> None:
-    end = v.t_us + int(round(seconds * 1e6))
-    if each is None:
-        v.run_until(end)
-        return
-    while v.t_us < end:
-        v.tick()
-        each(v)
-
-
-def until(v: Vehicle, pred, timeout: float) -> float:
-    t0, end = v.t_us, v.t_us + int(timeout * 1e6)
-    while not pred(v):
-        if v.t_us >= end:
-            raise AssertionError(f"condition not met within {timeout} s of sim time")
-        v.tick()
-    return (v.t_us - t0) / 1e6
 
 
 def hover(seed: int = 0, alt: float = 10.0, params: dict | None = None,

@@ -52,15 +52,20 @@ def emulator(instance: int, *args: str, speed: str = "10", zenoh: bool = False,
     try:
         yield proc
     finally:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGTERM)
-            try:
-                proc.wait(5)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(5)
+        stop(proc, 5)
         out.close()
         err.close()
+
+
+def stop(proc: subprocess.Popen, grace_s: float) -> None:
+    """SIGTERM (the emulator's clean stop), then SIGKILL after ``grace_s`` [s wall]."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(grace_s)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(5)
 
 
 def output(proc: subprocess.Popen) -> str:

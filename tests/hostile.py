@@ -7,7 +7,6 @@ import contextlib
 import csv
 import os
 import shutil
-import signal
 import struct
 import subprocess
 import sys
@@ -15,7 +14,7 @@ import time
 from pathlib import Path
 from typing import Iterator
 
-from tests.emulator import REPO
+from tests.emulator import REPO, stop
 
 
 def can_mount_tmpfs() -> bool:
@@ -50,13 +49,7 @@ def run_emulator(instance: int, tmp: Path, *args: str, speed: str = "10",
     try:
         yield proc
     finally:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGTERM)
-            try:
-                proc.wait(10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(5)
+        stop(proc, 10)
         err.close()
 
 
