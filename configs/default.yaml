@@ -4,7 +4,7 @@
 
 physics:
   model: full            # [-] full (Fossen form, eq. 46) | simplified (eq. 52)
-  rate_hz: 1000          # [Hz] fixed-step RK4 rate
+  rate_hz: 500           # [Hz] fixed-step RK4 rate
 
 vehicle:
   mass: 0.5              # [kg] m (Table 1)

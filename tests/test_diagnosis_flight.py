@@ -91,8 +91,11 @@ def test_out_of_range_parameters_refused(name, bad):
     assert v.params[name] == before
 
 
-def test_mode3_flies_the_rotor_loss_law_on_a_lost_motor():
+@pytest.mark.parametrize("phase_ms", [0, 6, 12])
+def test_mode3_flies_the_rotor_loss_law_on_a_lost_motor(phase_ms):
+    """Wherever the loss falls in the estimator's 20 ms window (phase), it is flown."""
     v = hover(0, params={"CTL_FTC_MODE": 3})
+    run(v, phase_ms / 1000.0)
     assert v.set_fault(1, 0.0) is None
     run(v, 0.1)
     assert v.controller.ftc_engaged_motor == 1

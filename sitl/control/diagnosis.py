@@ -49,6 +49,9 @@ P_MIN = 1e-6        # [1] floor of the variances (keeps the filter responsive)
 EPS_M = 0.02        # [1] model-error floor of the moment rows, relative to the row signal
 EPS_F = 0.02        # [1] ... of the collective row (drag k_t w_B is not observed)
 JUMP_N = 0.15       # [N] change of |f1 - f3| + |f2 - f4| within a window that closes it
+JUMP_MIN_S = 0.008  # [s] a window is closed early no sooner than this after it began ...
+JUMP_EVERY_S = 0.004  # [s] ... checked this often (times, so any physics rate names a loss
+                      # as soon after it as 1 kHz does)
 F_EXCITE = 0.3      # [1] below this fraction of m g predicted collective: hold
 LAM_HI = 1.5        # [1] lam_hat is kept in [0, LAM_HI]
 
@@ -322,6 +325,8 @@ class Diagnosis:
                            on * float(sensor_sec.get("accel_noise", 0.0)))
         self._buf = self.est._buf
         self._n = self.est.n
+        self._jump_min = max(1, round(JUMP_MIN_S / dt))      # [steps]
+        self._jump_every = max(1, round(JUMP_EVERY_S / dt))  # [steps]
         self._ac = self._bd = 0.0    # [N] f1 - f3, f2 - f4 at the start of the window
         self.early = 0               # windows closed early
         self.params = params
@@ -347,11 +352,11 @@ class Diagnosis:
         buf.append(f_cmd)
         n = len(buf)
         if n < self._n:
-            if n & 3 or n < 8:
+            if n < self._jump_min or n % self._jump_every:
                 return
-            # every 4th step from the 8th: a step in the roll/pitch command differentials since the
-            # window began (the rate loop reacting to a lost rotor within a step) closes
-            # the window now, so a loss is named in 8-12 steps rather than up to a window
+            # every 4 ms from the 8th: a step in the roll/pitch command differentials since
+            # the window began (the rate loop reacting to a lost rotor within a step) closes
+            # the window now, so a loss is named in 8-12 ms rather than up to a window
             a, b, c, d = f_cmd
             if abs(a - c - self._ac) + abs(b - d - self._bd) < JUMP_N:
                 return

@@ -77,7 +77,11 @@ class RotorLossFTC:
         if self.mode == 2:
             lost = self.detector.update(st.omega_frd, st.f_cmd) if sp.kind else 0
         elif self.mode == 3:
-            lost = self.est.lost_motor()
+            # lam_hat names a loss in 6-14 ms, the moment residual in 2-4 ms: from hover
+            # at 10 m the law survives the first and not always the second, so the
+            # residual's verdict is taken too
+            lost = self.detector.update(st.omega_frd, st.f_cmd) if sp.kind else 0
+            lost = lost or self.est.lost_motor()
         else:
             lam = st.lam
             lost = lam.index(0.0) + 1 if 0.0 in lam else 0

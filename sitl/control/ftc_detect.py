@@ -16,8 +16,8 @@ from __future__ import annotations
 import math
 
 MU_LOST = 0.8       # [1] estimated thrust loss that declares the rotor lost
-HOLD_T = 0.003      # [s] ... held this long
-FILTER_T = 0.002    # [s] low-pass time constant of mu
+HOLD_T = 0.002      # [s] ... held this long
+FILTER_T = 0.0      # [s] low-pass time constant of mu
 F_MIN = 0.3         # [N] below this predicted thrust a rotor's mu is not estimated
 
 

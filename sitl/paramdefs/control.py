@@ -102,7 +102,8 @@ PARAMS: list[Param] = [
           "flight: 1 perfect detection (the applied Lambda is read), 2 detected from the rate "
           "response (moment residual); 3 allocates with the estimated effectiveness "
           "f = (B diag(lam_hat))^-1 u and flies the rotor-loss controller while a lam_hat is "
-          "below the hover-with-yaw bound (FD_FTC_MARG).", kind="int", choices=(0, 1, 2, 3)),
+          "below the hover-with-yaw bound (FD_FTC_MARG) or the moment residual of 2 names "
+          "a lost rotor.", kind="int", choices=(0, 1, 2, 3)),
     # --- loop rates (config only) -------------------------------------------------------
     Param("pos_rate_hz", 50, "Hz", 10, 1000,
           "Commander and position/velocity loop rate (must divide the physics rate).",

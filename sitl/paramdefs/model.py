@@ -23,7 +23,7 @@ PARAMS: list[Param] = [
     Param("model", "full", "", None, None,
           "Dynamics: full Fossen form (eq. 46) or the paper's simplified form (eq. 52).",
           kind="enum", section="physics", choices=("full", "simplified")),
-    Param("rate_hz", 1000, "Hz", 100, 10000, "Fixed RK4 integration rate.",
+    Param("rate_hz", 500, "Hz", 100, 10000, "Fixed RK4 integration rate.",
           kind="int", section="physics"),
     # --- vehicle (Table 1 and what it leaves open) ---------------------------------------
     Param("mass", 0.5, "kg", 0.01, 100.0, "Vehicle mass m (Table 1).", section="vehicle"),
