@@ -161,7 +161,7 @@ class App:
                 s.closers.append(ul)
                 s.add_sampler(ULOG_HZ, ul.sample)
                 if s.node is not None:
-                    s.node.add_tap(ul.frame)
+                    s.node.add_tap(ul.frame, received_only=True)
                     s.node.logs.source = ul
 
     def _signing_store(self, s: Slot):

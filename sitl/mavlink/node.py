@@ -93,6 +93,7 @@ class MavlinkNode:
         self.shell = Shell(self)           # the MAVLink shell (SERIAL_CONTROL)
         self.table.update(self.logs.handlers(), SERIAL_CONTROL=self.shell.handle)
         self._taps: list[Callable[[bytes, int], None]] = []
+        self._rx_taps: list[Callable[[bytes, int], None]] = []   # received frames only
         self._text_taps: list[Callable[[Severity, str], None]] = []
         self._events: collections.deque[Event] = collections.deque(maxlen=MAX_EVENTS_QUEUED)
         self._refusals = 0       # "refused" events seen (to avoid a duplicate STATUSTEXT)
@@ -141,8 +142,11 @@ class MavlinkNode:
             link.close()
         self.started = False
 
-    def add_tap(self, fn: Callable[[bytes, int], None]) -> None:
-        self._taps.append(fn)
+    def add_tap(self, fn: Callable[[bytes, int], None], received_only: bool = False) -> None:
+        """``fn(frame, t_us)`` for every frame sent and received (the .tlog), or with
+        ``received_only`` for the received ones (the ULog's vehicle_command: the hundreds
+        of telemetry frames a second never reach it)."""
+        (self._rx_taps if received_only else self._taps).append(fn)
 
     def add_text_tap(self, fn: Callable[[Severity, str], None]) -> None:
         """``fn(severity, text)`` for every STATUSTEXT sent (the web console's replies)."""
@@ -266,8 +270,12 @@ class MavlinkNode:
             if gate is not None and not gate(self, msg, link, addr):
                 self.rate_limited += 1   # refused: counted (summary line), not logged
                 continue
-            if self._taps:
-                self._tap(bytes(msg.get_msgbuf()))
+            if self._taps or self._rx_taps:
+                frame, t = bytes(msg.get_msgbuf()), self.vehicle.t_us
+                for fn in self._taps:
+                    fn(frame, t)
+                for fn in self._rx_taps:
+                    fn(frame, t)
             h = self.table.get(msg.get_type())
             if h is None:
                 continue

@@ -237,8 +237,8 @@ class FlightUlog:
 
     @_guarded
     def frame(self, frame: bytes, t_us: int) -> None:
-        """MAVLink node tap: COMMAND_LONG / COMMAND_INT received -> vehicle_command. Every
-        frame sent and received comes here: most leave at the first test."""
+        """MAVLink node tap of the received frames: COMMAND_LONG / COMMAND_INT ->
+        vehicle_command; the others leave at the first test."""
         if len(frame) < 12 or frame[7] not in (75, 76) and frame[5] not in (75, 76) \
                 or self.w is None:
             return
