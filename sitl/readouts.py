@@ -60,8 +60,8 @@ class BaroSample(NamedTuple):
 
 
 class GpsSample(NamedTuple):
-    """A GPS fix (GPS_RAW_INT): noisy position and velocity, and the receiver's claimed
-    accuracies."""
+    """A GPS fix (GPS_RAW_INT): noisy position and velocity, the receiver's claimed
+    accuracies, fix type, satellites and dilution; t_us: when it was measured."""
 
     t_us: int
     lat_deg: float
@@ -71,6 +71,10 @@ class GpsSample(NamedTuple):
     h_acc: float            # [m] horizontal accuracy (1 sigma)
     v_acc: float            # [m] vertical accuracy
     vel_acc: float          # [m/s] speed accuracy
+    fix_type: int = 3       # MAVLink GPS_FIX_TYPE (3: 3D fix)
+    satellites: int = 12    # used in the fix
+    hdop: float = 0.8       # [1] horizontal dilution of precision
+    vdop: float = 1.2       # [1] vertical dilution of precision
 
 
 class GeoFrame(Protocol):

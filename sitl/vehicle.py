@@ -30,6 +30,7 @@ from sitl.model.wind import wind_from_params
 from sitl.params import ParamStore
 from sitl.sensors import Sensors
 from sitl.sensors.estimator import Estimator
+from sitl.sensors.models import SensorModels
 from sitl.sensors.wind_estimate import WindEstimator
 
 # Controller monitors -> events: (severity, text, data key, value) when a motor is named,
@@ -111,21 +112,22 @@ class Vehicle:
         self.failures.reactions = Reactions()   # to GPS and battery failures (PX4's)
         # sampled lazily by the I/O layer (at each message's rate), never on the tick;
         # a `sitl.api.SensorView`, part of the I/O layers' interface as it is
+        models = SensorModels(cfg.section("sensors"), seed, self.home)   # bias, drift, GPS
         self.sensors = Sensors(cfg.section("sensors"), seed, self.home, self.state,
-                               self.failures)
+                               self.failures, models)
         # what control, the commander and the state messages fly on: the truth, or the
         # onboard estimator's `NavState` (estimator.source: ekf)
         self.nav = self.state
         if cfg["estimator.source"] == "ekf":
             self.nav = Estimator({**cfg.section("sensors"), **cfg.section("estimator")},
                                  seed, self.home, self.state, self.failures,
-                                 rate).nav
+                                 rate, models).nav
             self.sensors.use_estimate(self.nav)
         # --- issue 14: motor diagnosis (lam_hat from commands + IMU; mode 3 allocates with it)
         # Its IMU draws its own noise stream: `self.sensors` is sampled by the I/O layer
         # when clients listen (wall-clock dependent), which must never change the flight.
         imu = Sensors(cfg.section("sensors"), seed + DIAG_SEED, self.home,
-                      self.state, self.failures)
+                      self.state, self.failures, models)
         self.controller.use_diagnosis(Diagnosis(self.model.af, self.mixer, self.dt, imu,
                                                 cfg.section("sensors"), self.params,
                                                 self.emit))

@@ -17,9 +17,8 @@ from tests.flight_helpers import run_for
 pytestmark = pytest.mark.slow     # ~2 min of sim flights in all
 
 
-def _hover(alt=10.0, settle=15.0):
-    # seed 136: the noise these figures were taken with (the seed was seed + instance then)
-    v = Vehicle(load_config(overrides={"estimator": {"source": "ekf"}}), instance=134, seed=136)
+def _hover(alt=10.0, settle=15.0, seed=136):
+    v = Vehicle(load_config(overrides={"estimator": {"source": "ekf"}}), instance=134, seed=seed)
     v.commander.arm()
     v.commander.takeoff(alt)
     run_for(v, settle)
@@ -44,8 +43,10 @@ def test_truth_is_the_default():
     assert v.nav is v.state
 
 
-def test_calm_air_hover_figures():
-    v = _hover()
+@pytest.mark.parametrize("seed", [136, 1, 2, 6])
+def test_calm_air_hover_figures(seed):
+    """The issue's figures hold for any noise, not one lucky seed (~8 s each)."""
+    v = _hover(seed=seed)
     s = _sample(v, 60.0)
     rms = lambda xs: math.sqrt(sum(xs) / len(xs))   # noqa: E731
     hover = rms([(t[0]) ** 2 + t[1] ** 2 + (t[2] + 10.0) ** 2 for t, _, _, _ in s])

@@ -61,7 +61,7 @@ def test_samples_and_readings_are_records():
     gps, baro, bat = v.sensors.gps(), v.sensors.baro(), v.battery_reading()
     assert isinstance(gps, GpsSample) and isinstance(baro, BaroSample)
     assert isinstance(bat, BatteryReading) and 0.0 <= bat.remaining <= 1.0
-    assert t_us == gps.t_us == baro.t_us == v.t_us
+    assert t_us == baro.t_us == v.t_us and gps.t_us <= v.t_us   # a fix: when measured
     assert accel_frd[2] == pytest.approx(-v.cfg["vehicle.g"], abs=0.5)  # specific force
     assert abs(gyro_frd[0]) < 0.05 and len(mag_frd) == 3
     assert baro_alt == pytest.approx(v.state.alt_amsl, abs=1.0)

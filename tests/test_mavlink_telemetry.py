@@ -100,8 +100,10 @@ def test_high_voltage_pack_still_streams_sys_status():
 
 
 def test_sensor_noise_seeded_and_configured():
-    over = {"sensors": {"gyro_noise": 0.01, "accel_noise": 0.2, "gyro_bias": [0.02, 0, 0],
-                        "gps_noise_h": 1.0, "seed": 7}}
+    # white noise of the density at the IMU rate, a constant bias, no random turn-on bias
+    over = {"sensors": {"gyro_noise_density": 0.01 / 20.0, "accel_noise_density": 0.01,
+                        "imu_rate_hz": 400.0, "gyro_bias": [0.02, 0, 0], "gyro_bias0": 0.0,
+                        "accel_bias0": 0.0, "gps_noise_h": 1.0, "seed": 7}}
     a = Rig(instance=1, overrides=over)
     imu, msgs = _imu_stats(a)
     zs = [m.zacc for m in imu]
@@ -112,6 +114,7 @@ def test_sensor_noise_seeded_and_configured():
     assert statistics.stdev(gx) == pytest.approx(0.01, rel=0.25)
     gps = of_type(msgs, "GPS_RAW_INT")
     assert len({m.lat for m in gps}) > 1 and gps[-1].fix_type == 3
+    assert all(10 <= m.satellites_visible <= 16 and 50 <= m.eph <= 120 for m in gps)
     # state messages stay exact by default
     lp = of_type(msgs, "LOCAL_POSITION_NED")
     assert {(m.x, m.y) for m in lp} == {(0.0, 0.0)} or max(abs(m.x) for m in lp) < 1e-6

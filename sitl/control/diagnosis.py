@@ -317,9 +317,8 @@ class Diagnosis:
 
     def __init__(self, af, mixer, dt: float, sensors, sensor_sec: dict, params, emit) -> None:
         self.est = MotorEstimator(af, mixer, dt, sensors.imu, gains_from(params))
-        on = 1.0 if sensor_sec.get("noise", True) else 0.0
-        self.est.set_noise(on * float(sensor_sec.get("gyro_noise", 0.0)),
-                           on * float(sensor_sec.get("accel_noise", 0.0)))
+        # the white noise of one IMU sample (the vehicle's `sitl.sensors.models`)
+        self.est.set_noise(sensors.models.gyro_sd, sensors.models.accel_sd)
         self._buf = self.est._buf
         self._n = self.est.n
         self._ac = self._bd = 0.0    # [N] f1 - f3, f2 - f4 at the start of the window

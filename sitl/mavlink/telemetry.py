@@ -125,16 +125,21 @@ def local_position_ned_args(n):
 
 def gps_raw_int(n):
     g = n.vehicle.sensors.gps()
-    fix, sats = world.gps_fix(n.vehicle)
+    fix, sats = world.gps_fix(n.vehicle, g)
     lat, lon, alt, vel = g.lat_deg, g.lon_deg, g.alt_amsl, g.v_ned
     gs = math.hypot(vel[0], vel[1])
     cog = _cdeg(math.atan2(vel[1], vel[0])) if gs > 0.2 else UINT16_MAX
     return S.MAVLink_gps_raw_int_message(
         g.t_us, fix, int(round(lat * 1e7)), int(round(lon * 1e7)),
-        int(round(alt * 1000)), 80 if sats else UINT16_MAX, 120 if sats else UINT16_MAX,
-        int(gs * 100), cog, sats,
+        int(round(alt * 1000)), _dop(g.hdop) if sats else UINT16_MAX,
+        _dop(g.vdop) if sats else UINT16_MAX, int(gs * 100), cog, sats,
         int(round((alt + 47.0) * 1000)), int(g.h_acc * 1000), int(g.v_acc * 1000),
         int(g.vel_acc * 1000), 0, 0)
+
+
+def _dop(d: float) -> int:
+    """A dilution of precision as GPS_RAW_INT eph/epv carry it (x 100, uint16)."""
+    return min(UINT16_MAX - 1, int(round(d * 100)))
 
 
 def home_position(n):

@@ -52,11 +52,12 @@ def imu_fields(v) -> int:
     return fields
 
 
-def gps_fix(v) -> tuple[int, int]:
-    """(GPS_FIX_TYPE, satellites visible): no GPS while it is OFF."""
+def gps_fix(v, g) -> tuple[int, int]:
+    """(GPS_FIX_TYPE, satellites visible) of the sample ``g`` (`sitl.api.GpsSample`): no
+    GPS while it is OFF."""
     if v.failure_type(fl.GPS) == fl.OFF:
         return mav.GPS_FIX_TYPE_NO_GPS, 0
-    return mav.GPS_FIX_TYPE_3D_FIX, 12
+    return g.fix_type, g.satellites
 
 
 def estimator_status(n):

@@ -1,16 +1,16 @@
 """The onboard estimator (``estimator.source: ekf``): what the controller, the commander
 and the state messages fly on instead of the truth. A steady-state-gain filter in plain
-floats, run at ``estimator.rate_hz`` on its own sensor feed (seeded, its own stream):
+floats, run at ``estimator.rate_hz`` on the vehicle's sensors (`sitl.sensors.models`:
+the same IMU bias walk, baro drift, GPS fixes and Earth field as the MAVLink sensor
+messages), with its own white-noise stream (seeded):
 
-- IMU: gyro and accelerometer with white noise of the configured density and a bias
-  random walk (`ImuFeed`); defaults are PX4 SITL's IMU model (rotors_simulator
-  gazebo_imu_plugin, ADIS16448 figures): gyro 3.39e-4 rad/s/sqrt(Hz), bias walk
-  3.88e-5 rad/s^2/sqrt(Hz); accel 4e-3 m/s^2/sqrt(Hz), bias walk 6e-3 m/s^3/sqrt(Hz).
+- IMU: gyro and accelerometer: truth + the vehicle's bias + white noise of the configured
+  density at the estimator's rate (`ImuFeed`);
 - attitude: the gyro integrated (quaternion), corrected towards the accelerometer's
   gravity direction and the magnetometer's heading (Mahony's complementary filter, with
   the gyro bias as its integral state);
 - position and velocity: the accelerometer rotated to NED and integrated, corrected by the
-  GPS (``estimator.gps_rate_hz``, measured ``gps_latency_s`` late and fused against the
+  GPS (each fix of ``sensors.gps_rate_hz``, ``sensors.gps_latency_s`` late and fused against the
   estimate of that time) and by the barometer's height (its offset tracked against the
   GPS height); without the barometer the GPS height holds the altitude.
 - innovation gating as EKF2: a GPS position further than ``gps_gate_m`` from the estimate
@@ -30,11 +30,12 @@ from collections import deque
 from sitl.api import VehicleState
 from sitl.model.frames import quat_to_euler
 from sitl.sensors import failure_types as fl
-from sitl.sensors.world import MAG_NED, rotate_ned_to_frd
+from sitl.sensors.models import SensorModels
+from sitl.sensors.world import rotate_ned_to_frd
 
 RESET_TIMEOUT_S = 7.0     # [s] EKF2 reset_timeout_max: rejected this long -> reset to GPS
-RW_EVERY = 25            # IMU samples per bias random-walk step
 AUX_EVERY = 5            # estimator steps per magnetometer and barometer sample (50 Hz)
+TILT_BASE_S = 1.0        # [s] baseline of the GPS-aided tilt correction
 STALE_IMU, STALE_GPS = 20, 3   # equal samples after which a sensor is stale (PX4's
                                 # DataValidator: 100 at the sensor rate; mag/baro at 50 Hz)
 
@@ -49,30 +50,18 @@ def _rot(q, v):
 
 
 class ImuFeed:
-    """The estimator's IMU: truth + bias (random walk) + white noise, at one rate."""
+    """The estimator's IMU samples: truth + the vehicle's IMU bias (random walk,
+    `SensorModels`) + white noise of the noise density at the estimator's rate."""
 
-    def __init__(self, rng: random.Random, sec: dict, dt: float):
-        g = rng.gauss
-        self._g = g
+    def __init__(self, rng: random.Random, models, dt: float):
+        self._g = rng.gauss
         sq = math.sqrt(1.0 / dt)
-        self.gyro_sd = float(sec.get("gyro_noise_density", 3.394e-4)) * sq
-        self.accel_sd = float(sec.get("accel_noise_density", 4e-3)) * sq
-        # the bias walks in steps of RW_EVERY samples (the same walk, fewer draws)
-        self.gyro_rw = float(sec.get("gyro_bias_walk", 3.8785e-5)) * math.sqrt(dt * RW_EVERY)
-        self.accel_rw = float(sec.get("accel_bias_walk", 6e-3)) * math.sqrt(dt * RW_EVERY)
-        self._rw_cnt = 0
-        b0g, b0a = float(sec.get("gyro_bias0", 0.001)), float(sec.get("accel_bias0", 0.05))
-        self.bg = [g(0.0, b0g), g(0.0, b0g), g(0.0, b0g)]   # [rad/s] turn-on bias
-        self.ba = [g(0.0, b0a), g(0.0, b0a), g(0.0, b0a)]   # [m/s^2]
+        self.gyro_sd = models.gyro_density * sq
+        self.accel_sd = models.accel_density * sq
+        self._bg, self._ba = models.gyro_bias.at, models.accel_bias.at
 
-    def sample(self, omega, f):
-        g, bg, ba = self._g, self.bg, self.ba
-        self._rw_cnt -= 1
-        if self._rw_cnt <= 0:
-            self._rw_cnt = RW_EVERY
-            for i in range(3):
-                bg[i] += g(0.0, self.gyro_rw)
-                ba[i] += g(0.0, self.accel_rw)
+    def sample(self, t_s: float, omega, f):
+        g, bg, ba = self._g, self._bg(t_s), self._ba(t_s)
         sg, sa = self.gyro_sd, self.accel_sd
         return ((omega[0] + bg[0] + g(0.0, sg), omega[1] + bg[1] + g(0.0, sg),
                  omega[2] + bg[2] + g(0.0, sg)),
@@ -111,44 +100,58 @@ class NavState(VehicleState):
 
 class Estimator:
     """``sec``: the ``estimator:`` config; ``truth``: the vehicle's LiveState; ``failures``:
-    its `sitl.failures.Failures`; ``phys_hz``: the physics rate. `step` on every tick."""
+    its `sitl.failures.Failures`; ``phys_hz``: the physics rate; ``models``: the vehicle's
+    `SensorModels` (its sensors' bias, drift, GPS fixes, Earth field). `step` on every
+    tick."""
 
-    def __init__(self, sec: dict, seed: int, home, truth: VehicleState, failures, phys_hz: int):
+    def __init__(self, sec: dict, seed: int, home, truth: VehicleState, failures, phys_hz: int,
+                 models=None):
         self._div = max(1, int(round(phys_hz / float(sec.get("rate_hz", 250)))))
         self._cnt = 0
         self.dt = dt = self._div / float(phys_hz)
         rng = random.Random(0x454B46 + int(seed))       # "EKF"
         self._g = rng.gauss
-        self.imu = ImuFeed(rng, sec, dt)
+        if models is None:
+            models = SensorModels(sec, seed, home)
+        self.models = models
+        self.imu = ImuFeed(rng, models, dt)
         self._truth, self._fail = truth, failures
         self.nav = NavState(truth, home, self)
         self.q = truth.q_frd_ned
         self.p, self.v = list(truth.pos_ned), list(truth.v_ned)
         self.bg = [0.0, 0.0, 0.0]        # [rad/s] gyro bias estimate
         self.baz = 0.0                   # [m/s^2] vertical accel bias estimate
-        self.baro_off = 0.0              # [m] baro height - GPS height
         self.kp_att, self.ki_att = 2.0, 0.5           # [1/s], [1/s^2] Mahony, on the ground
-        self.kp_air, self.ki_air = 0.1, 0.002         # in the air
+        self.kp_air, self.ki_air = 0.1, 0.002         # in the air without GPS velocity
+        # in the air with GPS: the specific force in NED compared with the GPS velocity's
+        # change over TILT_BASE_S (ArduPilot DCM's GPS-aided drift correction: the
+        # accelerometer alone mistakes any manoeuvre for a tilt)
+        self.k_tilt, self.ki_tilt = 0.5, 0.05         # [1/s], [1/s] of the tilt rate
+        self._tilt = (0.0, 0.0, 0.0)      # [rad/s] body correction, held between fixes
+        self._tilt_t = -1e9               # [s] estimator time it was computed
+        self._cf = [0.0, 0.0, 0.0]        # [m/s] specific force NED, integrated
+        self._gps_past: deque = deque(maxlen=int(round(TILT_BASE_S * models.gps.rate_hz)))
         self.k_mag = 0.1                              # [1/s] heading correction
-        self.k_pos, self.k_vel = 2.0, 1.5             # GPS: position -> p, v [1/s, 1/s^2]
-        self.k_gv = 0.5                               # GPS velocity [1/s]
+        # GPS: position -> p, v [1/s, 1/s^2]; velocity -> v [1/s]. The GPS velocity is
+        # 6x more precise than its position over a fix interval: trusted more
+        self.k_pos, self.k_vel = 1.0, 0.5
+        self.k_gv = 1.0
         self.k_baro, self.k_bz = 2.0, 0.2             # height [1/s], accel z bias [1/s^2]
-        self.gps_every = max(1, int(round(1.0 / (float(sec.get("gps_rate_hz", 5.0)) * dt))))
-        self._gps_cnt = 0
-        lag = max(0, int(round(float(sec.get("gps_latency_s", 0.1)) / dt)))
+        self._gps = models.gps
+        self._gps_k = -1                              # the last GPS epoch taken
+        lag = max(0, int(round(self._gps.latency_s / dt)))
         self._hist: deque = deque(maxlen=lag + 1)     # past (p, v) for the late GPS
         self._gps_q: deque = deque()                  # GPS samples waiting for their latency
         self._lag = lag
         self.gate_m = float(sec.get("gps_gate_m", 5.0))
-        self.gps_sd = (float(sec.get("gps_noise_h", 0.3)), float(sec.get("gps_noise_v", 0.5)),
-                       float(sec.get("gps_noise_vel", 0.05)))
-        self.baro_sd = float(sec.get("baro_noise", 0.1))
-        self.mag_sd = float(sec.get("mag_noise", 0.005))
+        self.baro_sd, self.mag_sd = models.baro_sd, models.mag_sd
+        # [m] GPS height - baro height, tracked against the GPS; zeroed at boot as PX4 does
+        self.baro_off = -models.baro_error(0.0)
         self.rejected_since: float | None = None      # [s] estimator time
         self.t = 0.0
         self.resets = 0
         self.gps_fused_t = 0.0
-        self.mag_ned_dir = math.atan2(MAG_NED[1], MAG_NED[0])   # declination [rad]
+        self.mag_ned_dir = models.declination         # [rad]
         self._held: dict = {}       # what a STUCK sensor repeats
         self._same: dict = {}       # key -> (last value, how many times repeated)
         self._baro_h = 0.0
@@ -164,7 +167,8 @@ class Estimator:
         st, dt, g = self._truth, self.dt, self._g
         self.t += dt
         fail = self._fail
-        gyro, f = self.imu.sample(st.omega_frd, st.accel_frd)
+        t_s = st.t_us * 1e-6
+        gyro, f = self.imu.sample(t_s, st.omega_frd, st.accel_frd)
         if fail.active:
             if fail.type_of(fl.GYRO) == fl.OFF:
                 gyro = (0.0, 0.0, 0.0)
@@ -173,22 +177,31 @@ class Estimator:
         q = self.q
         bg = self.bg
         wx, wy, wz = gyro[0] - bg[0], gyro[1] - bg[1], gyro[2] - bg[2]
-        # attitude: gravity direction (from the accelerometer) and heading (magnetometer)
-        fn = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
-        ex = ey = ez = 0.0
-        if 0.5 * 9.81 < fn < 1.5 * 9.81:
-            vx, vy, vz = f[0] / fn, f[1] / fn, f[2] / fn
-            qw, qx, qy, qz = q      # R^T (0, 0, -1): minus R's third row
-            px, py, pz = (2.0 * (qw * qy - qx * qz), -2.0 * (qy * qz + qw * qx),
-                          2.0 * (qx * qx + qy * qy) - 1.0)
-            ex, ey, ez = vy * pz - vz * py, vz * px - vx * pz, vx * py - vy * px
+        # attitude: the tilt from the gravity direction, heading from the magnetometer.
+        # On the ground the accelerometer is gravity alone: fast; in the air it also
+        # carries the manoeuvre: the GPS velocity tells which part is tilt (`_tilt`, from
+        # `_fuse_gps`); without GPS slow (the gyro holds the attitude, its bias learnt)
+        gps_tilt = not st.on_ground and self.t - self._tilt_t < 1.0
+        if gps_tilt:
+            kp, ki = 1.0, self.ki_tilt
+            ex, ey, ez = self._tilt
+        else:
+            kp, ki = (self.kp_att, self.ki_att) if st.on_ground else (self.kp_air, self.ki_air)
+            fn = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
+            ex = ey = ez = 0.0
+            if 0.5 * 9.81 < fn < 1.5 * 9.81:
+                vx, vy, vz = f[0] / fn, f[1] / fn, f[2] / fn
+                qw, qx, qy, qz = q      # R^T (0, 0, -1): minus R's third row
+                px, py, pz = (2.0 * (qw * qy - qx * qz), -2.0 * (qy * qz + qw * qx),
+                              2.0 * (qx * qx + qy * qy) - 1.0)
+                ex, ey, ez = vy * pz - vz * py, vz * px - vx * pz, vx * py - vy * px
         self._aux -= 1
         aux = self._aux <= 0
         if aux:
             self._aux = AUX_EVERY
         mag_ok = aux and (not fail.active or fail.type_of(fl.MAG) != fl.OFF)
         if mag_ok:
-            m = rotate_ned_to_frd(st.q_frd_ned, MAG_NED)
+            m = rotate_ned_to_frd(st.q_frd_ned, self.models.mag_ned)
             m = (m[0] + g(0.0, self.mag_sd), m[1] + g(0.0, self.mag_sd),
                  m[2] + g(0.0, self.mag_sd))
             if fail.active and fail.type_of(fl.MAG) == fl.STUCK:
@@ -208,9 +221,6 @@ class Estimator:
             cx, cy, cz = (2.0 * mr * (qx * qz - qw * qy), 2.0 * mr * (qy * qz + qw * qx),
                           mr * (1.0 - 2.0 * (qx * qx + qy * qy)))
             ex, ey, ez = ex + cx, ey + cy, ez + cz
-        # on the ground the accelerometer is gravity alone: fast; in the air it also
-        # carries the manoeuvre: slow (the gyro holds the attitude, its bias learnt first)
-        kp, ki = (self.kp_att, self.ki_att) if st.on_ground else (self.kp_air, self.ki_air)
         bg[0] -= ki * ex * dt
         bg[1] -= ki * ey * dt
         bg[2] -= ki * ez * dt
@@ -225,15 +235,19 @@ class Estimator:
         self.q = q = (w * n, x * n, y * n, z * n)
         # position and velocity: the accelerometer in NED, plus gravity
         an, ae, ad = _rot(q, f)
+        cf = self._cf
+        cf[0] += an * dt
+        cf[1] += ae * dt
+        cf[2] += ad * dt
         ad += 9.81 - self.baz
         p, v = self.p, self.v
         for i, a in enumerate((an, ae, ad)):
             p[i] += dt * (v[i] + 0.5 * a * dt)
             v[i] += dt * a
-        self._hist.append((tuple(p), tuple(v)))
-        self._gps(st)
+        self._hist.append((tuple(p), tuple(v), (cf[0], cf[1], cf[2])))
+        self._gps_step(st, t_s)
         if aux:
-            self._height(st)
+            self._height(st, t_s)
         nav = self.nav
         nav.pos_ned, nav.v_ned, nav.q_frd_ned = tuple(p), tuple(v), q
         nav.omega_frd = (gyro[0] - bg[0], gyro[1] - bg[1], gyro[2] - bg[2])
@@ -247,16 +261,16 @@ class Estimator:
         self._same[key] = (value, n)
         return n >= limit
 
-    def _gps(self, st) -> None:
+    def _gps_step(self, st, t_s: float) -> None:
         fail = self._fail
         gtype = fail.type_of(fl.GPS) if fail.active else fl.OK
-        self._gps_cnt -= 1
-        if self._gps_cnt <= 0 and gtype != fl.OFF:
-            self._gps_cnt = self.gps_every
-            g, (sh, sv, svel) = self._g, self.gps_sd
-            pos = [st.pos_ned[0] + g(0.0, sh), st.pos_ned[1] + g(0.0, sh),
-                   st.pos_ned[2] + g(0.0, sv)]
-            vel = [c + g(0.0, svel) for c in st.v_ned]
+        k = self._gps.measured(t_s)
+        if k > self._gps_k and gtype != fl.OFF:     # a new fix measured (the vehicle's)
+            self._gps_k = k
+            e = self._gps.fix(k)
+            p, v = st.pos_ned, st.v_ned
+            pos = [p[0] + e[0], p[1] + e[1], p[2] + e[2]]
+            vel = [v[0] + e[3], v[1] + e[4], v[2] + e[5]]
             if gtype == fl.WRONG:
                 pos[0] += fail.value_of(fl.GPS)
             if gtype == fl.STUCK:
@@ -270,9 +284,10 @@ class Estimator:
             self._fuse_gps(pos, vel)
 
     def _fuse_gps(self, pos, vel) -> None:
-        ph, vh = self._hist[0]        # the estimate when the GPS measured
+        ph, vh, ch = self._hist[0]    # the estimate when the GPS measured
+        self._gps_tilt(vel, ch)
         i = [pos[k] - ph[k] for k in range(3)]
-        dt_g = self.gps_every * self.dt
+        dt_g = 1.0 / self._gps.rate_hz
         p, v = self.p, self.v
         if math.hypot(i[0], i[1]) > self.gate_m:       # innovation gate
             if self.rejected_since is None:
@@ -307,20 +322,50 @@ class Estimator:
         # with what the estimate now says that time was)
         self._shift_history(p0, v0)
 
+    def _gps_tilt(self, vel, cf) -> None:
+        """The tilt correction from a GPS velocity ``vel`` [m/s] NED and the integrated
+        specific force ``cf`` [m/s] NED at its measurement: over the last TILT_BASE_S,
+        the velocity change minus gravity is the true specific force; the rotation that
+        takes the measured one onto it is the tilt error (its north and east parts; the
+        heading is the magnetometer's)."""
+        past = self._gps_past
+        tm = self.t - self._lag * self.dt
+        if len(past) == past.maxlen:
+            pv, pc, pt = past[0]
+            T = tm - pt
+            if 0.0 < T < 2.0 * TILT_BASE_S:
+                fm = ((cf[0] - pc[0]) / T, (cf[1] - pc[1]) / T,
+                      (cf[2] - pc[2]) / T - self.baz)
+                fg = ((vel[0] - pv[0]) / T, (vel[1] - pv[1]) / T, (vel[2] - pv[2]) / T - 9.81)
+                nm = math.sqrt(fm[0] * fm[0] + fm[1] * fm[1] + fm[2] * fm[2])
+                ng = math.sqrt(fg[0] * fg[0] + fg[1] * fg[1] + fg[2] * fg[2])
+                if nm > 4.0 and ng > 4.0:
+                    k = self.k_tilt / (nm * ng)
+                    en = k * (fm[1] * fg[2] - fm[2] * fg[1])     # [rad/s] NED
+                    ee = k * (fm[2] * fg[0] - fm[0] * fg[2])
+                    w, x, y, z = self.q                            # R^T (en, ee, 0)
+                    self._tilt = ((1 - 2 * (y * y + z * z)) * en + 2 * (x * y + w * z) * ee,
+                                  2 * (x * y - w * z) * en + (1 - 2 * (x * x + z * z)) * ee,
+                                  2 * (x * z + w * y) * en + 2 * (y * z - w * x) * ee)
+                    self._tilt_t = self.t
+        past.append((tuple(vel), cf, tm))
+
     def _shift_history(self, p0, v0) -> None:
         """Move the stored past estimates by the correction just made (from p0, v0)."""
         p, v = self.p, self.v
         dp = [p[k] - p0[k] for k in range(3)]
         dv = [v[k] - v0[k] for k in range(3)]
         self._hist = deque(((tuple(a + d for a, d in zip(hp, dp)),
-                             tuple(a + d for a, d in zip(hv, dv))) for hp, hv in self._hist),
+                             tuple(a + d for a, d in zip(hv, dv)), hc)
+                            for hp, hv, hc in self._hist),
                            maxlen=self._lag + 1)
 
-    def _height(self, st) -> None:
+    def _height(self, st, t_s: float) -> None:
         fail = self._fail
         if fail.active and fail.type_of(fl.BARO) == fl.OFF:
             return
-        h = -st.pos_ned[2] + self._g(0.0, self.baro_sd)   # baro height above home [m]
+        # baro height above home [m]: truth + the vehicle's baro bias and drift + noise
+        h = -st.pos_ned[2] + self.models.baro_error(t_s) + self._g(0.0, self.baro_sd)
         if fail.active and fail.type_of(fl.BARO) == fl.STUCK:
             h = self._held.setdefault("baro", h)
         else:

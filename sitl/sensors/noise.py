@@ -1,7 +1,8 @@
-"""Seeded sensor noise: constant bias + white Gaussian noise per sample, from the
-``sensors:`` config section; one `random.Random` per vehicle so runs are reproducible
-(seed = sensors.seed + vehicle seed). Every call draws from that one stream, so
-the order of the calls is part of the result (see `sitl.sensors.suite`).
+"""Seeded white noise for the samples one reader takes (`sitl.sensors.suite`), and the
+optional noise on the state messages (``sensors.noise_on_state``). One `random.Random` per
+reader so runs are reproducible (seed = sensors.seed + vehicle seed); every call draws
+from that one stream, so the order of the calls is part of the result. The slow errors
+(bias walk, drift, the GPS fix) are the vehicle's `sitl.sensors.models.SensorModels`.
 """
 from __future__ import annotations
 
@@ -25,46 +26,26 @@ class SensorNoise:
         self.on_state = bool(sec.get("noise_on_state", False))
         self.rng = random.Random(int(sec.get("seed", 0)) + int(seed))
         on = 1.0 if self.enabled else 0.0
-        self.gyro_sd = on * float(sec.get("gyro_noise", 0.0))
-        self.accel_sd = on * float(sec.get("accel_noise", 0.0))
-        self.mag_sd = on * float(sec.get("mag_noise", 0.0))
-        self.baro_sd = on * float(sec.get("baro_noise", 0.0))
         self.gps_h_sd = on * float(sec.get("gps_noise_h", 0.0))
         self.gps_v_sd = on * float(sec.get("gps_noise_v", 0.0))
         self.gps_vel_sd = on * float(sec.get("gps_noise_vel", 0.0))
         self.att_sd = on * float(sec.get("attitude_noise", 0.0))
         z = (0.0, 0.0, 0.0)
-        self.gyro_bias = tuple(on * b for b in _vec3(sec.get("gyro_bias", z), "gyro_bias"))
-        self.accel_bias = tuple(on * b for b in _vec3(sec.get("accel_bias", z), "accel_bias"))
         self.gps_bias = tuple(on * b for b in _vec3(sec.get("gps_bias_ned", z), "gps_bias_ned"))
-        self.baro_bias = on * float(sec.get("baro_bias", 0.0))
 
-    def _n3(self, v, sd: float, bias=(0.0, 0.0, 0.0)):
+    def n3(self, v, sd: float, bias=(0.0, 0.0, 0.0)):
+        """v + bias + white noise of std dev sd per axis."""
         g = self.rng.gauss
         if sd <= 0.0:
             return (v[0] + bias[0], v[1] + bias[1], v[2] + bias[2])
         return (v[0] + bias[0] + g(0.0, sd), v[1] + bias[1] + g(0.0, sd),
                 v[2] + bias[2] + g(0.0, sd))
 
-    def gyro(self, omega_frd):
-        """[rad/s] FRD."""
-        return self._n3(omega_frd, self.gyro_sd, self.gyro_bias)
-
-    def accel(self, f_frd):
-        """Specific force [m/s^2] FRD."""
-        return self._n3(f_frd, self.accel_sd, self.accel_bias)
-
-    def mag(self, m_frd):
-        """[gauss] FRD."""
-        return self._n3(m_frd, self.mag_sd)
-
-    def baro_alt(self, alt: float) -> float:
-        """[m]"""
-        n = self.rng.gauss(0.0, self.baro_sd) if self.baro_sd > 0.0 else 0.0
-        return alt + self.baro_bias + n
+    def n1(self, x: float, sd: float) -> float:
+        return x + self.rng.gauss(0.0, sd) if sd > 0.0 else x
 
     def gps_offset_ned(self):
-        """Position error [m] NED (bias + noise)."""
+        """Position error [m] NED (bias + noise) of the state messages' noise."""
         g = self.rng.gauss
         h, v = self.gps_h_sd, self.gps_v_sd
         b = self.gps_bias
@@ -73,9 +54,9 @@ class SensorNoise:
 
     def gps_vel(self, v_ned):
         """[m/s] NED."""
-        return self._n3(v_ned, self.gps_vel_sd)
+        return self.n3(v_ned, self.gps_vel_sd)
 
     def euler(self, e):
         """[rad] roll, pitch, yaw (yaw wrapped to [-pi, pi))."""
-        r, p, y = self._n3(e, self.att_sd)
+        r, p, y = self.n3(e, self.att_sd)
         return (r, p, (y + math.pi) % (2.0 * math.pi) - math.pi)

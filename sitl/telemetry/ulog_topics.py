@@ -156,9 +156,9 @@ def _sensor_combined(v: VehicleView, s: Sampler):
 def _gps(v: VehicleView, s: Sampler):
     g = v.sensors.gps()
     vn, ve, vd = g.v_ned
-    return (s.t, g.t_us, 1, g.lat_deg, g.lon_deg, g.alt_amsl, g.alt_amsl, g.vel_acc, 3,
-            g.h_acc, g.v_acc, 0.8, 1.0, math.hypot(vn, ve), vn, ve, vd, math.atan2(ve, vn),
-            True, s.epoch0_us + s.t, 12)
+    return (s.t, g.t_us, 1, g.lat_deg, g.lon_deg, g.alt_amsl, g.alt_amsl, g.vel_acc,
+            g.fix_type, g.h_acc, g.v_acc, g.hdop, g.vdop, math.hypot(vn, ve), vn, ve, vd,
+            math.atan2(ve, vn), True, s.epoch0_us + s.t, g.satellites)
 
 
 def _status(v: VehicleView, s: Sampler):
