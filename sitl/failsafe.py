@@ -159,7 +159,9 @@ class FailsafeMonitor:
              last_sticks_us: int | None = None) -> list[Failsafe]:
         """Return the failsafes that fire now (usually none).
 
-        state: ground truth (pos_ned [m], euler [rad], on_ground); landed_state: the
+        state: what the vehicle flies on (pos_ned [m], euler [rad], on_ground): the truth,
+        or the onboard estimate (``estimator.source: ekf``), as PX4's failure detector and
+        geofence read its estimate; landed_state: the
         commander's MAV_LANDED_STATE; battery_remaining [0..1] or None (no battery);
         touchdown_speed [m/s]: highest touchdown speed since the previous step (0 if
         none; `Quadrotor.take_touchdown_peak`), so a bounce cannot hide a hard landing; home_ned [m]: home in the same local frame;

@@ -189,7 +189,9 @@ class Vehicle:
             self._td_worst = 0.0
         fl = self.failures
         rx = fl.reactions
-        for fs in self.failsafe.step(self.t_us, st, c.armed, c.mode, c.landed_state,
+        # the failsafes judge what the vehicle believes (PX4 flies and failsafes on its
+        # estimate); the crash's touchdown speed is the physics'
+        for fs in self.failsafe.step(self.t_us, self.nav, c.armed, c.mode, c.landed_state,
                                      battery_remaining=rx.battery_remaining(
                                          fl, self.battery.remaining),
                                      touchdown_speed=td,

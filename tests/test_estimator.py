@@ -108,3 +108,22 @@ def test_gps_off_dead_reckoning_then_descend_and_land_without_crash():
     assert v.commander.mode == Mode.LAND
     run_for(v, 45.0)
     assert v.state.on_ground and not v.crashed and v.touchdown_speed < 1.0
+
+
+def test_failsafes_judge_the_estimate_not_the_truth():
+    """GF_MAX_HOR_DIST on the estimate, as PX4: a permanent 30 m GPS WRONG is rejected,
+    then the estimate resets onto it after EKF2's timeout; the vehicle believes it is
+    30 m out (the truth has not moved) and the geofence fires."""
+    v = _hover()
+    v.params.set("GF_MAX_HOR_DIST", 20.0)
+    v.inject_failure(fl.GPS, fl.WRONG, 30.0)
+    run_for(v, RESET_TIMEOUT_S - 1.0)
+    assert not any(e.kind == "failsafe" and "Geofence" in e.text for e in v.events)
+    fired = lambda: any("Geofence horizontal" in e.text for e in v.events)   # noqa: E731
+    for _ in range(60):
+        run_for(v, 0.05)
+        if fired():
+            break
+    assert fired(), [e.text for e in v.events]
+    assert math.hypot(*v.state.pos_ned[:2]) < 20.0             # the truth is inside
+    assert math.hypot(*v.nav.pos_ned[:2]) > 20.0               # the belief is not

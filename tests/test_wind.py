@@ -196,3 +196,43 @@ def test_gusts_from_the_config_section():
     assert v.wind_ned == (0.0, 0.0, 0.0) and v.model.wind_nwu is None
     with pytest.raises(ValueError):
         Vehicle(load_config(overrides={"wind": {"gusts": [[1.0, 6.0, 270.0, 0.0, 0.5]]}}))
+
+
+def test_gust_on_demand_from_the_sim_wind_gust_parameters():
+    """SIM_WIND_G_SPD starts a 1-cos gust at once (every set, the same value too),
+    shaped by SIM_WIND_G_DIR/_RISE/_HOLD; refused out of range with nothing changed."""
+    v = Vehicle(load_config())
+    run_for(v, 1.0)
+    for name, val in (("SIM_WIND_G_DIR", 90.0), ("SIM_WIND_G_RISE", 0.5),
+                      ("SIM_WIND_G_HOLD", 1.0), ("SIM_WIND_G_SPD", 5.0)):
+        assert v.params.set(name, val) is None
+    assert v.wind.on
+    run_for(v, 0.25)                       # half the rise: 1-cos at pi/2 = half the peak
+    assert v.wind_ned == pytest.approx((0.0, -2.5, 0.0), abs=0.05)   # from the east
+    run_for(v, 0.5)
+    assert v.wind_ned == pytest.approx((0.0, -5.0, 0.0), abs=1e-9)
+    run_for(v, 1.5)                        # 2 x rise + hold = 2 s: over, still air again
+    assert v.wind_ned == (0.0, 0.0, 0.0) and v.model.wind_nwu is None
+    assert v.params.set("SIM_WIND_G_SPD", 5.0) is None     # the same value: again
+    run_for(v, 1.0)
+    assert v.wind_ned == pytest.approx((0.0, -5.0, 0.0), abs=1e-9)
+    assert v.params.set("SIM_WIND_G_SPD", 80.0) is not None          # out of range
+    assert v.params.set("SIM_WIND_G_RISE", 0.0) is not None
+    assert v.params["SIM_WIND_G_SPD"] == 5.0 and v.params["SIM_WIND_G_RISE"] == 0.5
+
+
+def test_gust_scenario_action_sets_the_shape_then_the_speed(tmp_path):
+    from sitl.scenario.schema import ScenarioError, load_scenario
+    good = tmp_path / "s.yaml"
+    good.write_text("timeline:\n  - arm: true\n"
+                    "  - gust: {speed: 6, direction: 270, rise: 1.5}\n")
+    args = load_scenario(good).timeline[1].args
+    assert list(args["values"].items()) == [("SIM_WIND_G_DIR", 270.0),
+                                            ("SIM_WIND_G_RISE", 1.5),
+                                            ("SIM_WIND_G_SPD", 6.0)]
+    for bad in ("gust: {direction: 90}", "gust: {speed: 99}", "gust: {speed: 5, gusty: 1}",
+                "gust: {speed: 5, rise: 0}"):
+        p = tmp_path / "b.yaml"
+        p.write_text(f"timeline:\n  - {bad}\n")
+        with pytest.raises(ScenarioError):
+            load_scenario(p)

@@ -135,9 +135,10 @@ class Wind:
         self.w20 = float(w20)
         self._update_on()
 
-    def gust(self, t_us: int, amp_ned, rise_s: float, hold_s: float = 0.0) -> None:
-        """A 1-cos gust from t_us [us]: up to amp_ned [m/s] over rise_s [s], held hold_s,
-        and down again over rise_s."""
+    def gust(self, t_us: int | None, amp_ned, rise_s: float, hold_s: float = 0.0) -> None:
+        """A 1-cos gust from t_us [us] (None: from the next step): up to amp_ned [m/s]
+        over rise_s [s], held hold_s, and down again over rise_s."""
+        t_us = -1 if t_us is None else t_us
         self.gusts.append((int(t_us), float(rise_s), float(hold_s),
                            tuple(float(a) for a in amp_ned)))
         self.on = True
@@ -154,8 +155,13 @@ class Wind:
     def _gust_ned(self, t_us: int) -> tuple[float, float, float]:
         gn = ge = gd = 0.0
         keep = []
+        started = False
         for g in self.gusts:
             t0, rise, hold, (an, ae, ad) = g
+            if t0 < 0:          # started "now" by a parameter: now is this step
+                t0 = t_us
+                g = (t0, rise, hold, (an, ae, ad))
+                started = True
             t = (t_us - t0) * 1e-6
             if t < 0.0:
                 keep.append(g)
@@ -170,7 +176,7 @@ class Wind:
                 continue    # over
             keep.append(g)
             gn, ge, gd = gn + f * an, ge + f * ae, gd + f * ad
-        if len(keep) != len(self.gusts):
+        if started or len(keep) != len(self.gusts):
             self.gusts = keep
             self._update_on()
         return gn, ge, gd
@@ -216,8 +222,12 @@ def wind_from_params(params, sec: dict, seed: int) -> Wind:
     apply from the next step), with the ``wind:`` config section ``sec``."""
     w = Wind(int(sec.get("seed", 0)) + int(seed), float(sec.get("airspeed_min", 1.0)))
 
-    def on_param(name: str, _value) -> None:
-        if name in _WIND_PARAMS:
+    def on_param(name: str, value) -> None:
+        if name == "SIM_WIND_G_SPD" and value > 0.0:
+            to = math.radians(params["SIM_WIND_G_DIR"] + 180.0)
+            w.gust(None, (value * math.cos(to), value * math.sin(to), 0.0),
+                   params["SIM_WIND_G_RISE"], params["SIM_WIND_G_HOLD"])
+        elif name in _WIND_PARAMS:
             w.set_steady(params["SIM_WIND_SPD"], params["SIM_WIND_DIR"],
                          params["SIM_WIND_DIR_Z"])
             w.set_turbulence(params["SIM_WIND_TURB"])

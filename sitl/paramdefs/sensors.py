@@ -37,8 +37,11 @@ PARAMS: list[Param] = [
     Param("accel_bias_walk", 4.33e-4, "m/s^3/sqrt(Hz)", 0.0, 10.0,
           "Accelerometer bias random walk (Kalibr imu.yaml example, ADIS16448; PX4 SITL's "
           "gazebo_imu_plugin uses 6e-3, twice the datasheet's 3e-3).", section="sensors"),
-    Param("accel_bias0", 0.05, "m/s^2", 0.0, 10.0,
-          "Accelerometer turn-on bias std dev per axis.", section="sensors"),
+    Param("accel_bias0", 0.02, "m/s^2", 0.0, 10.0,
+          "Accelerometer bias left after the calibration, std dev per axis (~2 mg; the "
+          "BMI088's zero-g offset before calibration is +-20 mg). In hover it is a tilt "
+          "error of bias/g no estimator can tell apart, and a heading error tan(incl.) "
+          "times that through the magnetometer.", section="sensors"),
     Param("accel_bias", [0.0, 0.0, 0.0], "m/s^2", None, None,
           "Accelerometer constant bias, FRD [x, y, z] (added to the turn-on bias).",
           kind="list", section="sensors"),

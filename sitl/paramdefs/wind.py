@@ -14,6 +14,18 @@ PARAMS: list[Param] = [
     Param("SIM_WIND_TURB", 0.0, "m/s", 0.0, 30.0,
           "Dryden turbulence intensity W20, the wind at 20 ft (MIL-F-8785C: light 7.7, "
           "moderate 15.4, severe 23.1; sigma_w = 0.1 W20); 0: none.", persist=False),
+    # a discrete 1-cos gust (MIL-F-8785C) on demand: the shape first, then the speed
+    Param("SIM_WIND_G_SPD", 0.0, "m/s", 0.0, 50.0,
+          "Discrete 1-cos gust: each set to a speed > 0 (even the value it has) starts a "
+          "gust of that peak speed at once, shaped by SIM_WIND_G_DIR/_RISE/_HOLD and "
+          "added to the wind; 0 starts none.", persist=False),
+    Param("SIM_WIND_G_DIR", 0.0, "deg", 0.0, 360.0,
+          "Direction the gust blows FROM, clockwise from north.", persist=False),
+    Param("SIM_WIND_G_RISE", 1.0, "s", 0.05, 60.0,
+          "Gust rise time: 1-cos up to the peak in this time (and down in as long).",
+          persist=False),
+    Param("SIM_WIND_G_HOLD", 0.0, "s", 0.0, 600.0,
+          "Time the gust holds its peak between rise and fall.", persist=False),
     Param("seed", 0, "", 0, 2**31 - 1,
           "Turbulence seed (added to the vehicle seed and instance).", kind="int",
           section="wind"),

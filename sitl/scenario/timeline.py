@@ -248,7 +248,7 @@ class Timeline:
                 detail = f"{args['yaw']:g} deg"
             elif a == "speed":
                 c.command(mavlink.MAV_CMD_DO_CHANGE_SPEED, 1, args["speed"], -1)
-            elif a in ("param", "wind"):
+            elif a in ("param", "wind", "gust"):
                 for name, val in args["values"].items():
                     c.set_param(name, val)
                 detail = ", ".join(f"{k}={v}" for k, v in args["values"].items())

@@ -142,7 +142,7 @@ class SensorModels:
         sq = math.sqrt(self.imu_rate_hz)
         self.gyro_sd, self.accel_sd = self.gyro_density * sq, self.accel_density * sq
         b0g = on * float(sec.get("gyro_bias0", 0.001))
-        b0a = on * float(sec.get("accel_bias0", 0.05))
+        b0a = on * float(sec.get("accel_bias0", 0.02))
         cg = _vec3(sec.get("gyro_bias", (0.0, 0.0, 0.0)), "gyro_bias")
         ca = _vec3(sec.get("accel_bias", (0.0, 0.0, 0.0)), "accel_bias")
         g0, g1 = rng[0].gauss, rng[1].gauss
