@@ -7,7 +7,10 @@ link and RC losses need nothing here: the inputs stop, and `sitl.failsafe` sees 
   (PX4: "Descend", landing without a position), in Position mode with live sticks Altitude
   mode. GPS back: the position is valid again; the action taken is not undone.
 - BATTERY OFF: battery_status unhealthy; the battery failsafe sees no charge -> its
-  emergency level -> Land (`sitl.failsafe`, BAT_EMERGEN_THR).
+  emergency level -> Land (`sitl.failsafe`, BAT_EMERGEN_THR; PX4's battery simulator
+  forces the battery empty).
+- BATTERY WRONG: the remaining charge reads just below BAT_CRIT_THR (PX4's "battery wrong"
+  at SYS_FAIL_BAT_LVL's default level, Critical) -> the critical battery failsafe.
 
 Pure: reads the `Failures`, returns `sitl.failsafe.Failsafe` decisions; the vehicle emits
 and applies them like the monitor's.
@@ -20,6 +23,7 @@ from sitl.failures import BATTERY, GPS, OFF, STUCK, WRONG
 
 NOAID_TOUT_US = 5_000_000     # [us] EKF2_NOAID_TOUT default: dead reckoning this long
 POS_FS_DELAY_US = 1_000_000   # [us] COM_POS_FS_DELAY default
+WRONG_BELOW = 0.01            # [1] PX4's trigger margin under the threshold (battery WRONG)
 _NEEDS_POSITION = (Mode.HOLD, Mode.MISSION, Mode.RTL, Mode.OFFBOARD, Mode.POSCTL,
                    Mode.TAKEOFF)
 
@@ -32,9 +36,13 @@ class Reactions:
         self.pos_invalid = False
         self._fired = False
 
-    def battery_remaining(self, failures, remaining: float) -> float:
-        """What the battery failsafe sees [1]: no charge when the battery is failed."""
-        return 0.0 if failures.type_of(BATTERY) == OFF else remaining
+    def battery_remaining(self, failures, remaining: float, crit_thr: float = 0.07) -> float:
+        """What the battery reports and its failsafe sees [1]: no charge when the battery
+        is OFF, just below crit_thr [1] (BAT_CRIT_THR) when WRONG."""
+        t = failures.type_of(BATTERY)
+        if t == OFF:
+            return 0.0
+        return min(remaining, crit_thr - WRONG_BELOW) if t == WRONG else remaining
 
     def step(self, failures, t_us: int, commander, in_air: bool,
              sticks_live: bool) -> list[Failsafe]:

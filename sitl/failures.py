@@ -13,7 +13,7 @@ Sensors and systems (what PX4's simulator and modules implement; the others UNSU
     GYRO, ACCEL     OFF, STUCK            the IMU sample stops (OFF) or repeats (STUCK)
     MAG, BARO       OFF, STUCK            likewise for its sample, health bit cleared
     GPS             OFF, STUCK, WRONG     no fix / frozen / position 20 m off (param4 [m])
-    BATTERY         OFF                   battery_status unhealthy -> battery failsafe
+    BATTERY         OFF, WRONG            unhealthy, empty / just below BAT_CRIT_THR -> failsafe
     RC_SIGNAL       OFF                   MANUAL_CONTROL ignored -> manual-control loss
     MAVLINK_SIGNAL  OFF                   MAVLink ignored (but INJECT_FAILURE) -> link loss
 

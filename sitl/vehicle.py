@@ -22,7 +22,7 @@ from sitl.control.controller import Controller
 from sitl.control.diagnosis import Diagnosis
 from sitl.failsafe import FailsafeMonitor, apply as apply_failsafe
 from sitl.failure_reactions import Reactions, estimator_flags
-from sitl.failures import BATTERY, RC_SIGNAL, Failures
+from sitl.failures import BATTERY, RC_SIGNAL, WRONG, Failures
 from sitl.model.frames import Home, LiveState
 from sitl.model.mixer import Mixer
 from sitl.model.plant import plant_from_config
@@ -66,6 +66,7 @@ def _div(rate_hz: int, loop_hz: int) -> int:
 
 
 BATTERY_UNHEALTHY = 6   # MAV_BATTERY_CHARGE_STATE_UNHEALTHY (a battery failure)
+BATTERY_CRITICAL = 3    # MAV_BATTERY_CHARGE_STATE_CRITICAL (battery WRONG)
 
 
 class Vehicle:
@@ -193,7 +194,8 @@ class Vehicle:
         # estimate); the crash's touchdown speed is the physics'
         for fs in self.failsafe.step(self.t_us, self.nav, c.armed, c.mode, c.landed_state,
                                      battery_remaining=rx.battery_remaining(
-                                         fl, self.battery.remaining),
+                                         fl, self.battery.remaining,
+                                         self.params["BAT_CRIT_THR"]),
                                      touchdown_speed=td,
                                      last_setpoint_us=c.last_setpoint_us,
                                      home_ned=c.home_ned, last_sticks_us=c.sticks.t_us) + (
@@ -314,12 +316,15 @@ class Vehicle:
         return on or fence_on, breached or (fence_on and f.breached)
 
     def battery_reading(self) -> BatteryReading:
-        b, p = self.battery, self.params
+        b, p, ft = self.battery, self.params, self.failures.type_of(BATTERY)
+        if ft == WRONG:     # the charge just below BAT_CRIT_THR (failure_reactions)
+            rem = self.failures.reactions.battery_remaining(self.failures, b.remaining,
+                                                            p["BAT_CRIT_THR"])
+            return BatteryReading(b.voltage, b.current, rem, b.consumed_mah, b.energy_j,
+                                  b.time_remaining, BATTERY_CRITICAL)
         return BatteryReading(b.voltage, b.current, b.remaining, b.consumed_mah, b.energy_j,
-                              b.time_remaining, BATTERY_UNHEALTHY if self.failures.type_of(
-                                  BATTERY) else b.charge_state(p["BAT_LOW_THR"],
-                                                               p["BAT_CRIT_THR"],
-                                                               p["BAT_EMERGEN_THR"]))
+                              b.time_remaining, BATTERY_UNHEALTHY if ft else b.charge_state(
+                                  p["BAT_LOW_THR"], p["BAT_CRIT_THR"], p["BAT_EMERGEN_THR"]))
 
     @property
     def wind_ned(self) -> tuple[float, float, float]:

@@ -53,7 +53,7 @@ def test_every_supported_unit_and_type_is_accepted_and_cleared(rig):
 def test_unsupported_and_denied_change_nothing(rig):
     v = rig.vehicle
     for unit, t in ((fl.GPS, fl.GARBAGE), (fl.MAG, fl.WRONG), (fl.GYRO, fl.SLOW),
-                    (fl.BARO, fl.INTERMITTENT), (fl.BATTERY, fl.STUCK), (5, fl.OFF),
+                    (fl.BARO, fl.INTERMITTENT), (fl.BATTERY, fl.STUCK), (fl.BATTERY, fl.GARBAGE), (5, fl.OFF),
                     (8, fl.OFF), (102, fl.OFF), (fl.RC_SIGNAL, fl.DELAYED), (fl.GPS, 9),
                     (fl.GPS, 1.5), (200, 1)):
         res, _ = _inject(rig, unit, t)
@@ -156,6 +156,19 @@ def test_battery_failure_is_unhealthy_and_lands():
     assert v.commander.mode == Mode.LAND
     run_for(v, 25.0)
     assert v.state.on_ground and not v.crashed
+
+
+def test_battery_wrong_reads_just_below_critical_and_lands():
+    """PX4's "battery wrong": the charge reported just below BAT_CRIT_THR (SYS_FAIL_BAT_LVL
+    default: Critical) -> the critical battery failsafe -> Land."""
+    v = _hover(10.0)
+    v.inject_failure(fl.BATTERY, fl.WRONG)
+    r = v.battery_reading()
+    assert r.remaining == pytest.approx(v.params["BAT_CRIT_THR"] - 0.01)
+    assert r.charge_state == 3           # MAV_BATTERY_CHARGE_STATE_CRITICAL
+    run_for(v, 1.0)
+    assert v.commander.mode == Mode.LAND
+    assert any("Critical battery" in e.text for e in v.events)
 
 
 def test_rc_signal_off_is_manual_control_loss():

@@ -5,7 +5,8 @@ the same IMU bias walk, baro drift, GPS fixes and Earth field as the MAVLink sen
 messages), with its own white-noise stream (seeded):
 
 - IMU: gyro and accelerometer: truth + the vehicle's bias + white noise of the configured
-  density at the estimator's rate (`ImuFeed`);
+  density at the estimator's rate (`ImuFeed`: the sensor's samples averaged over the
+  filter interval, as EKF2 takes the IMU down-sampled to 100 Hz);
 - attitude: the gyro integrated (quaternion), corrected towards the accelerometer's
   gravity direction and the magnetometer's heading (Mahony's complementary filter, with
   the gyro bias as its integral state);
@@ -34,7 +35,7 @@ from sitl.sensors.models import SensorModels
 from sitl.sensors.world import rotate_ned_to_frd
 
 RESET_TIMEOUT_S = 7.0     # [s] EKF2 reset_timeout_max: rejected this long -> reset to GPS
-AUX_EVERY = 5            # estimator steps per magnetometer and barometer sample (50 Hz)
+AUX_HZ = 50.0            # [Hz] magnetometer and barometer samples fused
 TILT_BASE_S = 1.0        # [s] baseline of the GPS-aided tilt correction
 STALE_IMU, STALE_GPS = 20, 3   # equal samples after which a sensor is stale (PX4's
                                 # DataValidator: 100 at the sensor rate; mag/baro at 50 Hz)
@@ -106,9 +107,10 @@ class Estimator:
 
     def __init__(self, sec: dict, seed: int, home, truth: VehicleState, failures, phys_hz: int,
                  models=None):
-        self._div = max(1, int(round(phys_hz / float(sec.get("rate_hz", 250)))))
+        self._div = max(1, int(round(phys_hz / float(sec.get("rate_hz", 100)))))
         self._cnt = 0
         self.dt = dt = self._div / float(phys_hz)
+        self._aux_every = max(1, int(round(1.0 / (AUX_HZ * dt))))   # steps per mag/baro
         rng = random.Random(0x454B46 + int(seed))       # "EKF"
         self._g = rng.gauss
         if models is None:
@@ -198,7 +200,7 @@ class Estimator:
         self._aux -= 1
         aux = self._aux <= 0
         if aux:
-            self._aux = AUX_EVERY
+            self._aux = self._aux_every
         mag_ok = aux and (not fail.active or fail.type_of(fl.MAG) != fl.OFF)
         if mag_ok:
             m = rotate_ned_to_frd(st.q_frd_ned, self.models.mag_ned)
@@ -374,7 +376,7 @@ class Estimator:
             return
         self._baro_h = h
         i = (-h - self.baro_off) - self.p[2]
-        dt = self.dt * AUX_EVERY
+        dt = self.dt * self._aux_every
         self.p[2] += self.k_baro * dt * i
         self.v[2] += 0.5 * self.k_baro * self.k_baro * dt * i
         self.baz -= self.k_bz * dt * i

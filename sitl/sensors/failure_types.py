@@ -13,9 +13,11 @@ UNIT_NAMES = {GYRO: "gyro", ACCEL: "accel", MAG: "mag", BARO: "baro", GPS: "gps"
               MAVLINK_SIGNAL: "mavlink_signal"}
 TYPE_NAMES = {OK: "ok", OFF: "off", STUCK: "stuck", GARBAGE: "garbage", WRONG: "wrong",
               SLOW: "slow", DELAYED: "delayed", INTERMITTENT: "intermittent"}
-# unit -> the failure types (besides OK) it takes, as PX4 implements them
+# unit -> the failure types (besides OK) it takes, as PX4 implements them (docs/failures.md:
+# PX4's failure_injection module and the simulators; RC_SIGNAL and MAVLINK_SIGNAL OFF are
+# the issue's, PX4 answers UNSUPPORTED for them)
 TYPES = {GYRO: (OFF, STUCK), ACCEL: (OFF, STUCK), MAG: (OFF, STUCK), BARO: (OFF, STUCK),
-         GPS: (OFF, STUCK, WRONG), BATTERY: (OFF,), MOTOR: (OFF, WRONG),
+         GPS: (OFF, STUCK, WRONG), BATTERY: (OFF, WRONG), MOTOR: (OFF, WRONG),
          RC_SIGNAL: (OFF,), MAVLINK_SIGNAL: (OFF,)}
 # unit -> how many instances it has (instance 0: all of them)
 INSTANCES = {GYRO: 1, ACCEL: 1, MAG: 1, BARO: 1, GPS: 1, BATTERY: 1, MOTOR: 4,
