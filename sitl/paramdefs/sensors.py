@@ -16,14 +16,14 @@ PARAMS: list[Param] = [
           kind="bool", section="sensors"),
     Param("seed", 0, "", 0, 2**31 - 1,
           "Noise seed (added to the vehicle seed and instance).", kind="int", section="sensors"),
-    # IMU: Bosch BMI088 (Pixhawk 4 / 6C / 6X) datasheet noise densities; the bias random
+    # IMU: TDK ICM-42688-P (Pixhawk 6C / 6X) datasheet noise densities; the bias random
     # walk of Kalibr's imu.yaml example (ADIS16448 from its datasheet; a datasheet gives
     # the bias instability, not the walk)
     Param("imu_rate_hz", 250.0, "Hz", 50.0, 8000.0,
           "IMU output rate: one sample's white noise is density * sqrt(rate).",
           section="sensors"),
-    Param("gyro_noise_density", 2.443e-4, "rad/s/sqrt(Hz)", 0.0, 1.0,
-          "Gyro white noise density (BMI088: 0.014 deg/s/sqrt(Hz)).", section="sensors"),
+    Param("gyro_noise_density", 4.887e-5, "rad/s/sqrt(Hz)", 0.0, 1.0,
+          "Gyro white noise density (ICM-42688-P: 2.8 mdps/sqrt(Hz)).", section="sensors"),
     Param("gyro_bias_walk", 2.66e-5, "rad/s^2/sqrt(Hz)", 0.0, 1.0,
           "Gyro bias random walk (Kalibr imu.yaml example, ADIS16448).", section="sensors"),
     Param("gyro_bias0", 0.001, "rad/s", 0.0, 1.0,
@@ -32,16 +32,17 @@ PARAMS: list[Param] = [
     Param("gyro_bias", [0.0, 0.0, 0.0], "rad/s", None, None,
           "Gyro constant bias, FRD [x, y, z] (added to the random turn-on bias).",
           kind="list", section="sensors"),
-    Param("accel_noise_density", 1.716e-3, "m/s^2/sqrt(Hz)", 0.0, 10.0,
-          "Accelerometer white noise density (BMI088: 175 ug/sqrt(Hz)).", section="sensors"),
+    Param("accel_noise_density", 6.865e-4, "m/s^2/sqrt(Hz)", 0.0, 10.0,
+          "Accelerometer white noise density (ICM-42688-P: 70 ug/sqrt(Hz)).",
+          section="sensors"),
     Param("accel_bias_walk", 4.33e-4, "m/s^3/sqrt(Hz)", 0.0, 10.0,
           "Accelerometer bias random walk (Kalibr imu.yaml example, ADIS16448; PX4 SITL's "
           "gazebo_imu_plugin uses 6e-3, twice the datasheet's 3e-3).", section="sensors"),
     Param("accel_bias0", 0.02, "m/s^2", 0.0, 10.0,
           "Accelerometer bias left after the calibration, std dev per axis (~2 mg; the "
-          "BMI088's zero-g offset before calibration is +-20 mg). In hover it is a tilt "
-          "error of bias/g no estimator can tell apart, and a heading error tan(incl.) "
-          "times that through the magnetometer.", section="sensors"),
+          "zero-g offset before calibration is ~+-20 mg, ICM-42688-P and BMI088). In hover "
+          "it is a tilt error of bias/g no estimator can tell apart, and a heading error "
+          "tan(inclination) times that through the magnetometer.", section="sensors"),
     Param("accel_bias", [0.0, 0.0, 0.0], "m/s^2", None, None,
           "Accelerometer constant bias, FRD [x, y, z] (added to the turn-on bias).",
           kind="list", section="sensors"),

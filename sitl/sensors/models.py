@@ -11,8 +11,8 @@ depends on when, or how often, anyone reads them: a client asking for HIGHRES_IM
 Reading is lazy and cheap (a compare, and a few draws per grid step that has passed).
 
 Default magnitudes and their sources (`sitl/paramdefs/sensors.py`): IMU noise density of
-the Bosch BMI088 (Pixhawk 4 / 6C / 6X; datasheet: gyro 0.014 deg/s/sqrt(Hz), accel
-175 ug/sqrt(Hz)); bias random walk of Kalibr's imu.yaml example (ADIS16448 from its
+the TDK ICM-42688-P (Pixhawk 6C / 6X; datasheet: gyro 2.8 mdps/sqrt(Hz), accel
+70 ug/sqrt(Hz)); bias random walk of Kalibr's imu.yaml example (ADIS16448 from its
 datasheet: a datasheet gives the bias instability, not the walk); barometer noise of the
 MS5611 at OSR 4096 (0.012 mbar RMS, ~0.1 m); GPS of a u-blox M8/M9 (5-10 Hz navigation
 rate, ~0.1 s latency as EKF2_GPS_DELAY).
@@ -137,8 +137,8 @@ class SensorModels:
         # white-noise std devs of one sample at the IMU's output rate (Kalibr / PX4 SITL
         # convention: sd = density * sqrt(rate))
         self.imu_rate_hz = float(sec.get("imu_rate_hz", 250.0))
-        self.gyro_density = on * float(sec.get("gyro_noise_density", 2.443e-4))
-        self.accel_density = on * float(sec.get("accel_noise_density", 1.716e-3))
+        self.gyro_density = on * float(sec.get("gyro_noise_density", 4.887e-5))
+        self.accel_density = on * float(sec.get("accel_noise_density", 6.865e-4))
         sq = math.sqrt(self.imu_rate_hz)
         self.gyro_sd, self.accel_sd = self.gyro_density * sq, self.accel_density * sq
         b0g = on * float(sec.get("gyro_bias0", 0.001))

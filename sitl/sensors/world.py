@@ -1,13 +1,9 @@
-"""What the world looks like to a sensor: the Earth's magnetic field, static pressure with
-altitude, and the NED -> FRD rotation of a world vector into the body."""
+"""What the world looks like to a sensor: static pressure with altitude (ISA) and the
+NED -> FRD rotation of a world vector into the body (the Earth's field at home is
+`sitl.sensors.models.earth_field_ned`)."""
 from __future__ import annotations
 
 from sitl.model.frames import quat_to_rotation
-
-# Earth magnetic field at the default home (Zurich), NED [gauss]; only the direction matters
-# to clients (heading), the magnitude is plausible.
-MAG_NED = (0.216, 0.017, 0.424)
-
 
 def rotate_ned_to_frd(q, v):
     """Vector v in NED -> FRD, with q = (w, x, y, z) the rotation FRD -> NED: R(q)^T v."""
