@@ -1,8 +1,8 @@
 """Parameter declarations of the sensors area (see sitl/params.py): the config-only
 ``sensors:`` section, the vehicle's sensor models (sitl/sensors/models.py: IMU noise
-density and bias walk, Earth field, baro noise and drift, GPS rate, latency and noise; what HIGHRES_IMU,
-GPS_RAW_INT, SCALED_PRESSURE report and the onboard estimator fuses), and the switch that
-adds noise to the state messages.
+density and bias walk, Earth field, baro noise and drift, GPS rate, latency and noise;
+what HIGHRES_IMU, GPS_RAW_INT, SCALED_PRESSURE report and the onboard estimator fuses),
+and the switch that adds noise to the state messages.
 """
 from sitl.params import Param
 
