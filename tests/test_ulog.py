@@ -258,3 +258,17 @@ def test_a_failing_topic_never_reaches_the_vehicle(tmp_path, monkeypatch):
     v, ul = fly(tmp_path, until_s=3.0)
     assert ul.errors > 0 and v.armed          # the vehicle flew on
     assert ULog(str(tmp_path / "sysid1-1.ulg")).get_dataset("sitl_truth")
+
+
+def test_truth_wind_in_the_ulog_and_the_csv(tmp_path):
+    """The true wind (4 m/s from the north, SIM_WIND_*) in sitl_truth and in the truth
+    CSV, sample for sample."""
+    fly(tmp_path, params={"SIM_WIND_SPD": 4.0, "SIM_WIND_DIR": 0.0}, until_s=3.0)
+    u = ULog(str(sorted(tmp_path.glob("*.ulg"))[0]))
+    tr = u.get_dataset("sitl_truth").data
+    csv = read_truth(tmp_path / "truth.csv")
+    row = {round(t * 1e6): i for i, t in enumerate(csv["t_s"])}
+    k = [i for i, t in enumerate(tr["timestamp"]) if t >= 2_500_000][0]
+    assert (tr["wind_ned[0]"][k], tr["wind_ned[1]"][k]) == pytest.approx((-4.0, 0.0), abs=1e-5)
+    i = row[int(tr["timestamp"][k])]
+    assert (csv["wind_n"][i], csv["wind_e"][i]) == pytest.approx((-4.0, 0.0), abs=1e-5)
