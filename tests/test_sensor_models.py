@@ -167,7 +167,7 @@ def test_magnetometer_and_estimator_use_the_field_at_home():
     est = v.nav.step.__self__
     assert est.models is v.sensors.models                       # one sensor, two readers
     assert math.degrees(math.atan2(m[1], m[0])) == pytest.approx(12.8, abs=0.5)  # body x N
-    assert math.degrees(est.mag_ned_dir) == pytest.approx(12.8, abs=0.5)
+    assert math.degrees(est.models.declination) == pytest.approx(12.8, abs=0.5)
     assert m[2] < 0.0                                           # southern hemisphere: up
 
 

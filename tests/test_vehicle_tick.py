@@ -84,3 +84,14 @@ def test_tick_objects_keep_their_attributes_inline():
                 v.commander.sp, v.failsafe, v.battery):
         n = len(vars(obj)) if hasattr(obj, "__dict__") else 0
         assert n <= _INLINE_ATTRS_MAX, f"{type(obj).__name__} has {n} instance attributes"
+
+
+def test_the_estimator_keeps_its_attributes_inline_too():
+    v = Vehicle(load_config(overrides={"estimator": {"source": "ekf"}}))
+    v.commander.arm()
+    v.commander.takeoff(3.0)
+    run_for(v, 4.0)
+    est = v.nav.step.__self__
+    for obj in (est, est.imu, v.nav):
+        n = len(vars(obj)) if hasattr(obj, "__dict__") else 0
+        assert n <= _INLINE_ATTRS_MAX, f"{type(obj).__name__} has {n} instance attributes"

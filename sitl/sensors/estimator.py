@@ -99,11 +99,43 @@ class NavState(VehicleState):
         return self._home.alt_amsl - self.pos_ned[2]
 
 
+class GpsFusion:
+    """The estimator's GPS bookkeeping: the fix source (`sitl.sensors.models.GpsFix`), the
+    last epoch taken, fixes waiting for their latency, the past estimates they are fused
+    against, the velocity history of the tilt correction, the gate's rejection clock."""
+
+    __slots__ = ("fix", "k", "queue", "hist", "lag", "past", "tilt", "tilt_t",
+                 "rejected_since", "resets")
+
+    def __init__(self, fix, lag: int):
+        self.fix, self.k, self.lag = fix, -1, lag      # lag [estimator steps]
+        self.queue: deque = deque()                    # (due t [s], pos, vel)
+        self.hist: deque = deque(maxlen=lag + 1)       # past (p, v, cf) estimates
+        self.past: deque = deque(maxlen=int(round(TILT_BASE_S * fix.rate_hz)))
+        self.tilt = (0.0, 0.0, 0.0)    # [rad/s] body correction, held between fixes
+        self.tilt_t = -1e9             # [s] estimator time it was computed
+        self.rejected_since: float | None = None       # [s] estimator time
+        self.resets = 0
+
+
 class Estimator:
     """``sec``: the ``estimator:`` config; ``truth``: the vehicle's LiveState; ``failures``:
     its `sitl.failures.Failures`; ``phys_hz``: the physics rate; ``models``: the vehicle's
     `SensorModels` (its sensors' bias, drift, GPS fixes, Earth field). `step` on every
     tick."""
+
+    # gains (class constants: the instance keeps its attributes inline for the tick)
+    kp_att, ki_att = 2.0, 0.5           # [1/s], [1/s^2] Mahony, on the ground
+    kp_air, ki_air = 0.1, 0.002         # in the air without GPS velocity
+    # in the air with GPS: the specific force in NED compared with the GPS velocity's
+    # change over TILT_BASE_S (ArduPilot DCM's GPS-aided drift correction: the
+    # accelerometer alone mistakes any manoeuvre for a tilt)
+    k_tilt, ki_tilt = 0.5, 0.05         # [1/s], [1/s] of the tilt rate
+    k_mag = 0.1                         # [1/s] heading correction
+    # GPS: position -> p, v [1/s, 1/s^2]; velocity -> v [1/s]. The GPS velocity is 6x
+    # more precise than its position over a fix interval: trusted more
+    k_pos, k_vel, k_gv = 1.0, 0.5, 1.0
+    k_baro, k_bz = 2.0, 0.2             # height [1/s], accel z bias [1/s^2]
 
     def __init__(self, sec: dict, seed: int, home, truth: VehicleState, failures, phys_hz: int,
                  models=None):
@@ -123,37 +155,12 @@ class Estimator:
         self.p, self.v = list(truth.pos_ned), list(truth.v_ned)
         self.bg = [0.0, 0.0, 0.0]        # [rad/s] gyro bias estimate
         self.baz = 0.0                   # [m/s^2] vertical accel bias estimate
-        self.kp_att, self.ki_att = 2.0, 0.5           # [1/s], [1/s^2] Mahony, on the ground
-        self.kp_air, self.ki_air = 0.1, 0.002         # in the air without GPS velocity
-        # in the air with GPS: the specific force in NED compared with the GPS velocity's
-        # change over TILT_BASE_S (ArduPilot DCM's GPS-aided drift correction: the
-        # accelerometer alone mistakes any manoeuvre for a tilt)
-        self.k_tilt, self.ki_tilt = 0.5, 0.05         # [1/s], [1/s] of the tilt rate
-        self._tilt = (0.0, 0.0, 0.0)      # [rad/s] body correction, held between fixes
-        self._tilt_t = -1e9               # [s] estimator time it was computed
         self._cf = [0.0, 0.0, 0.0]        # [m/s] specific force NED, integrated
-        self._gps_past: deque = deque(maxlen=int(round(TILT_BASE_S * models.gps.rate_hz)))
-        self.k_mag = 0.1                              # [1/s] heading correction
-        # GPS: position -> p, v [1/s, 1/s^2]; velocity -> v [1/s]. The GPS velocity is
-        # 6x more precise than its position over a fix interval: trusted more
-        self.k_pos, self.k_vel = 1.0, 0.5
-        self.k_gv = 1.0
-        self.k_baro, self.k_bz = 2.0, 0.2             # height [1/s], accel z bias [1/s^2]
-        self._gps = models.gps
-        self._gps_k = -1                              # the last GPS epoch taken
-        lag = max(0, int(round(self._gps.latency_s / dt)))
-        self._hist: deque = deque(maxlen=lag + 1)     # past (p, v) for the late GPS
-        self._gps_q: deque = deque()                  # GPS samples waiting for their latency
-        self._lag = lag
+        self.gs = GpsFusion(models.gps, max(0, int(round(models.gps.latency_s / dt))))
         self.gate_m = float(sec.get("gps_gate_m", 5.0))
-        self.baro_sd, self.mag_sd = models.baro_sd, models.mag_sd
         # [m] GPS height - baro height, tracked against the GPS; zeroed at boot as PX4 does
         self.baro_off = -models.baro_error(0.0)
-        self.rejected_since: float | None = None      # [s] estimator time
         self.t = 0.0
-        self.resets = 0
-        self.gps_fused_t = 0.0
-        self.mag_ned_dir = models.declination         # [rad]
         self._held: dict = {}       # what a STUCK sensor repeats
         self._same: dict = {}       # key -> (last value, how many times repeated)
         self._baro_h = 0.0
@@ -183,10 +190,10 @@ class Estimator:
         # On the ground the accelerometer is gravity alone: fast; in the air it also
         # carries the manoeuvre: the GPS velocity tells which part is tilt (`_tilt`, from
         # `_fuse_gps`); without GPS slow (the gyro holds the attitude, its bias learnt)
-        gps_tilt = not st.on_ground and self.t - self._tilt_t < 1.0
+        gps_tilt = not st.on_ground and self.t - self.gs.tilt_t < 1.0
         if gps_tilt:
             kp, ki = 1.0, self.ki_tilt
-            ex, ey, ez = self._tilt
+            ex, ey, ez = self.gs.tilt
         else:
             kp, ki = (self.kp_att, self.ki_att) if st.on_ground else (self.kp_air, self.ki_air)
             fn = math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
@@ -204,8 +211,8 @@ class Estimator:
         mag_ok = aux and (not fail.active or fail.type_of(fl.MAG) != fl.OFF)
         if mag_ok:
             m = rotate_ned_to_frd(st.q_frd_ned, self.models.mag_ned)
-            m = (m[0] + g(0.0, self.mag_sd), m[1] + g(0.0, self.mag_sd),
-                 m[2] + g(0.0, self.mag_sd))
+            m = (m[0] + g(0.0, self.models.mag_sd), m[1] + g(0.0, self.models.mag_sd),
+                 m[2] + g(0.0, self.models.mag_sd))
             if fail.active and fail.type_of(fl.MAG) == fl.STUCK:
                 m = self._held.setdefault("mag", m)
             else:
@@ -213,7 +220,7 @@ class Estimator:
             mag_ok = not self._stale("mag", m, STALE_IMU)
         if mag_ok:      # a new heading error, held until the next mag sample
             m = _rot(q, m)
-            err = math.atan2(m[1], m[0]) - self.mag_ned_dir
+            err = math.atan2(m[1], m[0]) - self.models.declination
             self._mag_rate = -self.k_mag * ((err + math.pi) % (2.0 * math.pi) - math.pi)
         elif aux:
             self._mag_rate = 0.0
@@ -246,7 +253,7 @@ class Estimator:
         for i, a in enumerate((an, ae, ad)):
             p[i] += dt * (v[i] + 0.5 * a * dt)
             v[i] += dt * a
-        self._hist.append((tuple(p), tuple(v), (cf[0], cf[1], cf[2])))
+        self.gs.hist.append((tuple(p), tuple(v), (cf[0], cf[1], cf[2])))
         self._gps_step(st, t_s)
         if aux:
             self._height(st, t_s)
@@ -266,10 +273,10 @@ class Estimator:
     def _gps_step(self, st, t_s: float) -> None:
         fail = self._fail
         gtype = fail.type_of(fl.GPS) if fail.active else fl.OK
-        k = self._gps.measured(t_s)
-        if k > self._gps_k and gtype != fl.OFF:     # a new fix measured (the vehicle's)
-            self._gps_k = k
-            e = self._gps.fix(k)
+        k = self.gs.fix.measured(t_s)
+        if k > self.gs.k and gtype != fl.OFF:     # a new fix measured (the vehicle's)
+            self.gs.k = k
+            e = self.gs.fix.fix(k)
             p, v = st.pos_ned, st.v_ned
             pos = [p[0] + e[0], p[1] + e[1], p[2] + e[2]]
             vel = [v[0] + e[3], v[1] + e[4], v[2] + e[5]]
@@ -280,21 +287,21 @@ class Estimator:
             else:
                 self._held.pop("gps", None)
             if not self._stale("gps", pos, STALE_GPS):
-                self._gps_q.append((self.t + self._lag * self.dt, pos, vel))
-        while self._gps_q and self._gps_q[0][0] <= self.t + 1e-9:
-            _, pos, vel = self._gps_q.popleft()
+                self.gs.queue.append((self.t + self.gs.lag * self.dt, pos, vel))
+        while self.gs.queue and self.gs.queue[0][0] <= self.t + 1e-9:
+            _, pos, vel = self.gs.queue.popleft()
             self._fuse_gps(pos, vel)
 
     def _fuse_gps(self, pos, vel) -> None:
-        ph, vh, ch = self._hist[0]    # the estimate when the GPS measured
+        ph, vh, ch = self.gs.hist[0]    # the estimate when the GPS measured
         self._gps_tilt(vel, ch)
         i = [pos[k] - ph[k] for k in range(3)]
-        dt_g = 1.0 / self._gps.rate_hz
+        dt_g = 1.0 / self.gs.fix.rate_hz
         p, v = self.p, self.v
         if math.hypot(i[0], i[1]) > self.gate_m:       # innovation gate
-            if self.rejected_since is None:
-                self.rejected_since = self.t
-            if self.t - self.rejected_since < RESET_TIMEOUT_S:
+            if self.gs.rejected_since is None:
+                self.gs.rejected_since = self.t
+            if self.t - self.gs.rejected_since < RESET_TIMEOUT_S:
                 for k in (0, 1):    # the velocity has its own gate (EKF2): still fused
                     v[k] += self.k_gv * dt_g * (vel[k] - vh[k])
                 return
@@ -302,12 +309,11 @@ class Estimator:
             for k in (0, 1):                            # reset to the GPS
                 p[k] += i[k]
                 v[k] = vel[k]
-            self.resets += 1
-            self.rejected_since = None
+            self.gs.resets += 1
+            self.gs.rejected_since = None
             self._shift_history(p0, v0)
             return
-        self.rejected_since = None
-        self.gps_fused_t = self.t
+        self.gs.rejected_since = None
         p0, v0 = tuple(p), tuple(v)
         for k in (0, 1):
             p[k] += self.k_pos * dt_g * i[k]
@@ -330,8 +336,8 @@ class Estimator:
         the velocity change minus gravity is the true specific force; the rotation that
         takes the measured one onto it is the tilt error (its north and east parts; the
         heading is the magnetometer's)."""
-        past = self._gps_past
-        tm = self.t - self._lag * self.dt
+        past = self.gs.past
+        tm = self.t - self.gs.lag * self.dt
         if len(past) == past.maxlen:
             pv, pc, pt = past[0]
             T = tm - pt
@@ -346,10 +352,10 @@ class Estimator:
                     en = k * (fm[1] * fg[2] - fm[2] * fg[1])     # [rad/s] NED
                     ee = k * (fm[2] * fg[0] - fm[0] * fg[2])
                     w, x, y, z = self.q                            # R^T (en, ee, 0)
-                    self._tilt = ((1 - 2 * (y * y + z * z)) * en + 2 * (x * y + w * z) * ee,
+                    self.gs.tilt = ((1 - 2 * (y * y + z * z)) * en + 2 * (x * y + w * z) * ee,
                                   2 * (x * y - w * z) * en + (1 - 2 * (x * x + z * z)) * ee,
                                   2 * (x * z + w * y) * en + 2 * (y * z - w * x) * ee)
-                    self._tilt_t = self.t
+                    self.gs.tilt_t = self.t
         past.append((tuple(vel), cf, tm))
 
     def _shift_history(self, p0, v0) -> None:
@@ -357,17 +363,17 @@ class Estimator:
         p, v = self.p, self.v
         dp = [p[k] - p0[k] for k in range(3)]
         dv = [v[k] - v0[k] for k in range(3)]
-        self._hist = deque(((tuple(a + d for a, d in zip(hp, dp)),
+        self.gs.hist = deque(((tuple(a + d for a, d in zip(hp, dp)),
                              tuple(a + d for a, d in zip(hv, dv)), hc)
-                            for hp, hv, hc in self._hist),
-                           maxlen=self._lag + 1)
+                            for hp, hv, hc in self.gs.hist),
+                           maxlen=self.gs.lag + 1)
 
     def _height(self, st, t_s: float) -> None:
         fail = self._fail
         if fail.active and fail.type_of(fl.BARO) == fl.OFF:
             return
         # baro height above home [m]: truth + the vehicle's baro bias and drift + noise
-        h = -st.pos_ned[2] + self.models.baro_error(t_s) + self._g(0.0, self.baro_sd)
+        h = -st.pos_ned[2] + self.models.baro_error(t_s) + self._g(0.0, self.models.baro_sd)
         if fail.active and fail.type_of(fl.BARO) == fl.STUCK:
             h = self._held.setdefault("baro", h)
         else:
