@@ -17,13 +17,14 @@ and applies them like the monitor's.
 """
 from __future__ import annotations
 
-from sitl.api import Mode, Severity
+from sitl.api import BatteryReading, Mode, Severity
 from sitl.failsafe import Action, Failsafe
 from sitl.failures import BATTERY, GPS, OFF, STUCK, WRONG
 
 NOAID_TOUT_US = 5_000_000     # [us] EKF2_NOAID_TOUT default: dead reckoning this long
 POS_FS_DELAY_US = 1_000_000   # [us] COM_POS_FS_DELAY default
 WRONG_BELOW = 0.01            # [1] PX4's trigger margin under the threshold (battery WRONG)
+CHARGE_CRITICAL, CHARGE_UNHEALTHY = 3, 6   # MAV_BATTERY_CHARGE_STATE
 _NEEDS_POSITION = (Mode.HOLD, Mode.MISSION, Mode.RTL, Mode.OFFBOARD, Mode.POSCTL,
                    Mode.TAKEOFF)
 
@@ -97,3 +98,16 @@ def estimator_flags(reactions: Reactions, failures) -> int:
     if failures.type_of(GPS) == WRONG:
         flags |= _GLITCH
     return flags
+
+
+def battery_reading(battery, params, failures) -> BatteryReading:
+    """What BATTERY_STATUS reports (`sitl.api.BatteryReading`): the battery, or as its
+    failure makes it (OFF: unhealthy; WRONG: the charge just below BAT_CRIT_THR, critical)."""
+    b, p, ft = battery, params, failures.type_of(BATTERY)
+    if ft == WRONG:
+        rem = failures.reactions.battery_remaining(failures, b.remaining, p["BAT_CRIT_THR"])
+        return BatteryReading(b.voltage, b.current, rem, b.consumed_mah, b.energy_j,
+                              b.time_remaining, CHARGE_CRITICAL)
+    return BatteryReading(b.voltage, b.current, b.remaining, b.consumed_mah, b.energy_j,
+                          b.time_remaining, CHARGE_UNHEALTHY if ft else b.charge_state(
+                              p["BAT_LOW_THR"], p["BAT_CRIT_THR"], p["BAT_EMERGEN_THR"]))

@@ -21,8 +21,8 @@ from sitl.commander.landing import LIFTOFF_HEIGHT
 from sitl.control.controller import Controller
 from sitl.control.diagnosis import Diagnosis
 from sitl.failsafe import FailsafeMonitor, apply as apply_failsafe
-from sitl.failure_reactions import Reactions, estimator_flags
-from sitl.failures import BATTERY, RC_SIGNAL, WRONG, Failures
+from sitl.failure_reactions import Reactions, battery_reading, estimator_flags
+from sitl.failures import RC_SIGNAL, Failures
 from sitl.model.frames import Home, LiveState
 from sitl.model.mixer import Mixer
 from sitl.model.plant import plant_from_config
@@ -65,8 +65,6 @@ def _div(rate_hz: int, loop_hz: int) -> int:
     return 1 if loop_hz <= 0 else max(1, int(round(rate_hz / loop_hz)))
 
 
-BATTERY_UNHEALTHY = 6   # MAV_BATTERY_CHARGE_STATE_UNHEALTHY (a battery failure)
-BATTERY_CRITICAL = 3    # MAV_BATTERY_CHARGE_STATE_CRITICAL (battery WRONG)
 
 
 class Vehicle:
@@ -316,15 +314,7 @@ class Vehicle:
         return on or fence_on, breached or (fence_on and f.breached)
 
     def battery_reading(self) -> BatteryReading:
-        b, p, ft = self.battery, self.params, self.failures.type_of(BATTERY)
-        if ft == WRONG:     # the charge just below BAT_CRIT_THR (failure_reactions)
-            rem = self.failures.reactions.battery_remaining(self.failures, b.remaining,
-                                                            p["BAT_CRIT_THR"])
-            return BatteryReading(b.voltage, b.current, rem, b.consumed_mah, b.energy_j,
-                                  b.time_remaining, BATTERY_CRITICAL)
-        return BatteryReading(b.voltage, b.current, b.remaining, b.consumed_mah, b.energy_j,
-                              b.time_remaining, BATTERY_UNHEALTHY if ft else b.charge_state(
-                                  p["BAT_LOW_THR"], p["BAT_CRIT_THR"], p["BAT_EMERGEN_THR"]))
+        return battery_reading(self.battery, self.params, self.failures)
 
     @property
     def wind_ned(self) -> tuple[float, float, float]:
