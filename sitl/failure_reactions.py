@@ -7,19 +7,24 @@ link and RC losses need nothing here: the inputs stop, and `sitl.failsafe` sees 
   (PX4: "Descend", landing without a position), in Position mode with live sticks Altitude
   mode. GPS back: the position is valid again; the action taken is not undone.
 - BATTERY OFF: battery_status unhealthy; the battery failsafe sees no charge -> its
-  emergency level -> Land (`sitl.failsafe`, BAT_EMERGEN_THR).
+  emergency level -> Land (`sitl.failsafe`, BAT_EMERGEN_THR; PX4's battery simulator
+  forces the battery empty).
+- BATTERY WRONG: the remaining charge reads just below BAT_CRIT_THR (PX4's "battery wrong"
+  at SYS_FAIL_BAT_LVL's default level, Critical) -> the critical battery failsafe.
 
 Pure: reads the `Failures`, returns `sitl.failsafe.Failsafe` decisions; the vehicle emits
 and applies them like the monitor's.
 """
 from __future__ import annotations
 
-from sitl.api import Mode, Severity
+from sitl.api import BatteryReading, Mode, Severity
 from sitl.failsafe import Action, Failsafe
 from sitl.failures import BATTERY, GPS, OFF, STUCK, WRONG
 
 NOAID_TOUT_US = 5_000_000     # [us] EKF2_NOAID_TOUT default: dead reckoning this long
 POS_FS_DELAY_US = 1_000_000   # [us] COM_POS_FS_DELAY default
+WRONG_BELOW = 0.01            # [1] PX4's trigger margin under the threshold (battery WRONG)
+CHARGE_CRITICAL, CHARGE_UNHEALTHY = 3, 6   # MAV_BATTERY_CHARGE_STATE
 _NEEDS_POSITION = (Mode.HOLD, Mode.MISSION, Mode.RTL, Mode.OFFBOARD, Mode.POSCTL,
                    Mode.TAKEOFF)
 
@@ -32,9 +37,13 @@ class Reactions:
         self.pos_invalid = False
         self._fired = False
 
-    def battery_remaining(self, failures, remaining: float) -> float:
-        """What the battery failsafe sees [1]: no charge when the battery is failed."""
-        return 0.0 if failures.type_of(BATTERY) == OFF else remaining
+    def battery_remaining(self, failures, remaining: float, crit_thr: float = 0.07) -> float:
+        """What the battery reports and its failsafe sees [1]: no charge when the battery
+        is OFF, just below crit_thr [1] (BAT_CRIT_THR) when WRONG."""
+        t = failures.type_of(BATTERY)
+        if t == OFF:
+            return 0.0
+        return min(remaining, crit_thr - WRONG_BELOW) if t == WRONG else remaining
 
     def step(self, failures, t_us: int, commander, in_air: bool,
              sticks_live: bool) -> list[Failsafe]:
@@ -89,3 +98,16 @@ def estimator_flags(reactions: Reactions, failures) -> int:
     if failures.type_of(GPS) == WRONG:
         flags |= _GLITCH
     return flags
+
+
+def battery_reading(battery, params, failures) -> BatteryReading:
+    """What BATTERY_STATUS reports (`sitl.api.BatteryReading`): the battery, or as its
+    failure makes it (OFF: unhealthy; WRONG: the charge just below BAT_CRIT_THR, critical)."""
+    b, p, ft = battery, params, failures.type_of(BATTERY)
+    if ft == WRONG:
+        rem = failures.reactions.battery_remaining(failures, b.remaining, p["BAT_CRIT_THR"])
+        return BatteryReading(b.voltage, b.current, rem, b.consumed_mah, b.energy_j,
+                              b.time_remaining, CHARGE_CRITICAL)
+    return BatteryReading(b.voltage, b.current, b.remaining, b.consumed_mah, b.energy_j,
+                          b.time_remaining, CHARGE_UNHEALTHY if ft else b.charge_state(
+                              p["BAT_LOW_THR"], p["BAT_CRIT_THR"], p["BAT_EMERGEN_THR"]))

@@ -21,8 +21,8 @@ from sitl.commander.landing import LIFTOFF_HEIGHT
 from sitl.control.controller import Controller
 from sitl.control.diagnosis import Diagnosis
 from sitl.failsafe import FailsafeMonitor, apply as apply_failsafe
-from sitl.failure_reactions import Reactions, estimator_flags
-from sitl.failures import BATTERY, RC_SIGNAL, Failures
+from sitl.failure_reactions import Reactions, battery_reading, estimator_flags
+from sitl.failures import RC_SIGNAL, Failures
 from sitl.model.frames import Home, LiveState
 from sitl.model.mixer import Mixer
 from sitl.model.plant import plant_from_config
@@ -30,6 +30,7 @@ from sitl.model.wind import wind_from_params
 from sitl.params import ParamStore
 from sitl.sensors import Sensors
 from sitl.sensors.estimator import Estimator
+from sitl.sensors.models import SensorModels
 from sitl.sensors.wind_estimate import WindEstimator
 
 # Controller monitors -> events: (severity, text, data key, value) when a motor is named,
@@ -64,7 +65,6 @@ def _div(rate_hz: int, loop_hz: int) -> int:
     return 1 if loop_hz <= 0 else max(1, int(round(rate_hz / loop_hz)))
 
 
-BATTERY_UNHEALTHY = 6   # MAV_BATTERY_CHARGE_STATE_UNHEALTHY (a battery failure)
 
 
 class Vehicle:
@@ -111,21 +111,22 @@ class Vehicle:
         self.failures.reactions = Reactions()   # to GPS and battery failures (PX4's)
         # sampled lazily by the I/O layer (at each message's rate), never on the tick;
         # a `sitl.api.SensorView`, part of the I/O layers' interface as it is
+        models = SensorModels(cfg.section("sensors"), seed, self.home)   # bias, drift, GPS
         self.sensors = Sensors(cfg.section("sensors"), seed, self.home, self.state,
-                               self.failures)
+                               self.failures, models)
         # what control, the commander and the state messages fly on: the truth, or the
         # onboard estimator's `NavState` (estimator.source: ekf)
         self.nav = self.state
         if cfg["estimator.source"] == "ekf":
             self.nav = Estimator({**cfg.section("sensors"), **cfg.section("estimator")},
                                  seed, self.home, self.state, self.failures,
-                                 rate).nav
+                                 rate, models).nav
             self.sensors.use_estimate(self.nav)
         # --- issue 14: motor diagnosis (lam_hat from commands + IMU; mode 3 allocates with it)
         # Its IMU draws its own noise stream: `self.sensors` is sampled by the I/O layer
         # when clients listen (wall-clock dependent), which must never change the flight.
         imu = Sensors(cfg.section("sensors"), seed + DIAG_SEED, self.home,
-                      self.state, self.failures)
+                      self.state, self.failures, models)
         self.controller.use_diagnosis(Diagnosis(self.model.af, self.mixer, self.dt, imu,
                                                 cfg.section("sensors"), self.params,
                                                 self.emit))
@@ -187,9 +188,12 @@ class Vehicle:
             self._td_worst = 0.0
         fl = self.failures
         rx = fl.reactions
-        for fs in self.failsafe.step(self.t_us, st, c.armed, c.mode, c.landed_state,
+        # the failsafes judge what the vehicle believes (PX4 flies and failsafes on its
+        # estimate); the crash's touchdown speed is the physics'
+        for fs in self.failsafe.step(self.t_us, self.nav, c.armed, c.mode, c.landed_state,
                                      battery_remaining=rx.battery_remaining(
-                                         fl, self.battery.remaining),
+                                         fl, self.battery.remaining,
+                                         self.params["BAT_CRIT_THR"]),
                                      touchdown_speed=td,
                                      last_setpoint_us=c.last_setpoint_us,
                                      home_ned=c.home_ned, last_sticks_us=c.sticks.t_us) + (
@@ -310,12 +314,7 @@ class Vehicle:
         return on or fence_on, breached or (fence_on and f.breached)
 
     def battery_reading(self) -> BatteryReading:
-        b, p = self.battery, self.params
-        return BatteryReading(b.voltage, b.current, b.remaining, b.consumed_mah, b.energy_j,
-                              b.time_remaining, BATTERY_UNHEALTHY if self.failures.type_of(
-                                  BATTERY) else b.charge_state(p["BAT_LOW_THR"],
-                                                               p["BAT_CRIT_THR"],
-                                                               p["BAT_EMERGEN_THR"]))
+        return battery_reading(self.battery, self.params, self.failures)
 
     @property
     def wind_ned(self) -> tuple[float, float, float]:

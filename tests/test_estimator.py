@@ -17,9 +17,8 @@ from tests.flight_helpers import run_for
 pytestmark = pytest.mark.slow     # ~2 min of sim flights in all
 
 
-def _hover(alt=10.0, settle=15.0):
-    # seed 136: the noise these figures were taken with (the seed was seed + instance then)
-    v = Vehicle(load_config(overrides={"estimator": {"source": "ekf"}}), instance=134, seed=136)
+def _hover(alt=10.0, settle=15.0, seed=136):
+    v = Vehicle(load_config(overrides={"estimator": {"source": "ekf"}}), instance=134, seed=seed)
     v.commander.arm()
     v.commander.takeoff(alt)
     run_for(v, settle)
@@ -44,8 +43,10 @@ def test_truth_is_the_default():
     assert v.nav is v.state
 
 
-def test_calm_air_hover_figures():
-    v = _hover()
+@pytest.mark.parametrize("seed", [136, 1, 2, 6])
+def test_calm_air_hover_figures(seed):
+    """The issue's figures hold for any noise, not one lucky seed (~8 s each)."""
+    v = _hover(seed=seed)
     s = _sample(v, 60.0)
     rms = lambda xs: math.sqrt(sum(xs) / len(xs))   # noqa: E731
     hover = rms([(t[0]) ** 2 + t[1] ** 2 + (t[2] + 10.0) ** 2 for t, _, _, _ in s])
@@ -107,3 +108,22 @@ def test_gps_off_dead_reckoning_then_descend_and_land_without_crash():
     assert v.commander.mode == Mode.LAND
     run_for(v, 45.0)
     assert v.state.on_ground and not v.crashed and v.touchdown_speed < 1.0
+
+
+def test_failsafes_judge_the_estimate_not_the_truth():
+    """GF_MAX_HOR_DIST on the estimate, as PX4: a permanent 30 m GPS WRONG is rejected,
+    then the estimate resets onto it after EKF2's timeout; the vehicle believes it is
+    30 m out (the truth has not moved) and the geofence fires."""
+    v = _hover()
+    v.params.set("GF_MAX_HOR_DIST", 20.0)
+    v.inject_failure(fl.GPS, fl.WRONG, 30.0)
+    run_for(v, RESET_TIMEOUT_S - 1.0)
+    assert not any(e.kind == "failsafe" and "Geofence" in e.text for e in v.events)
+    fired = lambda: any("Geofence horizontal" in e.text for e in v.events)   # noqa: E731
+    for _ in range(60):
+        run_for(v, 0.05)
+        if fired():
+            break
+    assert fired(), [e.text for e in v.events]
+    assert math.hypot(*v.state.pos_ned[:2]) < 20.0             # the truth is inside
+    assert math.hypot(*v.nav.pos_ned[:2]) > 20.0               # the belief is not
