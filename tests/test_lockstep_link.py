@@ -1,6 +1,7 @@
 """Lockstep over the wire, against the real emulator (`sitl run --lockstep`):
 with pymavlink (MAV_CMD_USER_1 grants, the client library's lockstep) and with Zenoh
-(sitl/<sysid>/lockstep/grant -> reached). Instances 177 (MAVLink) and 178 (Zenoh)."""
+(sitl/<sysid>/lockstep/grant -> reached). Instances 177 (MAVLink), 178 (Zenoh) and 93
+(the barrier after a PARAM_SET)."""
 import json
 import queue
 import time
@@ -12,7 +13,7 @@ from sitl.client import VehicleClient
 from sitl.lockstep import MAV_CMD_SIM_GRANT
 from tests.emulator import api_port, emulator
 
-INST_MAV, INST_Z = 177, 178
+INST_MAV, INST_Z, INST_ECHO = 177, 178, 93
 
 
 def _grant_ack(m, until_ms: int, wall_s: float = 10.0):
@@ -65,6 +66,30 @@ def test_pymavlink_grants_hold_sim_time_exactly():
         t_arm = c.t
         c.sleep(1.0)
         assert c.armed and c.t == pytest.approx(t_arm + 1.0, abs=0.021)
+    m.close()
+
+
+def test_a_barrier_is_answered_after_the_param_set_echo_before_it():
+    """A PARAM_SET echo waits for the saved parameters (--state-dir): a barrier sent right
+    behind the PARAM_SET must still be answered after the echo, else a client sees the echo
+    one grant later, and a scenario's next step moves by a grant (issue 17: the replay
+    flake, takeoff at 1.05 s instead of 1.00 s)."""
+    m = mavutil.mavlink_connection(f"udpin:127.0.0.1:{api_port(INST_ECHO)}",
+                                   source_system=245, source_component=190)
+    sysid = 1 + INST_ECHO
+    with emulator(INST_ECHO, "--lockstep", speed="max"):
+        m.wait_heartbeat(timeout=30)
+        for k in range(5):
+            value = 2.0 + k
+            # back to back: both datagrams wait in the socket when the first is handled
+            m.mav.param_set_send(sysid, 1, b"MIS_TAKEOFF_ALT", value,
+                                 mavutil.mavlink.MAV_PARAM_TYPE_REAL32)
+            m.mav.command_long_send(sysid, 1, MAV_CMD_SIM_GRANT, 0, 0, 0, 0, 0, 0, 0, 0)
+            ack, seen = _grant_ack(m, 0)
+            echoes = [x for x in seen if x.get_type() == "PARAM_VALUE"
+                      and x.param_id == "MIS_TAKEOFF_ALT"]
+            assert echoes and echoes[-1].param_value == pytest.approx(value), \
+                [x.get_type() for x in seen]
     m.close()
 
 

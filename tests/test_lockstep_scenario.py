@@ -50,9 +50,6 @@ def runs(tmp_path_factory):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="issue 17, open: since the merge of issues 11-18 a "
-                   "run now and then sees the armed HEARTBEAT one 50 ms grant later than "
-                   "another (takeoff at 1.05 s vs 1.00 s)")
 def test_truth_csv_is_byte_identical_twice(runs):
     (_, a, _), (_, b, _) = runs["max1"], runs["max2"]
     assert len(a) > 100_000          # a real flight's log, not an empty file
@@ -60,7 +57,6 @@ def test_truth_csv_is_byte_identical_twice(runs):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="issue 17, open: the same defect as above")
 def test_truth_csv_is_byte_identical_at_two_speeds(runs):
     (_, a, _), (_, c, _) = runs["max1"], runs["rt"]
     assert a == c

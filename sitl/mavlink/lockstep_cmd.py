@@ -40,6 +40,7 @@ def cmd_sim_grant(node, c) -> int:
     if not (math.isfinite(ms) and 0 <= ms < MAX_MS):
         return _denied(node, f"param1 (sim time [ms]) must be 0..{MAX_MS - 1}, got {ms}")
     ctx = c.ctx
+    node.flush_echoes()   # every answer to what came before the grant goes out before it
     until_us = int(round(ms)) * 1000
 
     def reached(t_us: int) -> None:
