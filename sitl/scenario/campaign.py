@@ -173,11 +173,15 @@ def build_scenario(run: dict) -> Scenario:
 
 
 # Lighter emulator settings for campaigns: no GCS link or tlog nobody reads, a lighter
-# truth log (only keys the config declares are used, so this never breaks a run).
-def campaign_config_extra() -> dict:
+# truth log (only keys the config declares are used, so this never breaks a run). The
+# ULog is written only when the run's logs are kept (--keep-runs): judging reads the
+# truth and events CSVs alone.
+def campaign_config_extra(keep_logs: bool = False) -> dict:
     from sitl import paramdefs
     # 50 Hz truth rows still resolve the altitude transients of a lambda step (>= 0.1 s).
     want = {"mavlink.gcs": False, "log.tlog": False, "log.csv_rate_hz": 50.0}
+    if not keep_logs:
+        want["params.SDLOG_MODE"] = -1
     extra: dict = {}
     for key, val in want.items():
         if key in paramdefs.BY_KEY:
@@ -205,7 +209,7 @@ def _execute_run(run: dict) -> dict:
     out = run.get("out_dir")
     res = run_scenario(sc, speed=run.get("speed", "max"), out_dir=out,
                        pool=tuple(run.get("pool", INSTANCE_POOL)), plot=False,
-                       config_extra=campaign_config_extra(),
+                       config_extra=campaign_config_extra(out is not None),
                        launcher=run.get("launcher", "spawn"),
                        lockstep=run.get("lockstep", True))
     met = res.metrics
@@ -331,15 +335,21 @@ def main_campaign(args) -> int:
     if not new_file:  # resuming: append in the file's own column order
         with open(csv_path, newline="") as f:
             fields = next(csv.reader(f), fields) or fields
-    launcher = getattr(args, "launcher", None) or ("spawn" if args.cluster else "fork")
-    if args.cluster and launcher == "fork":  # Dask workers run threads: fork is unsafe there
-        print("note: --launcher fork is not used on a cluster; spawning `python -m sitl run`",
+    lockstep = not getattr(args, "no_lockstep", False)
+    launcher = getattr(args, "launcher", None) or (
+        "spawn" if args.cluster else "inprocess" if lockstep else "fork")
+    if launcher == "inprocess" and not lockstep:   # its loop runs only while the client waits
+        print("note: --launcher inprocess needs lockstep; forking `sitl run` instead",
               file=sys.stderr)
+        launcher = "fork"
+    if args.cluster and launcher != "spawn":  # Dask workers run threads: fork is unsafe there
+        print(f"note: --launcher {launcher} is not used on a cluster; spawning "
+              "`python -m sitl run`", file=sys.stderr)
         launcher = "spawn"
     for r in todo:
         r["launcher"] = launcher
     if not args.cluster:  # forked workers (and emulators) inherit these imports
-        _preload(launcher == "fork")
+        _preload(launcher in ("fork", "inprocess"))
     ex = make_executor(args.cluster, args.jobs)
     print(f"campaign {spec.name}: {len(runs)} runs, {len(done)} already done, "
           f"{len(todo)} to run on {ex.describe()}", flush=True)

@@ -35,7 +35,11 @@ class VehicleClient(_Client):
     # Streams this client never reads: stopped so neither side spends time on them.
     UNUSED_MSGS = ("ATTITUDE_QUATERNION", "SERVO_OUTPUT_RAW", "ACTUATOR_OUTPUT_STATUS",
                    "HIGHRES_IMU", "VFR_HUD", "GPS_RAW_INT", "SCALED_PRESSURE",
-                   "BATTERY_STATUS", "SYS_STATUS", "SYSTEM_TIME")
+                   "BATTERY_STATUS", "SYS_STATUS", "SYSTEM_TIME",
+                   # issues 11-14: 80 Hz of NAMED_VALUE_FLOAT alone was half of what a
+                   # campaign run's client parsed (the diagnosis is judged from the logs)
+                   "NAMED_VALUE_FLOAT", "GIMBAL_DEVICE_ATTITUDE_STATUS",
+                   "GIMBAL_MANAGER_STATUS", "WIND_COV", "FENCE_STATUS", "ESTIMATOR_STATUS")
 
     def __init__(self, port: int, sysid: int, **kw):
         super().__init__(port, sysid, **kw)
