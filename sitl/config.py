@@ -72,14 +72,20 @@ class _Loader(yaml.SafeLoader):
     PyYAML's YAML 1.1 resolver would return them as strings."""
 
 
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-                |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
-                |\.[0-9_]+(?:[eE][-+][0-9]+)?
-                |[-+]?\.(?:inf|Inf|INF)
-                |\.(?:nan|NaN|NAN))$""", re.X),
-    list("-+0123456789."))
+# The same with libyaml's parser when PyYAML has it (~10x faster: a campaign run reads
+# configs several times); its errors are reported by re-reading with `_Loader`.
+_FastLoader = type("_FastLoader", (yaml.CSafeLoader,), {}) if yaml.__with_libyaml__ else None
+
+for _cls in (_Loader, _FastLoader):
+    if _cls is not None:
+        _cls.add_implicit_resolver(
+            "tag:yaml.org,2002:float",
+            re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                        |\.[0-9_]+(?:[eE][-+][0-9]+)?
+                        |[-+]?\.(?:inf|Inf|INF)
+                        |\.(?:nan|NaN|NAN))$""", re.X),
+            list("-+0123456789."))
 
 
 def read_yaml(path: str | Path) -> dict:
@@ -90,7 +96,12 @@ def read_yaml(path: str | Path) -> dict:
     except OSError as e:
         raise ConfigError(p, "(file)", f"cannot read: {e.strerror or e}") from None
     try:
-        data = yaml.load(text, Loader=_Loader)
+        try:
+            data = yaml.load(text, Loader=_FastLoader or _Loader)
+        except yaml.YAMLError:
+            if _FastLoader is None:
+                raise
+            data = yaml.load(text, Loader=_Loader)   # the error as PyYAML words it
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark else "(file)"

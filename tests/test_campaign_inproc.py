@@ -1,7 +1,7 @@
-"""`sitl campaign` runs each scenario in its pool worker by default (launcher ``inprocess``,
-sitl/scenario/inproc.py): the same campaign run twice, and once with every emulator a
-forked ``sitl run --lockstep`` child, gives byte-identical truth and event CSVs and the same
-results row for every run (issue 17). Instances 94-97."""
+"""`sitl campaign --launcher inprocess` runs each scenario in its pool worker
+(sitl/scenario/inproc.py): the same campaign run twice that way, and once with every
+emulator a forked ``sitl run --lockstep`` child (the default), gives byte-identical truth
+and event CSVs and the same results row for every run (issue 17). Instances 94-97."""
 from __future__ import annotations
 
 import csv
@@ -74,8 +74,8 @@ def outs(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("inproc")
     (tmp / "base.yaml").write_text(textwrap.dedent(BASE))
     (tmp / "spec.yaml").write_text(textwrap.dedent(SPEC))
-    return {"a": campaign(tmp, "a"), "b": campaign(tmp, "b"),
-            "fork": campaign(tmp, "fork", "--launcher", "fork")}
+    return {"a": campaign(tmp, "a", "--launcher", "inprocess"),
+            "b": campaign(tmp, "b", "--launcher", "inprocess"), "fork": campaign(tmp, "fork")}
 
 
 @pytest.mark.slow

@@ -56,7 +56,7 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
     ap.add_argument("--spec", default=str(REPO / "configs/campaigns/pair_sweep.yaml"))
     ap.add_argument("--skip-startup", action="store_true")
-    ap.add_argument("--launcher", choices=("inprocess", "fork", "spawn"), default="inprocess")
+    ap.add_argument("--launcher", choices=("inprocess", "fork", "spawn"), default="fork")
     a = ap.parse_args()
     py = sys.executable
     if not a.skip_startup:

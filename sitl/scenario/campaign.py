@@ -337,7 +337,7 @@ def main_campaign(args) -> int:
             fields = next(csv.reader(f), fields) or fields
     lockstep = not getattr(args, "no_lockstep", False)
     launcher = getattr(args, "launcher", None) or (
-        "spawn" if args.cluster else "inprocess" if lockstep else "fork")
+        "spawn" if args.cluster else "fork")
     if launcher == "inprocess" and not lockstep:   # its loop runs only while the client waits
         print("note: --launcher inprocess needs lockstep; forking `sitl run` instead",
               file=sys.stderr)

@@ -75,7 +75,7 @@ def register(subparsers) -> None:
                    help="how each run's emulator starts: spawn = `python -m sitl run` child; "
                         "fork = the same `sitl run` in a child forked from the preloaded worker; "
                         "inprocess = the same App in the worker itself, lockstep only "
-                        "(default inprocess locally, fork with --no-lockstep, spawn on a cluster)")
+                        "(default fork locally, spawn on a cluster)")
     c.add_argument("--limit", type=pos_int, default=None, metavar="N",
                    help="only the first N runs of the cross product (trials, benchmarks)")
     c.add_argument("--keep-runs", action="store_true",

@@ -1,6 +1,6 @@
 """`sitl run --lockstep` inside the campaign worker: the same `sitl.app.App`, built from the
 same argv, on an asyncio loop of the worker's own thread, so a run starts no process and
-imports nothing (launcher ``inprocess``, the default of ``sitl campaign`` in lockstep).
+imports nothing (``sitl campaign --launcher inprocess``).
 
 The loop runs only while the run's client waits for the vehicle: the client's blocking
 wait (`sitl.client.link.Link.wait_readable`) runs the loop until the client's socket has a
@@ -8,6 +8,9 @@ datagram, the wait's timeout passes or the app ends. In lockstep the vehicle mov
 on the client's grants anyway, so the flight, the logs and every message are those of a
 ``sitl run --lockstep`` child (tests/test_campaign_inproc.py compares the truth CSVs byte
 for byte); what goes away is the process, its start-up and the two processes' hand-offs.
+Measured (issue 17, a loaded 2-core machine): the same CPU per run as the forked child,
+but a longer wall time, as the client no longer parses telemetry while the vehicle
+computes the rest of a grant; so `fork` stays the default.
 
 Popen-like (`poll`, `wait`, `send_signal`, `kill`, `returncode`, `cpu_time`), as
 `sitl.scenario.launch.ForkedEmulator`, so the runner stops it the same way. Only for

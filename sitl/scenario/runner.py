@@ -80,7 +80,8 @@ def write_vehicle_config(sc: Scenario, path: Path, extra: dict | None = None) ->
     data = deep_merge(data, sc.overrides)
     if extra:
         data = deep_merge(data, extra)
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)   # libyaml's when there
+    path.write_text(yaml.dump(data, Dumper=dumper, sort_keys=False))
     return path
 
 
