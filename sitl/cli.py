@@ -24,6 +24,10 @@ def build_parser() -> Parser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["run"]:   # the same parser and command, without the scenario CLI
+        from sitl.run import main as run_main
+        return run_main(argv)
     ap = build_parser()
     args = ap.parse_args(argv)
     if getattr(args, "func", None) is None:

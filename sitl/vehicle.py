@@ -29,7 +29,6 @@ from sitl.model.plant import plant_from_config
 from sitl.model.wind import wind_from_params
 from sitl.params import ParamStore
 from sitl.sensors import Sensors
-from sitl.sensors.estimator import Estimator
 from sitl.sensors.wind_estimate import WindEstimator
 
 # Controller monitors -> events: (severity, text, data key, value) when a motor is named,
@@ -117,6 +116,7 @@ class Vehicle:
         # onboard estimator's `NavState` (estimator.source: ekf)
         self.nav = self.state
         if cfg["estimator.source"] == "ekf":
+            from sitl.sensors.estimator import Estimator  # opt-in: not imported otherwise
             self.nav = Estimator({**cfg.section("sensors"), **cfg.section("estimator")},
                                  seed, self.home, self.state, self.failures,
                                  rate).nav

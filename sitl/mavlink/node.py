@@ -26,7 +26,6 @@ from sitl.mavlink.log_proto import LogProtocol
 from sitl.mavlink.mission_proto import MissionProtocol
 from sitl.mavlink.params_proto import GATES, param_value
 from sitl.mavlink.shell import Shell
-from sitl.mavlink.signing import SigningPolicy
 from sitl.mavlink.streams import Streams
 from sitl.mavlink.transport import Link, bind_socket
 
@@ -72,8 +71,10 @@ class MavlinkNode:
         self.enc = Encoder(self.sysid, COMPID)
         self.dec = Decoder()
         # MAVLink 2 signing (optional): sign all we send, refuse unsigned state changes.
-        self.signing = SigningPolicy(signing_key) if signing_key is not None else None
-        if self.signing is not None:
+        self.signing = None
+        if signing_key is not None:
+            from sitl.mavlink.signing import SigningPolicy  # only with a key
+            self.signing = SigningPolicy(signing_key)
             self.signing.configure_encoder(self.enc.mav)
         self.epoch_us = int(time.time() * 1e6)  # unix time at sim time 0 (SYSTEM_TIME)
         sec = cfg.section("mavlink")

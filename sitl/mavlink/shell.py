@@ -19,7 +19,6 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import common as mav
 
-from sitl.mavlink import shell_cmds
 
 DEV_SHELL = mav.SERIAL_CONTROL_DEV_SHELL          # 10
 FLAG_REPLY = mav.SERIAL_CONTROL_FLAG_REPLY        # 1
@@ -92,6 +91,7 @@ class Shell:
         words = line.split()
         if not words:
             return ""
+        from sitl.mavlink import shell_cmds  # on first use: `sitl run` starts without it
         fn = shell_cmds.COMMANDS.get(words[0])
         if fn is None:
             return f"nsh: {words[0]}: command not found\n"
