@@ -241,6 +241,9 @@ class App:
         slots = self.slots
         w0 = time.perf_counter()
         t0 = self.t_us
+        # lockstep: a stop (SIGTERM) wakes the pause at once, not at its next 0.1 s look
+        waker = asyncio.ensure_future(self._wake_on(stop)) \
+            if stop is not None and self.lockstep is not None else None
         try:
             while True:
                 if stop is not None and stop.is_set():
@@ -276,9 +279,16 @@ class App:
                     break
                 await self.clock.wait(target)
         finally:
+            if waker is not None:
+                waker.cancel()
             self.wall_s = time.perf_counter() - w0
             self.sim_s = (self.t_us - t0) / 1e6
         return self.stop_reason
+
+    async def _wake_on(self, stop: asyncio.Event) -> None:
+        await stop.wait()
+        if self._granted is not None:
+            self._granted.set()
 
     def _on_param(self, name: str, value) -> None:
         if name == "SIM_SPEED" and not self._speed_sync:

@@ -260,19 +260,6 @@ def make_heatmaps(spec: CampaignSpec, rows: list[dict], out: Path) -> list[Path]
     return made
 
 
-def _preload(emulator: bool) -> None:
-    import sitl.scenario.runner  # noqa: F401
-    import sitl.scenario.timeline  # noqa: F401
-    if emulator:  # what `sitl run` imports, so a forked emulator starts without importing
-        import importlib
-        for mod in ("sitl.run", "sitl.app", "sitl.vehicle", "sitl.mavlink.node",
-                    "sitl.telemetry.flightlog", "sitl.telemetry.tlog", "asyncio"):
-            try:
-                importlib.import_module(mod)
-            except ImportError:
-                pass
-
-
 def _check_args(args, csv_path: Path) -> str | None:
     """The error line for arguments that cannot work here, before any work; else None."""
     force = getattr(args, "force", False)
@@ -349,7 +336,8 @@ def main_campaign(args) -> int:
     for r in todo:
         r["launcher"] = launcher
     if not args.cluster:  # forked workers (and emulators) inherit these imports
-        _preload(launcher in ("fork", "inprocess"))
+        from sitl.scenario.launch import preload
+        preload(launcher in ("fork", "inprocess"), build_scenario(todo[0]) if todo else None)
     ex = make_executor(args.cluster, args.jobs)
     print(f"campaign {spec.name}: {len(runs)} runs, {len(done)} already done, "
           f"{len(todo)} to run on {ex.describe()}", flush=True)

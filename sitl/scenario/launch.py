@@ -129,6 +129,28 @@ class ForkedEmulator:
         self.send_signal(signal.SIGKILL)
 
 
+def preload(emulator: bool, scenario=None) -> None:
+    """Import what a run needs before the workers fork (they inherit it). ``emulator``:
+    also what `sitl run` imports, so a forked emulator starts without importing, and,
+    with a ``scenario`` (`sitl.scenario.schema.Scenario`), its vehicle's model built once:
+    the model's generated code is cached by its equations, so no run compiles it again."""
+    import importlib
+    for mod in ("sitl.scenario.runner", "sitl.scenario.timeline") + (
+            ("sitl.run", "sitl.app", "sitl.vehicle", "sitl.mavlink.node",
+             "sitl.telemetry.flightlog", "sitl.telemetry.tlog", "asyncio") if emulator else ()):
+        try:
+            importlib.import_module(mod)
+        except ImportError:
+            pass
+    if emulator and scenario is not None:
+        try:
+            from sitl.config import load_config
+            from sitl.model.plant import plant_from_config
+            plant_from_config(load_config(scenario.config_path, scenario.overrides))
+        except Exception:  # noqa: BLE001 - only a head start: each run builds its own anyway
+            pass
+
+
 def spawn_emulator(argv: list[str], stdout, stderr) -> subprocess.Popen:
     """``python -m sitl run ...`` as a child process; it gets SIGTERM if this process dies
     (a killed `sitl test` leaves no emulator behind)."""
