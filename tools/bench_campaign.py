@@ -56,7 +56,7 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
     ap.add_argument("--spec", default=str(REPO / "configs/campaigns/pair_sweep.yaml"))
     ap.add_argument("--skip-startup", action="store_true")
-    ap.add_argument("--launcher", choices=("inprocess", "fork", "spawn"), default="fork")
+    ap.add_argument("--launcher", choices=("fork", "spawn"), default="fork")
     a = ap.parse_args()
     py = sys.executable
     if not a.skip_startup:
@@ -106,7 +106,7 @@ def main() -> int:
     ecpu = [float(x["emulator_cpu"]) for x in rows if x.get("emulator_cpu")]
     ccpu = [float(x["client_cpu"]) for x in rows if x.get("client_cpu")]
     if ecpu:
-        print(f"  emulator CPU/run:    {statistics.mean(ecpu):.2f} s (mean; fork and inprocess launchers)")
+        print(f"  emulator CPU/run:    {statistics.mean(ecpu):.2f} s (mean; fork launcher only)")
     if ccpu:
         print(f"  client CPU/run:      {statistics.mean(ccpu):.2f} s (mean: MAVLink client + judging)")
     print(f"  outcomes:            {outcomes}")

@@ -142,10 +142,6 @@ class Link(LockstepClient):
         self.alive: Callable[[], bool] = _always_alive
         self.abort: Callable[[], str | None] = _no_abort
         self.on_pump: Callable[[], None] | None = None
-        # ``wait_readable(sock, wait_s) -> bool``: block until ``sock`` has a datagram or
-        # ``wait_s`` [s wall] pass (None: select). An emulator in this thread
-        # (sitl.scenario.inproc) runs its loop here.
-        self.wait_readable: Callable[[object, float], bool] | None = None
         self._queue: collections.deque | None = None
         # lockstep (`enable_lockstep`): grant step [ms] (None: off), the sim time the
         # vehicle was last paused at [ms], a grant not yet answered, anything sent since
@@ -210,8 +206,7 @@ class Link(LockstepClient):
             while q and (end is None or time.monotonic() < end):
                 yield from self.conn.mav.parse_buffer(q.popleft()) or ()
             return
-        if wait > 0 and not (self.wait_readable(self.sock, wait) if self.wait_readable
-                             else select.select([self.sock], [], [], wait)[0]):
+        if wait > 0 and not select.select([self.sock], [], [], wait)[0]:
             return
         while end is None or time.monotonic() < end:
             try:

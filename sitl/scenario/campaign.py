@@ -322,22 +322,16 @@ def main_campaign(args) -> int:
     if not new_file:  # resuming: append in the file's own column order
         with open(csv_path, newline="") as f:
             fields = next(csv.reader(f), fields) or fields
-    lockstep = not getattr(args, "no_lockstep", False)
-    launcher = getattr(args, "launcher", None) or (
-        "spawn" if args.cluster else "fork")
-    if launcher == "inprocess" and not lockstep:   # its loop runs only while the client waits
-        print("note: --launcher inprocess needs lockstep; forking `sitl run` instead",
+    launcher = getattr(args, "launcher", None) or ("spawn" if args.cluster else "fork")
+    if args.cluster and launcher == "fork":  # Dask workers run threads: fork is unsafe there
+        print("note: --launcher fork is not used on a cluster; spawning `python -m sitl run`",
               file=sys.stderr)
-        launcher = "fork"
-    if args.cluster and launcher != "spawn":  # Dask workers run threads: fork is unsafe there
-        print(f"note: --launcher {launcher} is not used on a cluster; spawning "
-              "`python -m sitl run`", file=sys.stderr)
         launcher = "spawn"
     for r in todo:
         r["launcher"] = launcher
     if not args.cluster:  # forked workers (and emulators) inherit these imports
         from sitl.scenario.launch import preload
-        preload(launcher in ("fork", "inprocess"), build_scenario(todo[0]) if todo else None)
+        preload(launcher == "fork", build_scenario(todo[0]) if todo else None)
     ex = make_executor(args.cluster, args.jobs)
     print(f"campaign {spec.name}: {len(runs)} runs, {len(done)} already done, "
           f"{len(todo)} to run on {ex.describe()}", flush=True)

@@ -71,10 +71,9 @@ def register(subparsers) -> None:
                    help="free-running emulators (default: lockstep, faults at exact sim times)")
     c.add_argument("--instances", type=_pool, default=None, metavar="A-B",
                    help="emulator instance numbers the runs may take (default 18-27)")
-    c.add_argument("--launcher", choices=("inprocess", "fork", "spawn"), default=None,
+    c.add_argument("--launcher", choices=("fork", "spawn"), default=None,
                    help="how each run's emulator starts: spawn = `python -m sitl run` child; "
-                        "fork = the same `sitl run` in a child forked from the preloaded worker; "
-                        "inprocess = the same App in the worker itself, lockstep only "
+                        "fork = the same `sitl run` in a child forked from the preloaded worker "
                         "(default fork locally, spawn on a cluster)")
     c.add_argument("--limit", type=pos_int, default=None, metavar="N",
                    help="only the first N runs of the cross product (trials, benchmarks)")

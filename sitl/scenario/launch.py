@@ -187,7 +187,7 @@ def stop_emulator(proc) -> None:
 def child_cpu(proc) -> float | None:
     """CPU seconds the stopped emulator used (fork: its wait4 rusage; spawn: /proc is gone
     once reaped, so read it from the Popen's rusage when available)."""
-    if hasattr(proc, "cpu_time"):   # ForkedEmulator, or the in-process one (its loop's share)
+    if isinstance(proc, ForkedEmulator):
         return proc.cpu_time
     ru = getattr(proc, "rusage", None)
     return (ru.ru_utime + ru.ru_stime) if ru is not None else None

@@ -97,8 +97,7 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
     """Run ``sc`` against a fresh emulator; never raises for a failing vehicle (the result
     says what went wrong). ``out_dir`` receives the logs, telemetry, plot and result.json.
     ``launcher``: "spawn" runs ``python -m sitl run`` (default); "fork" runs the same CLI
-    in a forked child (`ForkedEmulator`; campaign workers); "inprocess" (lockstep only,
-    else "fork") the same App in this thread (`sitl.scenario.inproc`; campaign workers). ``lockstep`` (default): the
+    in a forked child (`ForkedEmulator`; campaign workers). ``lockstep`` (default): the
     emulator runs ``--lockstep`` and the client grants its sim time (`Link.enable_lockstep`),
     so every step acts at an exact sim time and a run is the same at any ``speed``."""
     from sitl.client import api_port
@@ -133,11 +132,7 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
                 client.enable_lockstep(LOCKSTEP_STEP_S)
             so_path, se_path = work / "emulator-stdout.txt", work / "emulator-stderr.txt"
             with open(so_path, "wb") as so, open(se_path, "wb") as se:
-                if launcher == "inprocess" and lockstep:
-                    from sitl.scenario.inproc import InProcessEmulator
-                    proc = InProcessEmulator(argv, so_path, se_path)
-                    client.wait_readable = proc.wait_readable
-                elif launcher in ("fork", "inprocess"):
+                if launcher == "fork":
                     proc = ForkedEmulator(argv, so_path, se_path, (client.sock.fileno(),))
                 else:
                     proc = spawn_emulator(argv, so, se)
@@ -201,8 +196,6 @@ def run_scenario(sc: Scenario, speed: str = "max", out_dir: str | Path | None = 
         res.error = "no trajectory recorded"
     res.wall_time = time.monotonic() - t_wall0
     res.client_cpu = time.process_time() - cpu0
-    if client is not None and client.wait_readable is not None:
-        res.client_cpu -= res.emulator_cpu or 0.0   # in-process: the loop's share is its own
     if out is not None:
         _save(res, sc, work, out, client, plot, keep_logs)
     shutil.rmtree(work, ignore_errors=True)  # emptied by _save, or not wanted

@@ -1,7 +1,6 @@
-"""`sitl campaign --launcher inprocess` runs each scenario in its pool worker
-(sitl/scenario/inproc.py): the same campaign run twice that way, and once with every
-emulator a forked ``sitl run --lockstep`` child (the default), gives byte-identical truth
-and event CSVs and the same results row for every run (issue 17). Instances 94-97."""
+"""The same `sitl campaign` run twice (lockstep, the default; two runs in parallel) gives
+byte-identical truth and event CSVs, the same results row for every run, and every fault at
+its onset exactly (issue 17). Instances 94-97."""
 from __future__ import annotations
 
 import csv
@@ -71,11 +70,10 @@ def results(out: Path) -> dict[str, dict]:
 
 @pytest.fixture(scope="module")
 def outs(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("inproc")
+    tmp = tmp_path_factory.mktemp("replay")
     (tmp / "base.yaml").write_text(textwrap.dedent(BASE))
     (tmp / "spec.yaml").write_text(textwrap.dedent(SPEC))
-    return {"a": campaign(tmp, "a", "--launcher", "inprocess"),
-            "b": campaign(tmp, "b", "--launcher", "inprocess"), "fork": campaign(tmp, "fork")}
+    return {"a": campaign(tmp, "a"), "b": campaign(tmp, "b")}
 
 
 @pytest.mark.slow
@@ -89,14 +87,12 @@ def test_the_same_campaign_twice_is_byte_identical(outs):
 
 
 @pytest.mark.slow
-def test_in_process_runs_are_the_forked_emulators_runs(outs):
-    a, f = logs(outs["a"]), logs(outs["fork"])
-    assert a == f
-    ra, rf = results(outs["a"]), results(outs["fork"])
-    assert ra == rf
+def test_every_fault_is_at_its_onset_exactly(outs):
+    ra = results(outs["a"])
     assert all(r["outcome"] in ("pass", "fail") and r["fault_t"] == "6" for r in ra.values()), ra
 
 
+@pytest.mark.slow
 def test_the_worker_records_the_emulator_cpu(outs):
     with open(outs["a"] / "results.csv", newline="") as f:
         for r in csv.DictReader(f):
