@@ -358,17 +358,14 @@ class MavlinkNode:
         # A burst (a GCS uploading many parameters) is one save: while more datagrams wait
         # in a socket, handle them first (asyncio reads one per socket per iteration), for
         # at most ECHO_BATCH_S.
-        if not self._echoes:
-            return   # sent already (`flush_echoes`)
-        if time.monotonic() - self._echo_since < ECHO_BATCH_S and transport.datagram_waiting(self.links):
+        if self._echoes and time.monotonic() - self._echo_since < ECHO_BATCH_S and transport.datagram_waiting(self.links):
             asyncio.get_running_loop().call_soon(self._send_echoes)
             return
         self.flush_echoes()
 
     def flush_echoes(self) -> None:
-        """Save and send the PARAM_SET echoes waiting now. A lockstep grant calls it first,
-        so the echo of a set sent before a barrier goes out before the barrier's answer
-        (else it could come one grant later, depending on wall-clock timing)."""
+        """Save and send the PARAM_SET echoes waiting now (a lockstep grant calls it first:
+        a barrier is answered after the echoes of the sets sent before it)."""
         if not self._echoes:
             return
         try:
