@@ -130,7 +130,8 @@ PACING = re.compile(r"pacing: (\d+) of (\d+) chunks late, max lag ([\d.]+) ms")
 class Emu:
     """A `sitl run` child process with its output in a temp folder."""
 
-    def __init__(self, instance: int, *args: str, pin_cpu: int | None = None):
+    def __init__(self, instance: int, *args: str, pin_cpu: int | None = None,
+                 env: dict | None = None):
         self.tmp = Path(tempfile.mkdtemp(prefix="sitl-bench-"))
         cmd = [sys.executable, "-m", "sitl", "run", "--instance", str(instance),
                "--log-dir", str(self.tmp / "logs"), *args]
@@ -138,7 +139,8 @@ class Emu:
             cmd = ["taskset", "-c", str(pin_cpu)] + cmd
         self.err = open(self.tmp / "stderr.txt", "wb")
         self.t0 = time.monotonic()
-        self.proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=self.err)
+        self.proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=self.err,
+                                     env=env)
 
     def stop(self) -> str:
         if self.proc.poll() is None:
@@ -539,14 +541,33 @@ def bench_breakdown(inst: int, seconds: float = 15.0, reps: int = 3) -> dict:
 
 def bench_launch(inst: int, runs: int = 3) -> dict:
     """Wall time from spawning ``python -m sitl run`` to its first HEARTBEAT in a client
-    socket bound before (median of ``runs``)."""
+    socket bound before (median of ``runs``), in this environment as it is; and, for
+    information, the same with a bytecode cache (PYTHONPYCACHEPREFIX, warmed by one launch
+    first), as an installed package has: with PYTHONDONTWRITEBYTECODE=1 and a source
+    checkout, every launch compiles each sitl module again."""
+    plain = _launch_times(inst, runs)
+    cache = tempfile.mkdtemp(prefix="sitl-bench-pyc-")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env["PYTHONPYCACHEPREFIX"] = cache
+    try:
+        _launch_times(inst, 1, env)            # writes the cache
+        cached = _launch_times(inst, runs, env)
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
+    med = lambda ts: statistics.median(ts) if ts else float("nan")  # noqa: E731
+    return {"first_heartbeat_s": med(plain), "runs_s": [round(t, 3) for t in plain],
+            "with_bytecode_cache_s": med(cached),
+            "bytecode_written_here": not os.environ.get("PYTHONDONTWRITEBYTECODE")}
+
+
+def _launch_times(inst: int, runs: int, env: dict | None = None) -> list[float]:
     from sitl.client import api_port
     times = []
     for _ in range(runs):
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         sock.bind(("127.0.0.1", api_port(inst)))
         sock.settimeout(0.05)
-        emu = Emu(inst, "--speed", "1", "--no-zenoh", "--no-log")
+        emu = Emu(inst, "--speed", "1", "--no-zenoh", "--no-log", env=env)
         try:
             end = emu.t0 + 20.0
             while time.monotonic() < end:
@@ -561,8 +582,7 @@ def bench_launch(inst: int, runs: int = 3) -> dict:
             sock.close()
             emu.stop()
             emu.cleanup()
-    return {"first_heartbeat_s": statistics.median(times) if times else float("nan"),
-            "runs_s": [round(t, 3) for t in times]}
+    return times
 
 
 def bench_campaign(inst: int, runs: int = 12, jobs: int = 2) -> dict:
@@ -665,7 +685,9 @@ def targets(res: dict, ref: float) -> list[tuple[str, str, bool | None]]:
                     f"{r:.1f} (x130k/ref: {r * 130e3 / ref:.1f})", r >= 200))
     if "launch" in res:
         t = res["launch"]["first_heartbeat_s"]
-        out.append(("launch: first HEARTBEAT < 0.5 s", f"{t:.3f} s", t < 0.5))
+        tc = res["launch"]["with_bytecode_cache_s"]
+        out.append(("launch: first HEARTBEAT < 0.5 s", f"{t:.3f} s (with a bytecode cache, "
+                    f"as installed: {tc:.3f} s)", t < 0.5))
     if "ack" in res:
         p = res["ack"]["p99_ms"]
         out.append(("ack: p99 < 5 ms at --speed 1", f"{p:.2f} ms", p < 5.0))
