@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 
 from sitl.config import ConfigError
-from sitl.mavlink.transport import LinkSpec, is_loopback
+from sitl.mavlink.transport import LinkSpec, bind_socket, is_loopback
 
 _KEYS = {"name", "mode", "host", "port", "local_port", "rates", "enabled"}
 
@@ -92,3 +92,17 @@ def link_specs(cfg, instance: int) -> list[LinkSpec]:
         else:
             raise ConfigError(cfg.path, f"{key}.mode", f"expected out or listen, got {mode!r}")
     return list(default.values()) + extra
+
+
+def bind_links(cfg, instance: int) -> list:
+    """The bound sockets of the links of ``instance`` (for ``MavlinkNode(sockets=...)``):
+    the app binds every port before it touches anything on disk. OSError names the link."""
+    out: list = []
+    try:
+        for spec in link_specs(cfg, instance):
+            out.append(bind_socket(spec))
+    except BaseException:
+        for sock in out:
+            sock.close()
+        raise
+    return out

@@ -26,9 +26,8 @@ from sitl.mavlink.log_proto import LogProtocol
 from sitl.mavlink.mission_proto import MissionProtocol
 from sitl.mavlink.params_proto import GATES, param_value
 from sitl.mavlink.shell import Shell
-from sitl.mavlink.signing import SigningPolicy
 from sitl.mavlink.streams import Streams
-from sitl.mavlink.transport import Link, bind_socket
+from sitl.mavlink.transport import Link
 
 log = logging.getLogger("sitl.mavlink")
 
@@ -39,20 +38,6 @@ MAX_EVENTS_QUEUED = 256
 MAX_ERRORS_LOGGED = 20
 REFUSED_SUMMARY_S = 10.0     # [s wall] at most one "refused" summary line per period
 ECHO_BATCH_S = 0.05          # [s wall] longest a PARAM_SET echo waits for more sets to batch
-
-
-def bind_links(cfg, instance: int) -> list:
-    """The bound sockets of the links of ``instance`` (for ``MavlinkNode(sockets=...)``):
-    the app binds every port before it touches anything on disk. OSError names the link."""
-    out: list = []
-    try:
-        for spec in link_specs(cfg, instance):
-            out.append(bind_socket(spec))
-    except BaseException:
-        for sock in out:
-            sock.close()
-        raise
-    return out
 
 
 class MavlinkNode:
@@ -72,8 +57,10 @@ class MavlinkNode:
         self.enc = Encoder(self.sysid, COMPID)
         self.dec = Decoder()
         # MAVLink 2 signing (optional): sign all we send, refuse unsigned state changes.
-        self.signing = SigningPolicy(signing_key) if signing_key is not None else None
-        if self.signing is not None:
+        self.signing = None
+        if signing_key is not None:
+            from sitl.mavlink.signing import SigningPolicy  # only with a key
+            self.signing = SigningPolicy(signing_key)
             self.signing.configure_encoder(self.enc.mav)
         self.epoch_us = int(time.time() * 1e6)  # unix time at sim time 0 (SYSTEM_TIME)
         sec = cfg.section("mavlink")
@@ -143,9 +130,8 @@ class MavlinkNode:
         self.started = False
 
     def add_tap(self, fn: Callable[[bytes, int], None], received_only: bool = False) -> None:
-        """``fn(frame, t_us)`` for every frame sent and received (the .tlog), or with
-        ``received_only`` for the received ones (the ULog's vehicle_command: the hundreds
-        of telemetry frames a second never reach it)."""
+        """``fn(frame, t_us)`` for every frame sent and received (the .tlog), or only the
+        received ones (the ULog's vehicle_command: no telemetry frame reaches it)."""
         (self._rx_taps if received_only else self._taps).append(fn)
 
     def add_text_tap(self, fn: Callable[[Severity, str], None]) -> None:
@@ -209,10 +195,10 @@ class MavlinkNode:
             self._tap(data)
         return data
 
-    def _tap(self, frame: bytes) -> None:
-        """Every frame sent or received goes to the taps (the .tlog), with the sim time."""
+    def _tap(self, frame: bytes, rx: bool = False) -> None:
+        """Every frame sent or received (rx) to the taps, with the sim time."""
         t = self.vehicle.t_us
-        for fn in self._taps:
+        for fn in self._taps + self._rx_taps if rx else self._taps:
             fn(frame, t)
 
     def reply(self, ctx, msg) -> None:
@@ -271,11 +257,7 @@ class MavlinkNode:
                 self.rate_limited += 1   # refused: counted (summary line), not logged
                 continue
             if self._taps or self._rx_taps:
-                frame, t = bytes(msg.get_msgbuf()), self.vehicle.t_us
-                for fn in self._taps:
-                    fn(frame, t)
-                for fn in self._rx_taps:
-                    fn(frame, t)
+                self._tap(bytes(msg.get_msgbuf()), rx=True)
             h = self.table.get(msg.get_type())
             if h is None:
                 continue
@@ -365,8 +347,15 @@ class MavlinkNode:
         # A burst (a GCS uploading many parameters) is one save: while more datagrams wait
         # in a socket, handle them first (asyncio reads one per socket per iteration), for
         # at most ECHO_BATCH_S.
-        if time.monotonic() - self._echo_since < ECHO_BATCH_S and transport.datagram_waiting(self.links):
+        if self._echoes and time.monotonic() - self._echo_since < ECHO_BATCH_S and transport.datagram_waiting(self.links):
             asyncio.get_running_loop().call_soon(self._send_echoes)
+            return
+        self.flush_echoes()
+
+    def flush_echoes(self) -> None:
+        """Save and send the PARAM_SET echoes waiting now (a lockstep grant calls it first:
+        a barrier is answered after the echoes of the sets sent before it)."""
+        if not self._echoes:
             return
         try:
             self.save_params()

@@ -173,11 +173,15 @@ def build_scenario(run: dict) -> Scenario:
 
 
 # Lighter emulator settings for campaigns: no GCS link or tlog nobody reads, a lighter
-# truth log (only keys the config declares are used, so this never breaks a run).
-def campaign_config_extra() -> dict:
+# truth log (only keys the config declares are used, so this never breaks a run). The
+# ULog is written only when the run's logs are kept (--keep-runs): judging reads the
+# truth and events CSVs alone.
+def campaign_config_extra(keep_logs: bool = False) -> dict:
     from sitl import paramdefs
     # 50 Hz truth rows still resolve the altitude transients of a lambda step (>= 0.1 s).
     want = {"mavlink.gcs": False, "log.tlog": False, "log.csv_rate_hz": 50.0}
+    if not keep_logs:
+        want["params.SDLOG_MODE"] = -1
     extra: dict = {}
     for key, val in want.items():
         if key in paramdefs.BY_KEY:
@@ -205,7 +209,7 @@ def _execute_run(run: dict) -> dict:
     out = run.get("out_dir")
     res = run_scenario(sc, speed=run.get("speed", "max"), out_dir=out,
                        pool=tuple(run.get("pool", INSTANCE_POOL)), plot=False,
-                       config_extra=campaign_config_extra(),
+                       config_extra=campaign_config_extra(out is not None),
                        launcher=run.get("launcher", "spawn"),
                        lockstep=run.get("lockstep", True))
     met = res.metrics
@@ -254,19 +258,6 @@ def make_heatmaps(spec: CampaignSpec, rows: list[dict], out: Path) -> list[Path]
                    UNITS.get(h["value"], "")):
             made.append(p)
     return made
-
-
-def _preload(emulator: bool) -> None:
-    import sitl.scenario.runner  # noqa: F401
-    import sitl.scenario.timeline  # noqa: F401
-    if emulator:  # what `sitl run` imports, so a forked emulator starts without importing
-        import importlib
-        for mod in ("sitl.run", "sitl.app", "sitl.vehicle", "sitl.mavlink.node",
-                    "sitl.telemetry.flightlog", "sitl.telemetry.tlog", "asyncio"):
-            try:
-                importlib.import_module(mod)
-            except ImportError:
-                pass
 
 
 def _check_args(args, csv_path: Path) -> str | None:
@@ -339,7 +330,8 @@ def main_campaign(args) -> int:
     for r in todo:
         r["launcher"] = launcher
     if not args.cluster:  # forked workers (and emulators) inherit these imports
-        _preload(launcher == "fork")
+        from sitl.scenario.launch import preload
+        preload(launcher == "fork", build_scenario(todo[0]) if todo else None)
     ex = make_executor(args.cluster, args.jobs)
     print(f"campaign {spec.name}: {len(runs)} runs, {len(done)} already done, "
           f"{len(todo)} to run on {ex.describe()}", flush=True)
