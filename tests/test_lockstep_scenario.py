@@ -3,7 +3,6 @@
 --lockstep, twice at --speed max and once at --speed 1, writes byte-identical truth CSVs,
 and the scheduled fault comes at its sim time exactly (instances 174-176)."""
 import re
-from pathlib import Path
 
 import pytest
 

@@ -12,13 +12,11 @@ and 6). Instances 150-152.
 import random
 import re
 import signal
-import time
 
 import pytest
 
 from sitl.telemetry.flightlog import COLUMNS
-from tests.hostile import (can_mount_tmpfs, csv_rows, run_emulator, stderr_of, tlog_records,
-                           wait_for)
+from tests.hostile import (can_mount_tmpfs, csv_rows, run_emulator, stderr_of, tlog_records)
 from tests.rel_client import Client
 
 pytestmark = pytest.mark.timeout(150)

@@ -17,7 +17,7 @@ from typing import Callable
 from pymavlink.dialects.v20 import common as mav
 
 from sitl.api import (FORCE_ARM_MAGIC, FRAME_GLOBAL_AMSL, FRAME_GLOBAL_REL, FRAME_GLOBAL_TERRAIN,
-                      Mode, Result, Severity)
+                      Mode, Result)
 from sitl.mavlink import failure_cmd
 from sitl.sensors.failure_types import (MOTOR as FAILURE_UNIT_MOTOR, OFF as FAILURE_OFF,  # noqa: F401
                                         OK as FAILURE_OK, WRONG as FAILURE_WRONG)
