@@ -78,3 +78,15 @@ class FlightWatch:
         if v.state.on_ground and not self._was_on_ground:
             self.touchdowns.append(v.model.touchdown_speed)
         self._was_on_ground = v.state.on_ground
+
+
+def takeoff_figures(v: Vehicle, alt: float = 10.0, seconds: float = 12.0) -> tuple:
+    """Arm, take off to ``alt`` [m] and fly ``seconds`` [s sim]: (overshoot [m], time from
+    the command until the last moment outside alt +- 0.2 m [s])."""
+    run_for(v, 0.5)
+    assert v.commander.arm().ok and v.commander.takeoff(alt).ok
+    h = []
+    run_for(v, seconds, lambda v: h.append((v.t_us, -v.state.pos_ned[2])))
+    t0 = h[0][0]
+    t_out = max((t for t, a in h if abs(a - alt) > 0.2), default=t0)
+    return max(a for _, a in h) - alt, (t_out - t0) / 1e6

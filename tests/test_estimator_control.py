@@ -9,7 +9,7 @@ import pytest
 
 from sitl.config import load_config
 from sitl.vehicle import Vehicle
-from tests.flight_helpers import run_for, tilt, wait_until
+from tests.flight_helpers import run_for, takeoff_figures, tilt, wait_until
 
 pytestmark = pytest.mark.slow     # ~15 s of CPU per seed
 
@@ -31,13 +31,7 @@ def _hover(seed, settle=6.0):
 @pytest.mark.parametrize("seed", [2, 136])
 def test_issue3_control_figures_on_the_estimator(seed):
     v = _vehicle(seed)
-    run_for(v, 0.5)
-    assert v.commander.arm().ok and v.commander.takeoff(10.0).ok
-    h = []
-    run_for(v, 12.0, lambda v: h.append((v.t_us, -v.state.pos_ned[2])))
-    t0 = h[0][0]
-    overshoot = max(a for _, a in h) - 10.0
-    settle = (max((t for t, a in h if abs(a - 10.0) > 0.2), default=t0) - t0) / 1e6
+    overshoot, settle = takeoff_figures(v)
     assert overshoot < 0.5 and settle <= 8.0, (overshoot, settle)
 
     v = _hover(seed)

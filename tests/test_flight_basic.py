@@ -3,22 +3,16 @@ goto, yaw, landing. The numbers are the acceptance criteria of the control issue
 import math
 
 from sitl.api import LandedState, Mode
-from tests.flight_helpers import hover_at, make_vehicle, run_for, tilt, wait_until
+from tests.flight_helpers import (hover_at, make_vehicle, run_for, takeoff_figures, tilt,
+                                  wait_until)
 
 
 def test_takeoff_to_10m_overshoot_and_settling():
     v = make_vehicle()
-    run_for(v, 0.5)
-    assert v.commander.arm().ok and v.commander.takeoff(10.0).ok
-    h = []
-    run_for(v, 12.0, lambda v: h.append((v.t_us, -v.state.pos_ned[2])))
-    t0 = h[0][0]
-    overshoot = max(a for _, a in h) - 10.0
-    # last time outside the +-0.2 m band
-    t_out = max((t for t, a in h if abs(a - 10.0) > 0.2), default=t0)
-    print(f"takeoff: overshoot {overshoot:.3f} m, within 0.2 m from {(t_out - t0) / 1e6:.2f} s")
+    overshoot, settle = takeoff_figures(v)
+    print(f"takeoff: overshoot {overshoot:.3f} m, within 0.2 m from {settle:.2f} s")
     assert overshoot < 0.5
-    assert (t_out - t0) / 1e6 <= 8.0
+    assert settle <= 8.0
     assert v.commander.mode == Mode.HOLD
     assert v.commander.landed_state == LandedState.IN_AIR
 
