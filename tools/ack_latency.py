@@ -18,10 +18,16 @@ import signal
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mav
+
+# Every emulator this tool starts (and any App it builds) keeps its parameters, signing
+# stamps and lock files in a temporary state dir, never in the user's ~/.local/state/sitl.
+if not os.environ.get("SITL_STATE_DIR", "").startswith(tempfile.gettempdir()):
+    os.environ["SITL_STATE_DIR"] = tempfile.mkdtemp(prefix="sitl-tool-state-")
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))

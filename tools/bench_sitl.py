@@ -59,6 +59,11 @@ sys.path.insert(0, str(REPO))
 
 from pymavlink import mavutil  # noqa: E402
 
+# Every emulator this tool starts (and any App it builds) keeps its parameters, signing
+# stamps and lock files in a temporary state dir, never in the user's ~/.local/state/sitl.
+if not os.environ.get("SITL_STATE_DIR", "").startswith(tempfile.gettempdir()):
+    os.environ["SITL_STATE_DIR"] = tempfile.mkdtemp(prefix="sitl-tool-state-")
+
 # --- the yardstick -------------------------------------------------------------------
 # The machine-speed reference: one RK4 step [1 ms] of the 12-state quadrotor (position,
 # velocity, Euler angles, body rates; thrust along body z, linear drag) in plain floats,
@@ -626,6 +631,7 @@ def bench_profile(inst: int, seconds: float = 10.0, top: int = 25) -> dict:
     import cProfile
     import io
     import pstats
+
     from sitl.app import App
     from sitl.clock import MaxSpeedClock
     from sitl.config import load_config
