@@ -218,11 +218,16 @@ def _upload_raw(c, items, mission_type=0, sysid=SYSID):
     t0 = time.monotonic()
     c.mav.mission_count_send(sysid, 1, len(items), mission_type)
     done = 0
+    asked = False
     while True:
         c.pump(0.01)
         for m in c.log[start:]:
-            if m.get_type() == "MISSION_ACK":
+            # An ACCEPTED before this upload's first request is the previous upload's
+            # (the vehicle answers in order): a refusal of the count itself comes unasked.
+            if m.get_type() == "MISSION_ACK" and (asked or m.type != mav.MAV_MISSION_ACCEPTED):
                 return m, time.monotonic() - t0
+            if m.get_type() == "MISSION_REQUEST_INT":
+                asked = True
             if m.get_type() == "MISSION_REQUEST_INT" and m.seq <= done:   # or asked again
                 it = items[m.seq]
                 c.mav.mission_item_int_send(sysid, 1, m.seq, it["frame"], it["command"], 0, 1,
