@@ -203,6 +203,11 @@ def test_wall_clock_gcs_is_not_lost_at_high_speed(fly):
     must still give > 5 s of sim between two): at --speed max that is more sim time than
     COM_DL_LOSS_T between heartbeats, yet the link is alive."""
     c = fly(28, speed="max", gcs_heartbeat=False)
+    # the test reads only STATUSTEXT and sim time: at --speed max the 50 Hz streams would
+    # outrun a client starved of CPU (CI's other worker) and its socket would drop the text
+    c.link.set_rates(10.0, wanted=("ATTITUDE",), unwanted=(
+        "ATTITUDE_QUATERNION", "GLOBAL_POSITION_INT", "LOCAL_POSITION_NED", "SERVO_OUTPUT_RAW",
+        "ACTUATOR_OUTPUT_STATUS", "HIGHRES_IMU", "NAMED_VALUE_FLOAT", "VFR_HUD"))
     c.set_param("COM_DL_LOSS_T", 5)
     w_end = time.monotonic() + 7.0
     next_hb, sent_at = 0.0, []
