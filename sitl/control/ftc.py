@@ -74,14 +74,13 @@ class RotorLossFTC:
     def detect(self, st, sp) -> int:
         """Not engaged, every step: the motor (1..4) to fly without from this step, or 0.
         A loss is acted on only while flying a TRAJECTORY setpoint in the air."""
-        if self.mode == 2:
+        if self.mode >= 2:
             lost = self.detector.update(st.omega_frd, st.f_cmd) if sp.kind else 0
-        elif self.mode == 3:
-            # lam_hat names a loss in 6-14 ms, the moment residual in 2-4 ms: from hover
-            # at 10 m the law survives the first and not always the second, so the
-            # residual's verdict is taken too
-            lost = self.detector.update(st.omega_frd, st.f_cmd) if sp.kind else 0
-            lost = lost or self.est.lost_motor()
+            if self.mode == 3:
+                # lam_hat names a loss in 6-14 ms, the moment residual in 2-4 ms: from
+                # hover at 10 m the law survives the first and not always the second, so
+                # mode 3 takes the residual's verdict too
+                lost = lost or self.est.lost_motor()
         else:
             lam = st.lam
             lost = lam.index(0.0) + 1 if 0.0 in lam else 0
