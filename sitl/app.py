@@ -113,9 +113,11 @@ class App:
                     if s.persist is not None:  # PARAM_SET echoes wait for the save
                         s.node.save_params = s.persist.save_now
                     s.node.shell.clock_describe = clock.describe
+                    s.node.streams.on_rates = self._fit_chunks
                     if s.persist is not None and s.node.signing is not None:
                         self._signing.append(self._signing_store(s))
                 socks = []
+                self._fit_chunks()
             if log_dir is not None:
                 self._open_logs(log_dir, log_max_mb)
             if self.bridge is not None:
@@ -192,6 +194,11 @@ class App:
             s.zpub = self.bridge.add_vehicle(s.vehicle, status_us)
             s.add_sampler(self.cfg["zenoh.pose_rate_hz"], s.zpub.pose)
             s.add_sampler(self.cfg["zenoh.motors_rate_hz"], s.zpub.motors)
+
+    def _fit_chunks(self) -> None:
+        """Chunks no longer than the fastest stream of any link (`sitl.clock.Clock.fit`)."""
+        self.clock.fit(min((s.node.streams.fastest_us() for s in self.slots
+                            if s.node is not None), default=1 << 62))
 
     # --- timed inputs ---------------------------------------------------------------
     def at(self, t_us: int, fn: Callable[[], None]) -> None:
@@ -302,9 +309,10 @@ class App:
         shows it."""
         from sitl.clock import make_clock
         clock = make_clock(speed, len(self.slots))
+        self.clock = clock
+        self._fit_chunks()
         if self._started:
             clock.start(self.t_us, self.slots[0].vehicle.dt_us)
-        self.clock = clock
         self._speed_sync = True
         try:
             for s in self.slots:

@@ -29,11 +29,13 @@ REALTIME_CHUNK_WALL_S = 0.004
 #: The same for a process running several vehicles: per-chunk costs scale with the count,
 #: so longer chunks buy vehicles per core (a chunk of N vehicles computes longer anyway).
 FLEET_CHUNK_WALL_S = 0.010
-#: Longest chunk of sim time [us]: streams get one poll per chunk, so up to 100 Hz (also
-#: at high speed factors and at --speed max) keep their rate.
-MAX_CHUNK_US = 10_000
-#: Chunk of sim time at --speed max [us].
-MAXSPEED_CHUNK_US = 10_000
+#: Longest chunk of sim time [us]. Streams get one poll per chunk, so the app also caps
+#: the chunk at the period of the fastest stream any link has (`Clock.fit`): with the
+#: default rates (50 Hz at most) a chunk is 20 ms at high speed, and a client that asks for
+#: 100 Hz gets 10 ms chunks, so every rate holds at any speed factor.
+MAX_CHUNK_US = 20_000
+#: Chunk of sim time at --speed max [us] (before that cap).
+MAXSPEED_CHUNK_US = 20_000
 
 
 #: Chunks divide this [us] where they can (the 20 ms period of the 50 Hz streams), for
@@ -63,10 +65,24 @@ class Clock:
 
     speed: float | None = None
     chunk_us: int = MAXSPEED_CHUNK_US
+    _want_us: float = MAXSPEED_CHUNK_US   # [us] the chunk this clock asks for (before caps)
+    _fastest_us: int = MAX_CHUNK_US       # [us] the fastest stream's period (`fit`)
+    _dt_us: int = 0                       # [us] the physics step; 0 until started
 
     def start(self, t_us: int, dt_us: int) -> None:
         """Anchor sim time ``t_us`` to wall time now; ``dt_us`` is the physics step [us]."""
         raise NotImplementedError
+
+    def fit(self, fastest_us: int) -> None:
+        """Chunks no longer than ``fastest_us`` [us], the shortest stream period of any
+        link (a stream faster than the chunk would lose its rate). Takes effect at once;
+        the chunk grid of the smaller chunk contains the larger one's ends."""
+        self._fastest_us = max(1, int(fastest_us))
+        if self._dt_us:
+            self._set_chunk()
+
+    def _set_chunk(self) -> None:
+        self.chunk_us = _round_chunk(min(self._want_us, self._fastest_us), self._dt_us)
 
     def next_target(self, t_us: int) -> int:
         """Sim time [us] the next chunk runs up to (> ``t_us``; on the chunk grid)."""
@@ -101,8 +117,9 @@ class RealTimeClock(Clock):
         self.max_lag_s = 0.0       # worst lag seen [s of wall]
 
     def start(self, t_us: int, dt_us: int) -> None:
-        self.chunk_us = _round_chunk(min(MAX_CHUNK_US, self.chunk_wall_s * 1e6 * self.speed),
-                                     dt_us)
+        self._want_us = min(MAX_CHUNK_US, self.chunk_wall_s * 1e6 * self.speed)
+        self._dt_us = dt_us
+        self._set_chunk()
         self._t0_us = t_us
         self._w0 = self._wall()
 
@@ -132,11 +149,12 @@ class MaxSpeedClock(Clock):
     speed = None
 
     def __init__(self, chunk_us: int = MAXSPEED_CHUNK_US):
-        self._chunk_req = chunk_us
+        self._want_us = chunk_us
         self.chunk_us = chunk_us
 
     def start(self, t_us: int, dt_us: int) -> None:
-        self.chunk_us = _round_chunk(self._chunk_req, dt_us)
+        self._dt_us = dt_us
+        self._set_chunk()
 
     async def wait(self, target_us: int) -> None:
         await asyncio.sleep(0)

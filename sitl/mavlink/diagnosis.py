@@ -1,8 +1,8 @@
 """The motor diagnosis on MAVLink (issue 14): NAMED_VALUE_FLOAT, the standard message a GCS
 plots as it comes (QGroundControl's Analyze / MAVLink Inspector, MAVProxy graph).
 
-One stream row (`ROW`, in `sitl.mavlink.streams.TABLE`) at 80 Hz cycles through eight
-names, so each is sent at 10 Hz:
+One stream row (`ROW`, in `sitl.mavlink.streams.TABLE`) at 10 Hz sends eight messages at
+each of its instants, one per name (its rate is every name's rate):
 
     LAM1 .. LAM4        lam_hat_i, the estimated effectiveness of motor i [1] (1 healthy)
     LAM1_SD .. LAM4_SD  its 1-sigma uncertainty [1]
@@ -15,23 +15,25 @@ vehicle's "diagnosis" events.
 from __future__ import annotations
 
 import math
-import weakref
 
 from pymavlink.dialects.v20 import common as mav
 
 NAMES = tuple(f"LAM{i}" for i in (1, 2, 3, 4)) + tuple(f"LAM{i}_SD" for i in (1, 2, 3, 4))
-RATE_HZ = 10.0 * len(NAMES)      # [Hz] the stream: every name at 10 Hz
-_next: "weakref.WeakKeyDictionary[object, int]" = weakref.WeakKeyDictionary()
+RATE_HZ = 10.0      # [Hz] the stream, and so each name
+_NAMES_B = tuple(n.encode() for n in NAMES)
+_NAN8 = (math.nan,) * 8
+
+
+def named_value_float_args(n) -> list[tuple]:
+    """The constructor arguments of the eight messages (names in `NAMES` order) of node
+    ``n`` now: lam_hat then sigma of `VehicleView.diagnosis`, NaN while none runs."""
+    v = n.vehicle
+    d = v.diagnosis
+    values = _NAN8 if d is None else d.lam_hat + d.sigma
+    t_ms = (v.t_us // 1000) & 0xFFFFFFFF
+    return [(t_ms, name, float(x)) for name, x in zip(_NAMES_B, values)]
 
 
 def named_value_float(n):
-    """The next name of the cycle for node ``n`` (its own counter)."""
-    k = _next.get(n, 0)
-    _next[n] = (k + 1) % len(NAMES)
-    d = n.vehicle.diagnosis
-    if d is None:
-        value = math.nan
-    else:
-        value = d.lam_hat[k] if k < 4 else d.sigma[k - 4]
-    return mav.MAVLink_named_value_float_message((n.vehicle.t_us // 1000) & 0xFFFFFFFF,
-                                                 NAMES[k].encode(), float(value))
+    """One message (LAM1), for a request of the message by id."""
+    return mav.MAVLink_named_value_float_message(*named_value_float_args(n)[0])

@@ -9,6 +9,7 @@ vehicle's estimates (noisy only when ``sensors.noise_on_state`` is set).
 """
 from __future__ import annotations
 
+import heapq
 from dataclasses import dataclass
 from typing import Callable
 
@@ -27,6 +28,7 @@ class StreamDef:
     cls: type | None = None      # with args: the message class ...
     args: Callable[[object], tuple] | None = None  # ... and its constructor arguments
     when: Callable[[object], bool] | None = None   # streamed only while this holds
+    many: Callable[[object], list] | None = None   # or: arguments of several messages
 
 
 def _def(name: str, hz: float, build, when=None) -> StreamDef:
@@ -38,6 +40,13 @@ def _fast(name: str, hz: float, args) -> StreamDef:
     object when sent (`Encoder.encode_args`), built as one on request."""
     cls = getattr(mav, f"MAVLink_{name.lower()}_message")
     return StreamDef(name, cls.id, hz, lambda n: cls(*args(n)), cls, args)
+
+
+def _many(name: str, hz: float, many, build) -> StreamDef:
+    """A stream that sends several messages at each instant (NAMED_VALUE_FLOAT's eight
+    names): ``many(node)`` gives their constructor arguments; ``build`` one message."""
+    cls = getattr(mav, f"MAVLink_{name.lower()}_message")
+    return StreamDef(name, cls.id, hz, build, cls, many=many)
 
 
 # Order matters at start-up: SYS_STATUS before the first HEARTBEAT (MAVSDK health).
@@ -66,7 +75,8 @@ TABLE: tuple[StreamDef, ...] = (
     _def("GIMBAL_DEVICE_ATTITUDE_STATUS", 10.0, camera.gimbal_device_attitude_status),
     _def("GIMBAL_MANAGER_STATUS", 1.0, camera.gimbal_manager_status),
     _def("GIMBAL_MANAGER_INFORMATION", 0.0, camera.gimbal_manager_information),
-    _def("NAMED_VALUE_FLOAT", diag_tm.RATE_HZ, diag_tm.named_value_float),  # issue 14: lam_hat
+    _many("NAMED_VALUE_FLOAT", diag_tm.RATE_HZ, diag_tm.named_value_float_args,  # issue 14
+          diag_tm.named_value_float),
     _def("WIND_COV", 1.0, world.wind_cov),      # issue 13: the vehicle's wind estimate
     _def("FENCE_STATUS", 1.0, geo.fence_status),
     _def("ORBIT_EXECUTION_STATUS", 5.0, geo.orbit_execution_status, when=geo.orbiting),
@@ -87,6 +97,10 @@ class Streams:
         # the same schedule lists by stream: [(StreamDef, [(link, [period, next]), ...])]
         self._rows: list[tuple[StreamDef, list[tuple[object, list[int]]]]] = []
         self._next_due = 0      # [us] nothing is due before this (0: look)
+        self._heap: list[tuple[int, int]] | None = None   # `_due_heap`; None: rebuild
+        # called after a stream period changed (a new link, SET_MESSAGE_INTERVAL): the app
+        # caps its chunks at `fastest_us` (`sitl.clock.Clock.fit`)
+        self.on_rates: Callable[[], None] | None = None
         self.errors = 0
         # called with the links about to get the autopilot's HEARTBEAT: a component's own
         # HEARTBEAT sent just before it, so pymavlink's "last HEARTBEAT" stays the vehicle's
@@ -101,7 +115,8 @@ class Streams:
     def add_link(self, link, t_us: int) -> None:
         self._sched[link] = {d.name: [self._default_period(d, link), t_us] for d in TABLE}
         self._rows = [(d, [(lk, s[d.name]) for lk, s in self._sched.items()]) for d in TABLE]
-        self._next_due = 0
+        self._next_due, self._heap = 0, None
+        self._rates_changed()
 
     # --- lookup / control
     def name_of(self, msg_id: int) -> str | None:
@@ -125,7 +140,17 @@ class Streams:
         else:
             s[0] = max(1, int(interval_us))
         s[1] = self.node.vehicle.t_us  # take effect now
-        self._next_due = 0
+        self._next_due, self._heap = 0, None
+        self._rates_changed()
+
+    def _rates_changed(self) -> None:
+        if self.on_rates is not None:
+            self.on_rates()
+
+    def fastest_us(self) -> int:
+        """The shortest period [us] any link streams a message at (1 << 62: none)."""
+        return min((sl[0] for sched in self._sched.values() for sl in sched.values()
+                    if sl[0] > 0), default=1 << 62)
 
     def interval_us(self, link, name: str) -> int:
         p = self._sched[link][name][0]
@@ -136,22 +161,43 @@ class Streams:
         return 1e6 / p if p > 0 else 0.0
 
     # --- the per-poll work
+    def _due_heap(self) -> list[tuple[int, int]]:
+        """(next due [us], row) of every row some link streams: rebuilt after a change of
+        the schedule (a new link, SET_MESSAGE_INTERVAL, `due_now`), kept up by `poll`."""
+        heap = []
+        for i, (_, entries) in enumerate(self._rows):
+            due = [sl[1] for _, sl in entries if sl[0] > 0]
+            if due:
+                heap.append((min(due), i))
+        heapq.heapify(heap)
+        return heap
+
     def poll(self, t_us: int, send: Callable[[list, list], None]) -> None:
         """Send every message due at sim time ``t_us`` (once per link, even if a chunk
         spans several periods: a late stream resyncs instead of bursting).
 
-        Each due message is built and encoded once; the frames go out in one
-        ``send(frames, links)`` call per group of links that want the same frames (with
-        default rates: one call for all links), in table order, so the transport loops
-        over addresses and frames without a call per frame (any new TABLE row too)."""
+        Only the rows due are visited (a heap of next due times: a poll costs what it
+        sends, not the table's length). Each due message is built and encoded once; the
+        frames go out in one ``send(frames, links)`` call per group of links that want the
+        same frames (with default rates: one call for all links), in table order, so the
+        transport loops over addresses and frames without a call per frame."""
         if t_us < self._next_due:
             return  # most polls at high speed: nothing due yet
-        nxt = 1 << 62
+        heap = self._heap
+        if heap is None:
+            heap = self._heap = self._due_heap()
+        due_rows = []
+        while heap and heap[0][0] <= t_us:
+            due_rows.append(heapq.heappop(heap)[1])
+        due_rows.sort()             # table order (SYS_STATUS before the first HEARTBEAT)
         # frames and the links that want them; ``key`` the tuple of links, in link order
         groups: dict[tuple, list] = {}
         node = self.node
-        for d, entries in self._rows:
+        rows = self._rows
+        for i in due_rows:
+            d, entries = rows[i]
             due = None
+            nxt = 1 << 62
             for link, sl in entries:
                 p = sl[0]
                 if p <= 0:
@@ -166,13 +212,17 @@ class Streams:
                         due += (link,)
                 if sl[1] < nxt:
                     nxt = sl[1]
-            if due is None or (d.when is not None and not d.when(self.node)):
+            if nxt < 1 << 62:
+                heapq.heappush(heap, (nxt, i))
+            if due is None or (d.when is not None and not d.when(node)):
                 continue
             try:
                 if d.args is not None:
-                    data = node.encode_args(d.cls, d.args(node))
+                    data = (node.encode_args(d.cls, d.args(node)),)
+                elif d.many is not None:
+                    data = [node.encode_args(d.cls, a) for a in d.many(node)]
                 else:
-                    data = node.encode(d.build(node))
+                    data = (node.encode(d.build(node)),)
             except Exception as e:  # a builder bug must not stop the heartbeat
                 self.errors += 1
                 node.log_error(f"stream {d.name}", e)
@@ -182,8 +232,8 @@ class Streams:
                 frames = groups[due] = []
             if d.name == "HEARTBEAT" and self.before_heartbeat is not None:
                 frames.append(self.before_heartbeat())  # the camera's goes just before ours
-            frames.append(data)
-        self._next_due = nxt
+            frames.extend(data)
+        self._next_due = heap[0][0] if heap else 1 << 62
         for links, frames in groups.items():
             send(frames, links)
 
@@ -192,4 +242,4 @@ class Streams:
         t = self.node.vehicle.t_us
         for n in names:
             self._sched[link][n][1] = t
-        self._next_due = 0
+        self._next_due, self._heap = 0, None
