@@ -4,7 +4,8 @@
 
 physics:
   model: full            # [-] full (Fossen form, eq. 46) | simplified (eq. 52)
-  rate_hz: 500           # [Hz] fixed-step RK4 rate
+  rate_hz: 500           # [Hz] fixed-step integration rate
+  integrator: rk4        # [-] rk4 | rk2 (midpoint rule)
 
 vehicle:
   mass: 0.5              # [kg] m (Table 1)

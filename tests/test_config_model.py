@@ -66,6 +66,8 @@ def write(tmp_path, text):
     ("motor:\n  f_max: 1.0e+9\n", "motor.f_max", "above the maximum"),
     ("physics:\n  model: fancy\n", "physics.model", "not one of"),
     ("physics:\n  rate_hz: 999.5\n", "physics.rate_hz", "expected an integer"),
+    ("physics:\n  integrator: rk3\n", "physics.integrator", "not one of"),
+    ("physics:\n  integrator: 4\n", "physics.integrator", "expected a string"),
     ("motor:\n  model: true\n", "motor.model", "expected a string"),
     ("vehicle:\n  k_t: .nan\n", "vehicle.k_t", "not finite"),
     ("vehicel:\n  mass: 1.0\n", "vehicel", "unknown section"),
@@ -100,6 +102,20 @@ def test_impossible_airframe_refused(tmp_path, text, key):
     with pytest.raises(ConfigError) as e:
         plant_from_config(load_config(write(tmp_path, text)))
     assert e.value.key == key
+
+
+def test_integrator_selectable_and_its_stability_checked(tmp_path):
+    for model in ("full", "simplified"):
+        for method in ("rk4", "rk2"):
+            cfg = load_config(write(tmp_path, f"physics:\n  model: {model}\n"
+                                              f"  integrator: {method}\n"))
+            assert plant_from_config(cfg).integrator == method
+    # dt / tau = 1.67: inside RK4's margin (2.0), outside the midpoint rule's (1.4)
+    text = "physics:\n  rate_hz: 150\n  integrator: {}\nmotor:\n  time_constant: 0.004\n"
+    plant_from_config(load_config(write(tmp_path, text.format("rk4"))))
+    with pytest.raises(ConfigError) as e:
+        plant_from_config(load_config(write(tmp_path, text.format("rk2"))))
+    assert e.value.key == "motor.time_constant" and "RK2" in e.value.reason
 
 
 def test_simplified_and_direct_selectable(tmp_path):

@@ -63,6 +63,9 @@ def _signed_sum(coef, names) -> str:
 D_TIE_RTOL = 1e-6
 # Largest dt * (decay rate) accepted for a linear mode (RK4's real stability limit is 2.785).
 RK4_STABLE = 2.0
+# ... of the midpoint rule (its real stability limit is 2.0: |1 - x + x^2/2| <= 1), the same
+# margin. Each the integrator's (``physics.integrator``).
+STABLE = {"rk4": RK4_STABLE, "rk2": 1.4}
 
 _DECLARED = {p.key: p.default for p in MODEL_PARAMS if p.section is not None}
 
@@ -123,23 +126,26 @@ class Airframe:
                 (-self.ixy, self.iyy, -self.iyz),
                 (-self.ixz, -self.iyz, self.izz))
 
-    def problems(self, rate_hz: float | None = None) -> list[tuple[str, str]]:
+    def problems(self, rate_hz: float | None = None,
+                 integrator: str = "rk4") -> list[tuple[str, str]]:
         """Cross-entry inconsistencies as (config key, reason); empty when sound. With the
-        integration rate [Hz], also the RK4 stability of the fastest linear modes."""
+        integration rate [Hz], also the stability of the fastest linear modes under the
+        ``integrator`` (rk4 | rk2)."""
         out: list[tuple[str, str]] = []
         if rate_hz:
             dt = 1.0 / rate_hz
-            # Real RK4 is stable for dt * lambda < 2.78; keep a margin.
-            if self.rotor_model and dt / self.tau_motor > RK4_STABLE:
+            lim, name = STABLE[integrator], integrator.upper()
+            # Real RK4 is stable for dt * lambda < 2.78, RK2 for < 2; keep a margin.
+            if self.rotor_model and dt / self.tau_motor > lim:
                 out.append(("motor.time_constant", f"{self.tau_motor:g} s is too short for "
-                            f"the {rate_hz:g} Hz RK4 step (needs >= {dt / RK4_STABLE:.3g} s)"))
-            if dt * self.k_t / self.m > RK4_STABLE:
+                            f"the {rate_hz:g} Hz {name} step (needs >= {dt / lim:.3g} s)"))
+            if dt * self.k_t / self.m > lim:
                 out.append(("vehicle.k_t", f"drag {self.k_t:g} N s/m on {self.m:g} kg is too "
-                            f"stiff for the {rate_hz:g} Hz RK4 step"))
+                            f"stiff for the {rate_hz:g} Hz {name} step"))
             i_min = min(self.ixx, self.iyy, self.izz)
-            if dt * self.k_r / i_min > RK4_STABLE:
+            if dt * self.k_r / i_min > lim:
                 out.append(("vehicle.k_r", f"rotational drag {self.k_r:g} N m s/rad on "
-                            f"{i_min:g} kg m^2 is too stiff for the {rate_hz:g} Hz RK4 step"))
+                            f"{i_min:g} kg m^2 is too stiff for the {rate_hz:g} Hz {name} step"))
         if self.simplified:  # eq. 52 has no CG offset and a diagonal inertia: refuse, not drop
             for key, value in (("vehicle.cg_x", self.r_g[0]), ("vehicle.cg_y", self.r_g[1]),
                                ("vehicle.cg_z", self.r_g[2]), ("vehicle.ixy", self.ixy),
@@ -192,7 +198,7 @@ class Airframe:
             disc_area=cfg["motor.disc_area"], rho=cfg["motor.air_density"],
             simplified=cfg["physics.model"] == "simplified",
         )
-        for key, reason in af.problems(cfg["physics.rate_hz"]):
+        for key, reason in af.problems(cfg["physics.rate_hz"], cfg["physics.integrator"]):
             raise ConfigError(cfg.path, key, reason)
         return af
 

@@ -2,8 +2,9 @@
 numpy arrays, one column per vehicle. Same step order as `Quadrotor.step`: Lambda ->
 rotor model -> RK4 -> quaternion renormalise -> kinematic ground clamp.
 
-`reference_step` is plain RK4 of the reference derivative over arrays: the batch steps
-with it, and the fused single-vehicle step is checked bit-identical to it.
+`reference_step` is plain RK4 (or the midpoint rule) of the reference derivative over
+arrays: the batch steps with RK4, and the fused single-vehicle steps are checked
+bit-identical to it.
 
 Frames: N-W-Up / F-L-U, as `sitl.model.physics`. For campaigns and studies, where numpy's
 per-call cost is spread over N vehicles.
@@ -15,37 +16,42 @@ import numpy as np
 from sitl.model.airframe import Airframe
 from sitl.model.dynamics import Equations, compile_deriv, compile_post, compile_propulsion
 from sitl.model.dynamics import full_equations, post_targets
-from sitl.model.rk4 import rotor_rho
+from sitl.model.rk4 import rotor_factors
 
 
-def reference_step(eq: Equations):
-    """Plain RK4 of `compile_deriv(eq)`: ``step(s, h, props) -> s_new`` with s an array
-    (n,) or (n, N) in ``eq.state`` order, h [s] and props the (fz, tx, ty, tz) of each of
-    the four stages; ``eq.post`` applied at the end. ``inputs``: the values of
-    ``eq.inputs`` (the wind), held over the step."""
+def reference_step(eq: Equations, method: str = "rk4"):
+    """Plain RK4 (``method="rk2"``: the midpoint rule) of `compile_deriv(eq)`:
+    ``step(s, h, props) -> s_new`` with s an array (n,) or (n, N) in ``eq.state`` order,
+    h [s] and props the (fz, tx, ty, tz) of each stage (four; two for rk2); ``eq.post``
+    applied at the end. ``inputs``: the values of ``eq.inputs`` (the wind), held over the
+    step."""
     D, post = compile_deriv(eq), compile_post(eq, sqrt=np.sqrt)
     lo = len(eq.state) - len(eq.args)
     at = [eq.state.index(n) for n in post_targets(eq)]
-    assert eq.state[lo:] == eq.args
+    assert eq.state[lo:] == eq.args and method in ("rk4", "rk2")
 
     def step(s, h, props, inputs=()):
         hh = 0.5 * h
         k1 = np.array(D(*s[lo:], *props[0], *inputs))
         k2 = np.array(D(*(s[lo:] + hh * k1[lo:]), *props[1], *inputs))
-        k3 = np.array(D(*(s[lo:] + hh * k2[lo:]), *props[2], *inputs))
-        k4 = np.array(D(*(s[lo:] + h * k3[lo:]), *props[3], *inputs))
-        s = s + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        if method == "rk2":
+            s = s + h * k2
+        else:
+            k3 = np.array(D(*(s[lo:] + hh * k2[lo:]), *props[2], *inputs))
+            k4 = np.array(D(*(s[lo:] + h * k3[lo:]), *props[3], *inputs))
+            s = s + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
         s[at] = post(*s)
         return s
     return step
 
 
-def rotor_stages(x: float, a, w):
-    """Rotor speeds [rad/s] at the four RK4 stages and at the end of a step of x = h / tau
-    (`sitl.model.rk4`), from the speeds a and the commands w (arrays)."""
-    rh2, rh3, rh4, rhn = rotor_rho(x)
+def rotor_stages(x: float, a, w, method: str = "rk4"):
+    """Rotor speeds [rad/s] at the stages of ``method`` (four for RK4, two for RK2) and at
+    the end of a step of x = h / tau (`sitl.model.rk4`), from the speeds a and the
+    commands w (arrays)."""
+    *rho, end = rotor_factors(method)(x)
     e = a - w
-    return (a, w + e * rh2, w + e * rh3, w + e * rh4), w + e * rhn
+    return (a, *(w + e * r for r in rho)), w + e * end
 
 
 class QuadrotorBatch:

@@ -1,11 +1,12 @@
-"""The quadrotor plant: Lambda faults -> rotor model -> RK4 -> quaternion renormalise ->
-kinematic ground clamp. Model frames only (inertial N-W-Up, body F-L-U); the conversion to
+"""The quadrotor plant: Lambda faults -> rotor model -> RK4 (or the midpoint rule RK2) ->
+quaternion renormalise -> kinematic ground clamp. Model frames only (inertial N-W-Up, body F-L-U); the conversion to
 NED/FRD is `sitl.model.frames`.
 
 `Quadrotor` integrates the full model (eq. 46); `sitl.model.simplified` the paper's
 simplified model (eq. 52, completed) behind the same API; `sitl.model.plant` picks one by
-``physics.model``. The hot path is plain floats: one straight-line RK4 step per call,
-generated from the model's equations (`sitl.model.dynamics`, `sitl.model.rk4`).
+``physics.model``. The hot path is plain floats: one straight-line Runge-Kutta step per
+call (RK4, or RK2 with ``physics.integrator: rk2``), generated from the model's equations
+(`sitl.model.dynamics`, `sitl.model.rk4`).
 
 Read API (for `sitl.model.frames.LiveState` and other readers that keep a snapshot):
 `state_vector()` is the state as an immutable tuple in the order of ``STATE``;
@@ -27,14 +28,19 @@ class Quadrotor:
     """One quadrotor, full Newton-Euler model in the Fossen form.
 
     Ground: the plane z = 0 (N-W-Up, through home). Motor i = 1..4 as in MODEL.md.
+    ``integrator``: ``"rk4"`` (the default here: MODEL.md's analytic checks) or ``"rk2"``
+    (the midpoint rule, `sitl.model.rk4.METHODS`).
     """
 
     STATE = FULL_STATE                        # order of `state_vector()`
     equations = staticmethod(full_equations)  # Airframe -> dynamics.Equations
 
-    def __init__(self, af: Airframe | None = None):
+    def __init__(self, af: Airframe | None = None, integrator: str = "rk4"):
         af = af if af is not None else Airframe()
+        if integrator not in rk4.METHODS:
+            raise ValueError(f"integrator {integrator!r} not in {rk4.INTEGRATORS}")
         self.af = af
+        self.integrator = integrator
         self.m = af.m              # [kg]
         self.g = af.g              # [m/s^2]
         self.l = af.l              # [m]
@@ -65,16 +71,17 @@ class Quadrotor:
         self._deriv = compile_deriv(eq)        # (*s[_lo:], fz, tx, ty, tz) -> rates
         self._lo = len(eq.state) - len(eq.args)
         self._prop = compile_propulsion(eq)   # (f1..f4) -> (fz, tx, ty, tz)
-        # One RK4 step in the air (called straight from `step`), with the rotor lag:
+        # One integrator step in the air (called straight from `step`), with the rotor lag:
         # (s, h, tau, a1..a4, w1..w4, k1..k4) -> (s_new, rotor speeds a1..a4 new);
         # with constant thrusts: (s, h, f1..f4) -> s_new.
-        self._step_rotor = rk4.make_step(eq, rotor=True)
-        self._step_direct = rk4.make_step(eq, rotor=False)
+        m = self.integrator
+        self._step_rotor = rk4.make_step(eq, rotor=True, method=m)
+        self._step_direct = rk4.make_step(eq, rotor=False, method=m)
         # the same with the wind inputs (drag on the air-relative velocity): rotor step,
         # direct step, derivative
         eqw = self.equations(self.af, wind=True)
-        self._windy = (rk4.make_step(eqw, rotor=True), rk4.make_step(eqw, rotor=False),
-                       compile_deriv(eqw))
+        self._windy = (rk4.make_step(eqw, rotor=True, method=m),
+                       rk4.make_step(eqw, rotor=False, method=m), compile_deriv(eqw))
 
     def set_wind(self, wind_ned) -> None:
         """The wind [m/s] NED over the next steps; None or zero: still air."""
@@ -125,7 +132,7 @@ class Quadrotor:
     # --- the step -----------------------------------------------------------------------
     def step(self, f_cmd, dt: float) -> None:
         """Advance by dt [s] with commanded thrusts f_cmd [N] (motor 1..4): faults (Lambda)
-        -> rotor model -> RK4 -> quaternion renormalise -> ground clamp."""
+        -> rotor model -> RK4 / RK2 -> quaternion renormalise -> ground clamp."""
         fmax = self.f_max
         c1, c2, c3, c4 = f_cmd
         # Clamp to [0, f_max]; NaN counts as 0 (comparisons with NaN are False).
@@ -152,7 +159,8 @@ class Quadrotor:
             ka = self._k_f
             k1, k2, k3, k4 = l1 * ka, l2 * ka, l3 * ka, l4 * ka
             if self.on_ground:
-                rho = rk4.rotor_rho(dt / self._tau)[3]
+                # the rotor lag alone, by the integrator's own end factor
+                rho = rk4.rotor_factors(self.integrator)(dt / self._tau)[-1]
                 a1 = w1 + (a1 - w1) * rho
                 a2 = w2 + (a2 - w2) * rho
                 a3 = w3 + (a3 - w3) * rho

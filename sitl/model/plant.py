@@ -9,7 +9,9 @@ from sitl.model.simplified import SimplifiedQuadrotor
 
 def plant_from_config(cfg) -> Quadrotor:
     """Build from a `sitl.config.Config`: a `Quadrotor` (full model), or a
-    `SimplifiedQuadrotor` when ``physics.model`` is ``simplified``. Raises ConfigError on
+    `SimplifiedQuadrotor` when ``physics.model`` is ``simplified``, integrating with
+    ``physics.integrator`` (rk4 | rk2). Raises ConfigError on
     inconsistent entries."""
     af = Airframe.from_config(cfg)
-    return SimplifiedQuadrotor(af) if af.simplified else Quadrotor(af)
+    cls = SimplifiedQuadrotor if af.simplified else Quadrotor
+    return cls(af, integrator=cfg["physics.integrator"])

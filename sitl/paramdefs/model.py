@@ -23,8 +23,13 @@ PARAMS: list[Param] = [
     Param("model", "full", "", None, None,
           "Dynamics: full Fossen form (eq. 46) or the paper's simplified form (eq. 52).",
           kind="enum", section="physics", choices=("full", "simplified")),
-    Param("rate_hz", 500, "Hz", 100, 10000, "Fixed RK4 integration rate.",
+    Param("rate_hz", 500, "Hz", 100, 10000, "Fixed integration rate (of `integrator`).",
           kind="int", section="physics"),
+    Param("integrator", "rk4", "", None, None,
+          "Fixed-step integrator: classic RK4, or the midpoint rule RK2 (two stages, ~half "
+          "the step's cost; within 1 mm / 0.1 deg of 10 kHz RK4 over the square mission "
+          "at 500 Hz: tools/physics_rate_study.py).",
+          kind="enum", section="physics", choices=("rk4", "rk2")),
     # --- vehicle (Table 1 and what it leaves open) ---------------------------------------
     Param("mass", 0.5, "kg", 0.01, 100.0, "Vehicle mass m (Table 1).", section="vehicle"),
     Param("arm_length", 0.255, "m", 0.01, 5.0, "Arm length l (Table 1).", section="vehicle"),
