@@ -5,7 +5,7 @@
 physics:
   model: full            # [-] full (Fossen form, eq. 46) | simplified (eq. 52)
   rate_hz: 500           # [Hz] fixed-step integration rate
-  integrator: rk4        # [-] rk4 | rk2 (midpoint rule)
+  integrator: rk2        # [-] rk2 (midpoint rule) | rk4 (docs/integrator.md)
 
 vehicle:
   mass: 0.5              # [kg] m (Table 1)

@@ -10,13 +10,14 @@ from sitl.model.batch import QuadrotorBatch
 from sitl.model.physics import Quadrotor, euler_to_quat
 
 
-@pytest.mark.parametrize("rotor", [True, False])
-def test_batch_equals_scalar(rotor):
+@pytest.mark.parametrize("rotor,integrator", [(True, "rk4"), (False, "rk4"), (True, "rk2"),
+                                              (False, "rk2")])
+def test_batch_equals_scalar(rotor, integrator):
     af = dataclasses.replace(Airframe(), rotor_model=rotor, r_g=(0.01, 0.0, -0.02), ixy=1e-4)
     n = 6
     rng = np.random.default_rng(3)
-    batch = QuadrotorBatch(af, n)
-    singles = [Quadrotor(af) for _ in range(n)]
+    batch = QuadrotorBatch(af, n, integrator)
+    singles = [Quadrotor(af, integrator) for _ in range(n)]
     hover = af.m * af.g / 4
     # vehicles 0-3 airborne with different attitudes, 4-5 on the ground
     for i, q in enumerate(singles):

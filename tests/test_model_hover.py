@@ -79,7 +79,9 @@ def test_set_lambda_validates_and_applies_next_step(quad):
 
 @pytest.mark.parametrize("on_ground", [False, True])
 def test_readout_equals_the_properties(quad, on_ground):
-    f = quad.m * quad.g / 4
+    # on the ground 1 % below the weight: at exactly the weight (to rounding) it lifts off
+    # by 1e-21 m or not, as the integrator's rounding has it
+    f = quad.m * quad.g / 4 * (0.99 if on_ground else 1.0)
     quad.set_state(pos_nwu=(1.0, -2.0, 0.0 if on_ground else 5.0),
                    quat=(0.9, 0.1, -0.2, 0.3), v_b=(1.0, 0.5, -0.2), omega_b=(0.2, -0.1, 0.4),
                    f_rotor=(f * 1.1, f, f * 0.9, f))

@@ -4,11 +4,11 @@ RK4 rates, each compared with the same flight integrated at 10 kHz.
 
     python tools/physics_rate_study.py                 # 2000, 1000, 500, 400, 250 Hz
     python tools/physics_rate_study.py --rates 500 --json out.json
-    python tools/physics_rate_study.py --rates 500 --integrator rk2    # or euler
+    python tools/physics_rate_study.py --rates 500,250 --integrator rk4,rk2
 
-``--integrator rk2 | euler`` flies the candidate with the midpoint rule or forward Euler
-instead of RK4 (the reference derivative, rotor lag exact over the step; a study of what a
-cheaper fused step would give, not the hot path); the 10 kHz reference is always RK4.
+``--integrator rk2`` flies the candidates with the midpoint rule (``physics.integrator:
+rk2``: the fused step of the hot path, `sitl.model.rk4`); the 10 kHz reference is always
+RK4. A comma-separated list flies each integrator at each rate against the same references.
 
 The controller runs at its own rates in every flight (position 50 Hz, attitude 250 Hz, the
 rate loop and allocation at ``--rate-loop`` Hz, default: the candidate's physics rate), its
@@ -34,6 +34,7 @@ from sitl.api import MissionItem  # noqa: E402
 from sitl.app import App  # noqa: E402
 from sitl.clock import MaxSpeedClock  # noqa: E402
 from sitl.config import load_config  # noqa: E402
+from sitl.model.rk4 import INTEGRATORS  # noqa: E402
 
 REF_HZ = 10_000
 SAMPLE_HZ = 100            # [Hz] comparison samples (a divisor of every rate studied)
@@ -43,49 +44,14 @@ T_END_S = 60.0             # [s sim] take-off ~8 s, square ~30 s, then hover
 POS_LIMIT_M, ATT_LIMIT_DEG = 1e-3, 0.1
 
 
-def cheap_step(eq, rotor: bool = True, method: str = "rk2", fused=None):
-    """A rotor step ``step(s, h, tau, a1..a4, w1..w4, k1..k4) -> (s_new, a_new)`` of
-    ``eq`` by the midpoint rule (rk2) or forward Euler, with the rotor lag exact over the
-    step (same signature as `sitl.model.rk4.make_step`'s); other steps (direct thrust, with
-    wind) are the ``fused`` builder's."""
-    from sitl.model import dynamics
-    if not rotor or eq.inputs:
-        return fused(eq, rotor)
-    deriv, prop = dynamics.compile_deriv(eq), dynamics.compile_propulsion(eq)
-    post, idx = dynamics.compile_post(eq), [eq.state.index(n) for n in
-                                            dynamics.post_targets(eq)]
-    lo = len(eq.state) - len(eq.args)
-
-    def step(s, h, tau, a1, a2, a3, a4, w1, w2, w3, w4, k1, k2, k3, k4):
-        a, w = (a1, a2, a3, a4), (w1, w2, w3, w4)
-        rates = deriv(*s[lo:], *prop(*(k * x * x for k, x in zip((k1, k2, k3, k4), a))))
-        if method == "rk2":
-            e = math.exp(-0.5 * h / tau)
-            mid = tuple(x + 0.5 * h * d for x, d in zip(s, rates))
-            b = [wi + (ai - wi) * e for ai, wi in zip(a, w)]
-            rates = deriv(*mid[lo:], *prop(*(k * x * x for k, x in zip((k1, k2, k3, k4), b))))
-        new = [x + h * d for x, d in zip(s, rates)]
-        for i, v in zip(idx, post(*new)):
-            new[i] = v
-        e = math.exp(-h / tau)
-        return tuple(new), tuple(wi + (ai - wi) * e for ai, wi in zip(a, w))
-    return step
-
-
 def fly_square(physics_hz: int, rate_loop_hz: int, t_end_s: float = T_END_S,
                integrator: str = "rk4"):
-    """Samples (t_us, pos_ned, q_frd_ned) every 10 ms of the square mission flown with RK4
-    at ``physics_hz`` and the rate loop at ``rate_loop_hz``; also the CPU time [s]."""
-    from sitl.model import rk4
-    cfg = load_config(overrides={"physics": {"rate_hz": physics_hz},
+    """Samples (t_us, pos_ned, q_frd_ned) every 10 ms of the square mission flown with
+    ``integrator`` (rk4 | rk2) at ``physics_hz`` and the rate loop at ``rate_loop_hz``;
+    also the CPU time [s]."""
+    cfg = load_config(overrides={"physics": {"rate_hz": physics_hz, "integrator": integrator},
                                  "control": {"rate_rate_hz": rate_loop_hz}})
-    fused = rk4.make_step
-    if integrator != "rk4":   # the model builds its steps when the App builds the vehicle
-        rk4.make_step = lambda eq, rotor=True: cheap_step(eq, rotor, integrator, fused)
-    try:
-        app = App(cfg, MaxSpeedClock(), instance=170, mavlink=False)
-    finally:
-        rk4.make_step = fused
+    app = App(cfg, MaxSpeedClock(), instance=170, mavlink=False)   # no sockets, no state
     v = app.slots[0].vehicle
     c = v.commander
     items = [MissionItem(0, 6, 22, z=ALT)]   # NAV_TAKEOFF, then the square
@@ -132,19 +98,21 @@ def compare(ref, cand) -> tuple[float, float, float]:
 
 
 def study(rates, rate_loop_hz: int | None = None, t_end_s: float = T_END_S,
-          integrator: str = "rk4") -> list[dict]:
+          integrators=("rk4",)) -> list[dict]:
     rows = []
     refs: dict[int, list] = {}
     for hz in rates:
         loop = rate_loop_hz or min(hz, 1000)
         if loop not in refs:
             refs[loop], _ = fly_square(REF_HZ, loop, t_end_s)
-        cand, cpu = fly_square(hz, loop, t_end_s, integrator)
-        dp, da, north = compare(refs[loop], cand)
-        rows.append({"integrator": integrator, "physics_hz": hz, "rate_loop_hz": loop, "max_pos_diff_m": dp,
-                     "max_att_diff_deg": da, "farthest_north_m": north,
-                     "cpu_s": round(cpu, 2), "steps_per_sim_s": hz,
-                     "within_bounds": dp < POS_LIMIT_M and da < ATT_LIMIT_DEG})
+        for integrator in integrators:
+            cand, cpu = fly_square(hz, loop, t_end_s, integrator)
+            dp, da, north = compare(refs[loop], cand)
+            rows.append({"integrator": integrator, "physics_hz": hz, "rate_loop_hz": loop,
+                         "max_pos_diff_m": dp, "max_att_diff_deg": da,
+                         "farthest_north_m": north, "cpu_s": round(cpu, 2),
+                         "steps_per_sim_s": hz,
+                         "within_bounds": dp < POS_LIMIT_M and da < ATT_LIMIT_DEG})
     return rows
 
 
@@ -156,11 +124,15 @@ def main(argv=None) -> int:
                     help="rate-loop rate [Hz] of every flight (default: the candidate's "
                          "physics rate, at most 1000)")
     ap.add_argument("--seconds", type=float, default=T_END_S, help="sim seconds flown")
-    ap.add_argument("--integrator", choices=("rk4", "rk2", "euler"), default="rk4",
-                    help="the candidates' integrator (the reference is RK4 at 10 kHz)")
+    ap.add_argument("--integrator", default="rk4",
+                    help="the candidates' integrators, comma-separated: rk4, rk2 (the "
+                         "reference is RK4 at 10 kHz)")
     ap.add_argument("--json", metavar="FILE")
     a = ap.parse_args(argv)
-    rows = study([int(r) for r in a.rates.split(",")], a.rate_loop, a.seconds, a.integrator)
+    methods = a.integrator.split(",")
+    if not set(methods) <= set(INTEGRATORS):
+        ap.error(f"--integrator: each of {INTEGRATORS}")
+    rows = study([int(r) for r in a.rates.split(",")], a.rate_loop, a.seconds, methods)
     for r in rows:
         print(f"{r['integrator'].upper()} {r['physics_hz']:>5} Hz (rate loop {r['rate_loop_hz']} Hz): "
               f"max |dp| {r['max_pos_diff_m'] * 1e3:.4f} mm, max attitude "

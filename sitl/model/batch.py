@@ -1,6 +1,6 @@
 """Many vehicles at once: the full model (same equations as the single vehicle) over
 numpy arrays, one column per vehicle. Same step order as `Quadrotor.step`: Lambda ->
-rotor model -> RK4 -> quaternion renormalise -> kinematic ground clamp.
+rotor model -> RK4 (or RK2) -> quaternion renormalise -> kinematic ground clamp.
 
 `reference_step` is plain RK4 (or the midpoint rule) of the reference derivative over
 arrays: the batch steps with RK4, and the fused single-vehicle steps are checked
@@ -58,12 +58,13 @@ class QuadrotorBatch:
     """N quadrotors sharing one airframe. Arrays (row = quantity, column = vehicle):
     ``s`` (13, N) `FULL_STATE`; ``rotor_speed`` (4, N) [rad/s]; ``lam`` (4, N);
     ``f_cmd``, ``f_actual`` (4, N) [N]; ``on_ground`` (N,); ``touchdown_speed`` (N,) [m/s].
+    ``integrator``: rk4 | rk2, as `Quadrotor`'s.
     """
 
-    def __init__(self, af: Airframe, n: int):
-        self.af, self.n = af, int(n)
+    def __init__(self, af: Airframe, n: int, integrator: str = "rk4"):
+        self.af, self.n, self.integrator = af, int(n), integrator
         eq = full_equations(af)
-        self._rk4 = reference_step(eq)
+        self._rk = reference_step(eq, integrator)
         self._prop = compile_propulsion(eq)
         self._k_f = af.k_f
         self._weight = af.m * af.g
@@ -92,13 +93,13 @@ class QuadrotorBatch:
         k = self.lam * self._k_f
         if af.rotor_model:
             stages, a_new = rotor_stages(dt / af.tau_motor, self.rotor_speed,
-                                         np.sqrt(c / self._k_f))
+                                         np.sqrt(c / self._k_f), self.integrator)
         else:
             # Direct thrust: f = lambda f_cmd via an equivalent speed (k a^2 = lambda c).
             a_new = np.sqrt(c / self._k_f)
-            stages = (a_new,) * 4
+            stages = (a_new,) * (2 if self.integrator == "rk2" else 4)
         s0 = self.s
-        s = self._rk4(s0, dt, [self._prop(*(k * a * a)) for a in stages])
+        s = self._rk(s0, dt, [self._prop(*(k * a * a)) for a in stages])
         f_act = k * a_new * a_new
         if self.on_ground.any():
             held = self.on_ground & (f_act.sum(axis=0) <= self._weight)

@@ -25,10 +25,10 @@ PARAMS: list[Param] = [
           kind="enum", section="physics", choices=("full", "simplified")),
     Param("rate_hz", 500, "Hz", 100, 10000, "Fixed integration rate (of `integrator`).",
           kind="int", section="physics"),
-    Param("integrator", "rk4", "", None, None,
-          "Fixed-step integrator: classic RK4, or the midpoint rule RK2 (two stages, ~half "
-          "the step's cost; within 1 mm / 0.1 deg of 10 kHz RK4 over the square mission "
-          "at 500 Hz: tools/physics_rate_study.py).",
+    Param("integrator", "rk2", "", None, None,
+          "Fixed-step integrator: the midpoint rule RK2 (two stages; over the square mission "
+          "at 500 Hz within 0.06 mm / 0.001 deg of 10 kHz RK4, the bound being 1 mm / "
+          "0.1 deg: docs/integrator.md) or classic RK4 (four stages).",
           kind="enum", section="physics", choices=("rk4", "rk2")),
     # --- vehicle (Table 1 and what it leaves open) ---------------------------------------
     Param("mass", 0.5, "kg", 0.01, 100.0, "Vehicle mass m (Table 1).", section="vehicle"),
