@@ -1,14 +1,15 @@
 #!/usr/bin/env python3
-"""Which physics rate is accurate enough? The square mission flown in-process at several
-RK4 rates, each compared with the same flight integrated at 10 kHz.
+"""Which physics rate and integrator are accurate enough? The square mission flown
+in-process at several rates with RK4 and the midpoint rule RK2, each compared with the same
+flight integrated by RK4 at 10 kHz (docs/integrator.md has the figures).
 
     python tools/physics_rate_study.py                 # 2000, 1000, 500, 400, 250 Hz
-    python tools/physics_rate_study.py --rates 500 --json out.json
+    python tools/physics_rate_study.py --rates 500 --integrator rk2 --json out.json
     python tools/physics_rate_study.py --rates 500,250 --integrator rk4,rk2
 
-``--integrator rk2`` flies the candidates with the midpoint rule (``physics.integrator:
-rk2``: the fused step of the hot path, `sitl.model.rk4`); the 10 kHz reference is always
-RK4. A comma-separated list flies each integrator at each rate against the same references.
+``--integrator``: the candidates' ``physics.integrator`` (the fused steps of the hot path,
+`sitl.model.rk4`), comma-separated (default both); each is flown at each rate against the
+same references, which are always RK4 at 10 kHz.
 
 The controller runs at its own rates in every flight (position 50 Hz, attitude 250 Hz, the
 rate loop and allocation at ``--rate-loop`` Hz, default: the candidate's physics rate), its
@@ -124,7 +125,7 @@ def main(argv=None) -> int:
                     help="rate-loop rate [Hz] of every flight (default: the candidate's "
                          "physics rate, at most 1000)")
     ap.add_argument("--seconds", type=float, default=T_END_S, help="sim seconds flown")
-    ap.add_argument("--integrator", default="rk4",
+    ap.add_argument("--integrator", default="rk4,rk2",
                     help="the candidates' integrators, comma-separated: rk4, rk2 (the "
                          "reference is RK4 at 10 kHz)")
     ap.add_argument("--json", metavar="FILE")
