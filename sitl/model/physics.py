@@ -1,6 +1,6 @@
 """The quadrotor plant: Lambda faults -> rotor model -> RK4 (or the midpoint rule RK2) ->
-quaternion renormalise -> kinematic ground clamp. Model frames only (inertial N-W-Up, body F-L-U); the conversion to
-NED/FRD is `sitl.model.frames`.
+quaternion renormalise -> kinematic ground clamp. Model frames only (inertial N-W-Up, body
+F-L-U); the conversion to NED/FRD is `sitl.model.frames`.
 
 `Quadrotor` integrates the full model (eq. 46); `sitl.model.simplified` the paper's
 simplified model (eq. 52, completed) behind the same API; `sitl.model.plant` picks one by
