@@ -1,9 +1,10 @@
 """Many vehicles at once: the full model (same equations as the single vehicle) over
 numpy arrays, one column per vehicle. Same step order as `Quadrotor.step`: Lambda ->
-rotor model -> RK4 -> quaternion renormalise -> kinematic ground clamp.
+rotor model -> RK4 (or RK2) -> quaternion renormalise -> kinematic ground clamp.
 
-`reference_step` is plain RK4 of the reference derivative over arrays: the batch steps
-with it, and the fused single-vehicle step is checked bit-identical to it.
+`reference_step` is plain RK4 (or the midpoint rule) of the reference derivative over
+arrays: the batch steps with RK4, and the fused single-vehicle steps are checked
+bit-identical to it.
 
 Frames: N-W-Up / F-L-U, as `sitl.model.physics`. For campaigns and studies, where numpy's
 per-call cost is spread over N vehicles.
@@ -15,49 +16,55 @@ import numpy as np
 from sitl.model.airframe import Airframe
 from sitl.model.dynamics import Equations, compile_deriv, compile_post, compile_propulsion
 from sitl.model.dynamics import full_equations, post_targets
-from sitl.model.rk4 import rotor_rho
+from sitl.model.rk4 import rotor_factors
 
 
-def reference_step(eq: Equations):
-    """Plain RK4 of `compile_deriv(eq)`: ``step(s, h, props) -> s_new`` with s an array
-    (n,) or (n, N) in ``eq.state`` order, h [s] and props the (fz, tx, ty, tz) of each of
-    the four stages; ``eq.post`` applied at the end. ``inputs``: the values of
-    ``eq.inputs`` (the wind), held over the step."""
+def reference_step(eq: Equations, method: str = "rk4"):
+    """Plain RK4 (``method="rk2"``: the midpoint rule) of `compile_deriv(eq)`:
+    ``step(s, h, props) -> s_new`` with s an array (n,) or (n, N) in ``eq.state`` order,
+    h [s] and props the (fz, tx, ty, tz) of each stage (four; two for rk2); ``eq.post``
+    applied at the end. ``inputs``: the values of ``eq.inputs`` (the wind), held over the
+    step."""
     D, post = compile_deriv(eq), compile_post(eq, sqrt=np.sqrt)
     lo = len(eq.state) - len(eq.args)
     at = [eq.state.index(n) for n in post_targets(eq)]
-    assert eq.state[lo:] == eq.args
+    assert eq.state[lo:] == eq.args and method in ("rk4", "rk2")
 
     def step(s, h, props, inputs=()):
         hh = 0.5 * h
         k1 = np.array(D(*s[lo:], *props[0], *inputs))
         k2 = np.array(D(*(s[lo:] + hh * k1[lo:]), *props[1], *inputs))
-        k3 = np.array(D(*(s[lo:] + hh * k2[lo:]), *props[2], *inputs))
-        k4 = np.array(D(*(s[lo:] + h * k3[lo:]), *props[3], *inputs))
-        s = s + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        if method == "rk2":
+            s = s + h * k2
+        else:
+            k3 = np.array(D(*(s[lo:] + hh * k2[lo:]), *props[2], *inputs))
+            k4 = np.array(D(*(s[lo:] + h * k3[lo:]), *props[3], *inputs))
+            s = s + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
         s[at] = post(*s)
         return s
     return step
 
 
-def rotor_stages(x: float, a, w):
-    """Rotor speeds [rad/s] at the four RK4 stages and at the end of a step of x = h / tau
-    (`sitl.model.rk4`), from the speeds a and the commands w (arrays)."""
-    rh2, rh3, rh4, rhn = rotor_rho(x)
+def rotor_stages(x: float, a, w, method: str = "rk4"):
+    """Rotor speeds [rad/s] at the stages of ``method`` (four for RK4, two for RK2) and at
+    the end of a step of x = h / tau (`sitl.model.rk4`), from the speeds a and the
+    commands w (arrays)."""
+    *rho, end = rotor_factors(method)(x)
     e = a - w
-    return (a, w + e * rh2, w + e * rh3, w + e * rh4), w + e * rhn
+    return (a, *(w + e * r for r in rho)), w + e * end
 
 
 class QuadrotorBatch:
     """N quadrotors sharing one airframe. Arrays (row = quantity, column = vehicle):
     ``s`` (13, N) `FULL_STATE`; ``rotor_speed`` (4, N) [rad/s]; ``lam`` (4, N);
     ``f_cmd``, ``f_actual`` (4, N) [N]; ``on_ground`` (N,); ``touchdown_speed`` (N,) [m/s].
+    ``integrator``: rk4 | rk2, as `Quadrotor`'s.
     """
 
-    def __init__(self, af: Airframe, n: int):
-        self.af, self.n = af, int(n)
+    def __init__(self, af: Airframe, n: int, integrator: str = "rk4"):
+        self.af, self.n, self.integrator = af, int(n), integrator
         eq = full_equations(af)
-        self._rk4 = reference_step(eq)
+        self._rk = reference_step(eq, integrator)
         self._prop = compile_propulsion(eq)
         self._k_f = af.k_f
         self._weight = af.m * af.g
@@ -86,13 +93,13 @@ class QuadrotorBatch:
         k = self.lam * self._k_f
         if af.rotor_model:
             stages, a_new = rotor_stages(dt / af.tau_motor, self.rotor_speed,
-                                         np.sqrt(c / self._k_f))
+                                         np.sqrt(c / self._k_f), self.integrator)
         else:
             # Direct thrust: f = lambda f_cmd via an equivalent speed (k a^2 = lambda c).
             a_new = np.sqrt(c / self._k_f)
-            stages = (a_new,) * 4
+            stages = (a_new,) * (2 if self.integrator == "rk2" else 4)
         s0 = self.s
-        s = self._rk4(s0, dt, [self._prop(*(k * a * a)) for a in stages])
+        s = self._rk(s0, dt, [self._prop(*(k * a * a)) for a in stages])
         f_act = k * a_new * a_new
         if self.on_ground.any():
             held = self.on_ground & (f_act.sum(axis=0) <= self._weight)

@@ -23,8 +23,13 @@ PARAMS: list[Param] = [
     Param("model", "full", "", None, None,
           "Dynamics: full Fossen form (eq. 46) or the paper's simplified form (eq. 52).",
           kind="enum", section="physics", choices=("full", "simplified")),
-    Param("rate_hz", 500, "Hz", 100, 10000, "Fixed RK4 integration rate.",
+    Param("rate_hz", 500, "Hz", 100, 10000, "Fixed integration rate (of `integrator`).",
           kind="int", section="physics"),
+    Param("integrator", "rk2", "", None, None,
+          "Fixed-step integrator: the midpoint rule RK2 (two stages; over the square mission "
+          "at 500 Hz within 0.06 mm / 0.001 deg of 10 kHz RK4, the bound being 1 mm / "
+          "0.1 deg: docs/integrator.md) or classic RK4 (four stages).",
+          kind="enum", section="physics", choices=("rk4", "rk2")),
     # --- vehicle (Table 1 and what it leaves open) ---------------------------------------
     Param("mass", 0.5, "kg", 0.01, 100.0, "Vehicle mass m (Table 1).", section="vehicle"),
     Param("arm_length", 0.255, "m", 0.01, 5.0, "Arm length l (Table 1).", section="vehicle"),
