@@ -4,7 +4,7 @@
 
 physics:
   model: full            # [-] full (Fossen form, eq. 46) | simplified (eq. 52)
-  rate_hz: 500           # [Hz] fixed-step integration rate
+  rate_hz: 250           # [Hz] fixed-step integration rate (PX4 SITL's 4 ms step)
   integrator: rk2        # [-] rk2 (midpoint rule) | rk4 (docs/integrator.md)
 
 vehicle:

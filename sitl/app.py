@@ -258,6 +258,12 @@ class App:
                     self.stop_reason = "stopped"
                     break
                 target = self.clock.next_target(self.t_us)
+                # a chunk also ends where telemetry is due, so every message samples the
+                # vehicle at its own instant whatever the chunks (speed): a 20 Hz stream
+                # is not on the 4 ms step grid of every chunk size
+                for s in slots:
+                    if s.node is not None and self.t_us < s.node.streams.next_due < target:
+                        target = s.node.streams.next_due
                 if until_us is not None and target >= until_us:
                     target = until_us
                 if self.lockstep is not None:

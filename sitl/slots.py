@@ -58,7 +58,11 @@ class Slot:
     next_sample: int = 1 << 62
 
     def add_sampler(self, rate_hz: float, fn: Callable[[], None]) -> None:
-        period = max(self.vehicle.dt_us, int(round(1e6 / rate_hz)))
+        """Call ``fn()`` at ``rate_hz`` [Hz sim], exactly on the physics steps: the period
+        is the whole number of steps nearest to 1 / rate (at least one), e.g. 100 Hz at
+        250 Hz physics samples every 8 ms (125 Hz), never on an uneven 8/12 ms spacing."""
+        dt = self.vehicle.dt_us
+        period = max(1, int(round(1e6 / rate_hz / dt))) * dt
         self.samplers.append(_Sampler(self.vehicle.t_us, period, fn))
         self.next_sample = min(s.next_us for s in self.samplers)
 

@@ -47,7 +47,7 @@ def test_default_config_is_table1():
             cfg["vehicle.iyy"], cfg["vehicle.izz"], cfg["vehicle.d"], cfg["vehicle.g"]) == \
         (0.255, 0.5, 5.9e-3, 5.9e-3, 1.16e-3, 2.4e-3, 9.81)
     assert cfg["motor.f_max"] * 4 / (cfg["vehicle.mass"] * cfg["vehicle.g"]) == pytest.approx(2.0)
-    assert cfg["physics.model"] == "full" and cfg["physics.rate_hz"] == 500
+    assert cfg["physics.model"] == "full" and cfg["physics.rate_hz"] == 250
     assert cfg["physics.integrator"] == "rk2"   # docs/integrator.md
     quad = plant_from_config(cfg)
     assert quad.on_ground and quad.f_max == pytest.approx(2.4525)

@@ -73,9 +73,9 @@ def test_truth_csv_has_every_sample(run_dir):
     header = path.read_text().splitlines()[0].split(",")
     assert tuple(header) == COLUMNS
     c = read_truth(path)
-    n = int(DURATION * 100) + 1  # 100 Hz from t = 0 to the end inclusive
+    n = int(DURATION * 125) + 1  # 125 Hz (8 ms, 2 steps) from t = 0 to the end inclusive
     assert len(c["t_s"]) == n
-    assert all(abs((b - a) - 0.01) < 1e-9 for a, b in zip(c["t_s"], c["t_s"][1:]))
+    assert all(abs((b - a) - 0.008) < 1e-9 for a, b in zip(c["t_s"], c["t_s"][1:]))
     assert min(c["d"]) < -2.0, "the vehicle did not climb"
     assert c["armed"][0] == 0 and max(c["armed"]) == 1
     assert len(set(c["mode"])) >= 2  # e.g. HOLD -> TAKEOFF -> HOLD

@@ -165,7 +165,7 @@ def _flight(method, check):
     v.commander.arm()
     v.commander.takeoff(3.0)
     out = []
-    for k in range(1500):    # 3 s at 500 Hz: spin-up, lift-off, climb
+    for k in range(1500):    # 6 s at 250 Hz: spin-up, lift-off, climb
         v.tick()
         if k % 50 == 0:
             out.append((v.state.pos_ned, v.state.q_frd_ned))
@@ -185,4 +185,4 @@ def test_rk2_flies_close_to_rk4_but_not_identically():
     rk4_traj, rk2_traj = _flight("rk4", False)[0], _flight("rk2", False)[0]
     assert rk4_traj != rk2_traj
     dp = max(math.dist(a[0], b[0]) for a, b in zip(rk4_traj, rk2_traj))
-    assert dp < 1e-4, dp   # [m]
+    assert dp < 1e-3, dp   # [m] issue 17's bound (0.25 mm at 250 Hz)

@@ -11,9 +11,9 @@ def test_identity_time_and_home_offset():
     a = Vehicle(load_config(), instance=0)
     b = Vehicle(load_config(), instance=3, offset_ne=(0.0, 10.0))
     assert (a.sysid, b.sysid, b.instance) == (1, 4, 3)
-    assert a.dt_us == 2000 and a.dt == 2e-3 and a.t_us == 0   # physics 500 Hz (issue 17)
-    a.run_until(6_000)
-    assert a.t_us == 6_000 and a.state.t_us == 6_000
+    assert a.dt_us == 4000 and a.dt == 4e-3 and a.t_us == 0   # physics 250 Hz (issue 17)
+    a.run_until(6_000)     # runs whole steps: to the first step at or after 6 ms
+    assert a.t_us == 8_000 and a.state.t_us == 8_000
     # each vehicle's local frame starts at its own spawn point, homes 10 m apart (east)
     assert b.state.pos_ned == (0.0, 0.0, 0.0)
     n, e, d = a.home.lla_to_ned(b.home.lat_deg, b.home.lon_deg, b.home.alt_amsl)

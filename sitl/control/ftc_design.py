@@ -28,9 +28,11 @@ import numpy as np
 
 # Schedule: spin rates as fractions of the relaxed-hover spin rate.
 SCHEDULE_LO, SCHEDULE_HI, SCHEDULE_N = 0.05, 1.4, 56
-# LQR weights: reduced-attitude error 1 per 0.05 (about 3 deg), rate error 1 per 3 rad/s,
-# torque 1 per 0.03 N m.
-_Q_E, _Q_W, _R_U = 1.0 / 0.05 ** 2, 1.0 / 3.0 ** 2, 1.0 / 0.03 ** 2
+# LQR weights: reduced-attitude error 1 per 0.07 (about 4 deg), rate error 1 per 2.1 rad/s,
+# torque 1 per 0.03 N m. Tuned at the 4 ms step of 250 Hz physics (issue 17): the weights
+# of 1 kHz (0.05, 3 rad/s) sank 2.3 m after a rotor loss at 20 m there, these 1.1 m (0.7 m
+# at 500 Hz).
+_Q_E, _Q_W, _R_U = 0.5 / 0.05 ** 2, 2.0 / 3.0 ** 2, 1.0 / 0.03 ** 2
 
 
 @dataclass

@@ -143,6 +143,11 @@ class Streams:
         self._next_due, self._heap = 0, None
         self._rates_changed()
 
+    @property
+    def next_due(self) -> int:
+        """[us] the earliest sim time a message is due (0: not known until the next poll)."""
+        return self._next_due
+
     def _rates_changed(self) -> None:
         if self.on_rates is not None:
             self.on_rates()

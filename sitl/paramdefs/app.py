@@ -3,8 +3,10 @@ telemetry rates and the placement of several vehicles. All rates are in sim time
 from sitl.params import Param
 
 PARAMS: list[Param] = [
-    Param("csv_rate_hz", 100.0, "Hz", 1.0, 1000.0,
-          "Ground-truth CSV sample rate (sim time; capped at the physics rate).", section="log"),
+    Param("csv_rate_hz", 125.0, "Hz", 1.0, 1000.0,
+          "Ground-truth CSV sample rate (sim time). The period is rounded to a whole number "
+          "of physics steps (at least one): 125 Hz is every 2nd 4 ms step at 250 Hz; "
+          "100 Hz would also give 8 ms.", section="log"),
     Param("tlog", True, "", None, None,
           "Write the MAVLink telemetry log (.tlog) of every frame sent and received.",
           kind="bool", section="log"),

@@ -23,7 +23,7 @@ PARAMS: list[Param] = [
     Param("model", "full", "", None, None,
           "Dynamics: full Fossen form (eq. 46) or the paper's simplified form (eq. 52).",
           kind="enum", section="physics", choices=("full", "simplified")),
-    Param("rate_hz", 500, "Hz", 100, 10000, "Fixed integration rate (of `integrator`).",
+    Param("rate_hz", 250, "Hz", 100, 10000, "Fixed integration rate (of `integrator`).",
           kind="int", section="physics"),
     Param("integrator", "rk2", "", None, None,
           "Fixed-step integrator: the midpoint rule RK2 (two stages; over the square mission "
