@@ -90,3 +90,18 @@ def test_plot_flight_writes_pngs(run_dir, tmp_path):
     for part in ("position", "attitude", "motors", "lambda"):
         png = tmp_path / f"sysid{SYSID}-{part}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+
+
+def test_truth_rows_are_the_one_row_format(run_dir):
+    """The writer formats a row in three parts, the slow columns (lambda, the estimator,
+    wind) only when they changed: every line is still exactly `_ROW` of its values (15
+    significant digits read back and written again give the same text)."""
+    from sitl.telemetry.flightlog import _ROW
+    lines = (run_dir / f"sysid{SYSID}.csv").read_text().splitlines()[1:]
+    assert len(lines) > 1000
+    for line in lines:
+        f = line.split(",")
+        vals = [float(f[0]), f[1], int(f[2]), int(f[3])] + [float(x) for x in f[4:23]] + [
+            int(f[23])] + [float(x) for x in f[24:44]] + [int(x) for x in f[44:49]] + [
+            float(x) for x in f[49:]]
+        assert _ROW % tuple(vals) == line + "\n"

@@ -38,10 +38,14 @@ COLUMNS = (
     "touchdown_speed",
     "wind_n", "wind_e", "wind_d",    # issue 13: the true wind at the vehicle [m/s] NED
 )
-# one row: t_s (15 digits), mode, armed, landed_state, 19 floats, on_ground, 12 floats,
-# 8 estimator floats, 5 flags, touchdown_speed, 3 wind floats
-_ROW = ("%.15g,%s,%d,%d," + ",".join(["%.15g"] * 19) + ",%d," + ",".join(["%.15g"] * 20)
-        + "," + ",".join(["%d"] * 5) + ",%.15g" * 4 + "\n")
+# one row, in three formats: t_s and mode, armed, landed_state; the 19 state floats,
+# lat, lon, alt, on_ground and the 8 thrusts (every row); then lambda, the estimator's 8
+# floats and 5 flags, touchdown_speed and the wind, formatted again only when they changed
+# (most rows repeat them: a third of a row's cost)
+_HEAD = "%.15g,%s,%d,%d,"
+_STATE = ",".join(["%.15g"] * 19) + ",%d," + ",".join(["%.15g"] * 8) + ","
+_SLOW = ",".join(["%.15g"] * 12) + "," + ",".join(["%d"] * 5) + ",%.15g" * 4 + "\n"
+_ROW = _HEAD + _STATE + _SLOW     # the whole row (one format: tools and tests)
 _NO_DIAG = (float("nan"),) * 8 + (0, 0, 0, 0, 1)
 UNITS = {
     "t_s": "s", "n": "m", "e": "m", "d": "m", "vn": "m/s", "ve": "m/s", "vd": "m/s",
@@ -61,17 +65,22 @@ class TruthCsv(LogFile):
         self.vehicle = vehicle
         self.put(",".join(COLUMNS) + "\n")
         self.rows = 0
+        self._slow: tuple | None = None    # the last row's slow columns, and their text
+        self._slow_text = ""
 
     def sample(self) -> None:
         if self._fd is None:
             return
         v = self.vehicle
         s = v.state
-        row = _ROW % ((s.t_us / 1e6, v.mode.name, int(v.armed), int(v.landed_state))
-                      + s.pos_ned + s.v_ned + s.q_frd_ned + s.euler + s.omega_frd
-                      + (s.lat_deg, s.lon_deg, s.alt_amsl, int(s.on_ground))
-                      + s.f_cmd + s.f_actual + s.lam + _diag(v.diagnosis)
-                      + (v.touchdown_speed,) + v.wind_ned)
+        slow = s.lam + _diag(v.diagnosis) + (v.touchdown_speed,) + v.wind_ned
+        if slow != self._slow:
+            self._slow, self._slow_text = slow, _SLOW % slow
+        row = (_HEAD % (s.t_us / 1e6, v.mode.name, int(v.armed), int(v.landed_state))
+               + _STATE % (s.pos_ned + s.v_ned + s.q_frd_ned + s.euler + s.omega_frd
+                           + (s.lat_deg, s.lon_deg, s.alt_amsl, int(s.on_ground))
+                           + s.f_cmd + s.f_actual)
+               + self._slow_text)
         self._buf.append(row)          # `LogFile.put` inlined (the hot path)
         self._n += len(row)
         if self._n >= BUFFER_BYTES:
