@@ -94,7 +94,10 @@ def test_battery_low_returns_critical_lands(fly):
         bs.battery_remaining, abs=1 + drain_pct_per_s)
     t0 = c.t
     c.wait(lambda: c.text_seen("Low battery", t0), 60.0, "low battery")
-    c.wait(lambda: c.mode == "RTL", 2.0, "RTL on low battery")
+    # the mode change as its STATUSTEXT: this tiny battery can pass from Return to Land
+    # between two 1 Hz HEARTBEATs when the client falls behind (a loaded machine)
+    c.wait(lambda: c.mode == "RTL" or c.text_seen("Flight mode: Return", t0), 2.0,
+           "RTL on low battery")
     assert c.text_seen("failsafe Return")
     c.wait(lambda: c.text_seen("Critical battery"), 60.0, "critical battery")
     stale = c.last["BATTERY_STATUS"]        # 1 Hz: may predate the critical level

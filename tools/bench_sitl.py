@@ -686,9 +686,11 @@ def targets(res: dict, ref: float) -> list[tuple[str, str, bool | None]]:
         out.append(("fleet: vehicles per core >= 60 x ref/130k",
                     f"{n} vs {need:.1f}", n >= need))
     if "campaign" in res:
+        # the figures are at ref ~130k, its targets ratios in one run: scaled as
+        # the fleet's (the raw figure is printed too)
         r = res["campaign"]["runs_per_min"]
-        out.append(("campaign: runs/min of 30 s scenarios, --jobs 2 >= 200",
-                    f"{r:.1f} (x130k/ref: {r * 130e3 / ref:.1f})", r >= 200))
+        out.append(("campaign: runs/min of 30 s scenarios, --jobs 2, x 130k/ref >= 200",
+                    f"{r:.1f} raw, x130k/ref: {r * 130e3 / ref:.1f}", r * 130e3 / ref >= 200))
     if "launch" in res:
         t = res["launch"]["first_heartbeat_s"]
         tc = res["launch"]["with_bytecode_cache_s"]
