@@ -719,7 +719,9 @@ def main(argv=None) -> int:
     ap.add_argument("--fleet-limit", type=int, default=80, help="largest fleet size tried")
     ap.add_argument("--fleet-instance", type=int, default=190,
                     help="first instance of the fleet (default 190: 190..249 hold 60)")
-    ap.add_argument("--campaign-runs", type=int, default=12, help="runs of the campaign part")
+    ap.add_argument("--campaign-runs", type=int, default=40,
+                    help="runs of the campaign part (default 40: a 12-run campaign's "
+                         "wall time is a third start-up, pool and imports)")
     ap.add_argument("--profile-seconds", type=float, default=10.0,
                     help="sim seconds profiled (default 10)")
     ap.add_argument("--instance", type=int, default=100, help="first instance (default 100)")
