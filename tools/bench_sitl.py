@@ -7,7 +7,7 @@
     python tools/bench_sitl.py --only fleet          # vehicles held in real time on one core
     python tools/bench_sitl.py --only memory
 
-rtf     real-time factor at --speed max: default config (full model, 1 kHz RK4), controller,
+rtf     real-time factor at --speed max: default config (full model, RK2 at 250 Hz), controller,
         commander, both MAVLink links at their default rates, Zenoh and logs on; the vehicle
         is armed and hovering at 10 m for the whole measurement.
 pacing  at --speed 1: sim/wall ratio over the window (drift), the emulator's own count of
