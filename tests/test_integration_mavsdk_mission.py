@@ -147,6 +147,23 @@ def test_mavsdk_mission_camera_gimbal_and_missionraw_survey():
             raise
 
 
+async def _upload_timed(mission, plan, wall_s: float = 5.0) -> float:
+    """One upload's wall time [s]. MAVSDK keeps a finished transfer in its work queue until
+    its next work cycle and answers BUSY at once (no datagram sent) to a new one meanwhile:
+    that is its own state, so ask again."""
+    from mavsdk.plugins.mission import MissionError, MissionResult
+    end = time.monotonic() + wall_s
+    while True:
+        t0 = time.monotonic()
+        try:
+            await mission.upload_mission(plan)
+            return time.monotonic() - t0
+        except MissionError as e:
+            if e.result != MissionResult.BUSY or time.monotonic() > end:
+                raise
+            await asyncio.sleep(0.01)
+
+
 async def _upload_500(inst):
     m, system = await _connect(inst)
     try:
@@ -163,9 +180,7 @@ async def _upload_500(inst):
         mission = MissionAsync(system)
         walls = []
         for _ in range(3):        # best of 3: the machine is shared
-            t0 = time.monotonic()
-            await mission.upload_mission(MissionPlan(items))
-            walls.append(time.monotonic() - t0)
+            walls.append(await _upload_timed(mission, MissionPlan(items)))
         down = await mission.download_mission()
         return walls, len(down.mission_items)
     finally:

@@ -16,11 +16,18 @@ from tests.emulator import api_port, emulator
 INST_MAV, INST_Z, INST_ECHO = 177, 178, 93
 
 
-def _grant_ack(m, until_ms: int, wall_s: float = 10.0):
-    """The final COMMAND_ACK (ACCEPTED) of a grant, and every message before it."""
+def _grant_ack(m, until_ms: int, wall_s: float = 10.0, sysid: int | None = None):
+    """The final COMMAND_ACK (ACCEPTED) of a grant, and every message before it. With
+    ``sysid`` the grant is sent again after 1 s of wall time without it, as the command
+    protocol retries: a long grant at --speed max bursts its telemetry and can overflow
+    this socket, ACK and all (a grant already reached is answered at once)."""
     seen = []
     end = time.monotonic() + wall_s
+    resend = time.monotonic() + 1.0
     while time.monotonic() < end:
+        if sysid is not None and time.monotonic() > resend:
+            resend = time.monotonic() + 1.0
+            m.mav.command_long_send(sysid, 1, MAV_CMD_SIM_GRANT, 0, until_ms, 0, 0, 0, 0, 0, 0)
         msg = m.recv_match(blocking=True, timeout=0.2)
         if msg is None:
             continue
@@ -45,7 +52,7 @@ def test_pymavlink_grants_hold_sim_time_exactly():
         assert max(getattr(x, "time_boot_ms", 0) for x in seen) == 0
         for until in (1000, 1500, 3020):
             m.mav.command_long_send(sysid, 1, MAV_CMD_SIM_GRANT, 0, until, 0, 0, 0, 0, 0, 0)
-            ack, seen = _grant_ack(m, until)
+            ack, seen = _grant_ack(m, until, sysid=sysid)
             assert ack.result_param2 == until      # on the physics grid: reached exactly
             times = [x.time_boot_ms for x in seen if hasattr(x, "time_boot_ms")]
             assert times and max(times) == until   # telemetry up to the horizon, none past

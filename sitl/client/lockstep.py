@@ -10,6 +10,10 @@ from pymavlink.dialects.v20 import common as mavlink
 from sitl.lockstep import MAV_CMD_SIM_GRANT
 
 STALL_S = 30.0   # [s wall] a grant not answered for this long: the vehicle is gone
+#: [s wall] a grant not answered for this long is sent again (the command protocol's
+#: retry): its answer can be lost when a long grant's telemetry overflows our socket, and
+#: a grant already reached is answered at once with the present
+RESEND_S = 1.0
 
 
 class LockstepClient:
@@ -60,9 +64,14 @@ class LockstepClient:
         """Pump until the outstanding grant (if any) is answered: the vehicle is paused
         and every message up to the horizon is in."""
         w_end = time.monotonic() + stall_s
+        resend = time.monotonic() + RESEND_S
         while self._pending_ms is not None:
             self.pump(0.02)
-            if time.monotonic() > w_end:
+            now = time.monotonic()
+            if self._pending_ms is not None and now > resend:
+                resend = now + RESEND_S
+                self._grant(self._pending_ms)
+            if now > w_end:
                 self._pending_ms = None
                 raise self.link_error(f"lockstep: no answer to the grant for {stall_s:.0f} s")
             if not self.alive():

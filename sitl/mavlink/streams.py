@@ -9,7 +9,6 @@ vehicle's estimates (noisy only when ``sensors.noise_on_state`` is set).
 """
 from __future__ import annotations
 
-import heapq
 from dataclasses import dataclass
 from typing import Callable
 
@@ -97,7 +96,6 @@ class Streams:
         # the same schedule lists by stream: [(StreamDef, [(link, [period, next]), ...])]
         self._rows: list[tuple[StreamDef, list[tuple[object, list[int]]]]] = []
         self._next_due = 0      # [us] nothing is due before this (0: look)
-        self._heap: list[tuple[int, int]] | None = None   # `_due_heap`; None: rebuild
         # called after a stream period changed (a new link, SET_MESSAGE_INTERVAL): the app
         # caps its chunks at `fastest_us` (`sitl.clock.Clock.fit`)
         self.on_rates: Callable[[], None] | None = None
@@ -115,7 +113,7 @@ class Streams:
     def add_link(self, link, t_us: int) -> None:
         self._sched[link] = {d.name: [self._default_period(d, link), t_us] for d in TABLE}
         self._rows = [(d, [(lk, s[d.name]) for lk, s in self._sched.items()]) for d in TABLE]
-        self._next_due, self._heap = 0, None
+        self._next_due = 0
         self._rates_changed()
 
     # --- lookup / control
@@ -140,7 +138,7 @@ class Streams:
         else:
             s[0] = max(1, int(interval_us))
         s[1] = self.node.vehicle.t_us  # take effect now
-        self._next_due, self._heap = 0, None
+        self._next_due = 0
         self._rates_changed()
 
     @property
@@ -166,43 +164,22 @@ class Streams:
         return 1e6 / p if p > 0 else 0.0
 
     # --- the per-poll work
-    def _due_heap(self) -> list[tuple[int, int]]:
-        """(next due [us], row) of every row some link streams: rebuilt after a change of
-        the schedule (a new link, SET_MESSAGE_INTERVAL, `due_now`), kept up by `poll`."""
-        heap = []
-        for i, (_, entries) in enumerate(self._rows):
-            due = [sl[1] for _, sl in entries if sl[0] > 0]
-            if due:
-                heap.append((min(due), i))
-        heapq.heapify(heap)
-        return heap
-
     def poll(self, t_us: int, send: Callable[[list, list], None]) -> None:
         """Send every message due at sim time ``t_us`` (once per link, even if a chunk
         spans several periods: a late stream resyncs instead of bursting).
 
-        Only the rows due are visited (a heap of next due times: a poll costs what it
-        sends, not the table's length). Each due message is built and encoded once; the
-        frames go out in one ``send(frames, links)`` call per group of links that want the
-        same frames (with default rates: one call for all links), in table order, so the
-        transport loops over addresses and frames without a call per frame."""
+        Each due message is built and encoded once; the frames go out in one
+        ``send(frames, links)`` call per group of links that want the same frames (with
+        default rates: one call for all links), in table order, so the transport loops
+        over addresses and frames without a call per frame (any new TABLE row too)."""
         if t_us < self._next_due:
             return  # most polls at high speed: nothing due yet
-        heap = self._heap
-        if heap is None:
-            heap = self._heap = self._due_heap()
-        due_rows = []
-        while heap and heap[0][0] <= t_us:
-            due_rows.append(heapq.heappop(heap)[1])
-        due_rows.sort()             # table order (SYS_STATUS before the first HEARTBEAT)
+        nxt = 1 << 62
         # frames and the links that want them; ``key`` the tuple of links, in link order
         groups: dict[tuple, list] = {}
         node = self.node
-        rows = self._rows
-        for i in due_rows:
-            d, entries = rows[i]
+        for d, entries in self._rows:
             due = None
-            nxt = 1 << 62
             for link, sl in entries:
                 p = sl[0]
                 if p <= 0:
@@ -217,9 +194,7 @@ class Streams:
                         due += (link,)
                 if sl[1] < nxt:
                     nxt = sl[1]
-            if nxt < 1 << 62:
-                heapq.heappush(heap, (nxt, i))
-            if due is None or (d.when is not None and not d.when(node)):
+            if due is None or (d.when is not None and not d.when(self.node)):
                 continue
             try:
                 if d.args is not None:
@@ -238,7 +213,7 @@ class Streams:
             if d.name == "HEARTBEAT" and self.before_heartbeat is not None:
                 frames.append(self.before_heartbeat())  # the camera's goes just before ours
             frames.extend(data)
-        self._next_due = heap[0][0] if heap else 1 << 62
+        self._next_due = nxt
         for links, frames in groups.items():
             send(frames, links)
 
@@ -247,4 +222,4 @@ class Streams:
         t = self.node.vehicle.t_us
         for n in names:
             self._sched[link][n][1] = t
-        self._next_due, self._heap = 0, None
+        self._next_due = 0
