@@ -49,7 +49,9 @@ def test_imu_white_noise_is_the_density_at_the_imu_rate():
            "accel_noise_density": 1.716e-3}
     s, st = _sensors(sec)
     gx, az = [], []
-    for i in range(20000):
+    # 320 s of samples: the Allan deviation at tau = 1 s from 320 clusters scatters ~4 %
+    # (from 80, the 80 s once used, ~11 % over seeds: a 15 % bound then fails some seeds)
+    for i in range(80000):
         st.t_us = i * 4000
         _t, a, g, _m, _alt, _p = s.imu()
         gx.append(g[0])

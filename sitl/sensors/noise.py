@@ -1,8 +1,11 @@
 """Seeded white noise for the samples one reader takes (`sitl.sensors.suite`), and the
 optional noise on the state messages (``sensors.noise_on_state``). One `random.Random` per
 reader so runs are reproducible (seed = sensors.seed + vehicle seed); every call draws
-from that one stream, so the order of the calls is part of the result. The slow errors
-(bias walk, drift, the GPS fix) are the vehicle's `sitl.sensors.models.SensorModels`.
+from that one stream, so the order of the calls is part of the result. The white noise of
+the samples (`SensorNoise.n3`, `n1`) is a standard-normal stream seeded from it and drawn
+by numpy in blocks (issue 17: ~1300 draws per sim second; `random.gauss` was 6 % of the
+emulator's instructions). The slow errors (bias walk, drift, the GPS fix) are the
+vehicle's `sitl.sensors.models.SensorModels`.
 """
 from __future__ import annotations
 
@@ -18,6 +21,15 @@ def _vec3(value, key: str) -> tuple[float, float, float]:
     return (float(value[0]), float(value[1]), float(value[2]))
 
 
+def _normals(rng: random.Random, block: int = 4096):
+    """Standard normal draws, seeded from ``rng``, made ``block`` at a time by numpy (a
+    draw costs an iterator step instead of a `random.gauss` call)."""
+    import numpy as np
+    gen = np.random.default_rng(rng.getrandbits(64))
+    while True:
+        yield from gen.standard_normal(block).tolist()
+
+
 class SensorNoise:
     """Noise source. All methods return new tuples; units as their inputs."""
 
@@ -25,6 +37,7 @@ class SensorNoise:
         self.enabled = bool(sec.get("noise", True))
         self.on_state = bool(sec.get("noise_on_state", False))
         self.rng = random.Random(int(sec.get("seed", 0)) + int(seed))
+        self._z = _normals(self.rng)
         on = 1.0 if self.enabled else 0.0
         self.gps_h_sd = on * float(sec.get("gps_noise_h", 0.0))
         self.gps_v_sd = on * float(sec.get("gps_noise_v", 0.0))
@@ -35,14 +48,14 @@ class SensorNoise:
 
     def n3(self, v, sd: float, bias=(0.0, 0.0, 0.0)):
         """v + bias + white noise of std dev sd per axis."""
-        g = self.rng.gauss
         if sd <= 0.0:
             return (v[0] + bias[0], v[1] + bias[1], v[2] + bias[2])
-        return (v[0] + bias[0] + g(0.0, sd), v[1] + bias[1] + g(0.0, sd),
-                v[2] + bias[2] + g(0.0, sd))
+        z = self._z
+        return (v[0] + bias[0] + sd * next(z), v[1] + bias[1] + sd * next(z),
+                v[2] + bias[2] + sd * next(z))
 
     def n1(self, x: float, sd: float) -> float:
-        return x + self.rng.gauss(0.0, sd) if sd > 0.0 else x
+        return x + sd * next(self._z) if sd > 0.0 else x
 
     def gps_offset_ned(self):
         """Position error [m] NED (bias + noise) of the state messages' noise."""
