@@ -170,15 +170,17 @@ def test_download_throughput_while_flying_real_time(tmp_path):
     not judged when the emulator reports that the CPU cannot keep it in real time, or the
     load average exceeds the cores)."""
     logs = tmp_path / "logs"
-    # run 1: a 120 s hover at --speed max makes a ~4 MB log
+    # run 1: a hover at --speed max makes a log of ~36 kB per sim second from arming to the
+    # end; the client arms after its own connect, tens of sim seconds in at ~20x (more on a
+    # loaded machine): 240 s leave a log over 2 MB however late it arms
     cl = VehicleClient(api_port(121), 122)
-    with emulator(121, "--duration", "120", speed="max", log_dir=str(logs)) as p1:
+    with emulator(121, "--duration", "240", speed="max", log_dir=str(logs)) as p1:
         cl.connect(timeout_real=20, home=False)
         nan = float("nan")
         cl.send_command(22, 0, 0, 0, nan, nan, nan, 5.0)
         cl.send_command(400, 1)
         cl.close()
-        assert p1.wait(120) == 0, output(p1)
+        assert p1.wait(180) == 0, output(p1)
     # the second run is sysid 123: rename run 1's log so that it is this vehicle's
     (first,) = logs.glob("*/sysid122-1.ulg")
     big = first.with_name("sysid123-1.ulg")

@@ -44,6 +44,15 @@ def test_pymavlink_grants_hold_sim_time_exactly():
     sysid = 1 + INST_MAV
     with emulator(INST_MAV, "--lockstep", speed="max"):
         m.wait_heartbeat(timeout=30)
+        # A grant of 1.5 s at --speed max sends its telemetry in ~30 ms: more than this
+        # socket holds. Keep ATTITUDE (50 Hz, time_boot_ms) and the heartbeat, stop the
+        # rest, so that every message up to the horizon arrives (answered at time 0).
+        for name in ("ATTITUDE_QUATERNION", "GLOBAL_POSITION_INT", "LOCAL_POSITION_NED",
+                     "SERVO_OUTPUT_RAW", "ACTUATOR_OUTPUT_STATUS", "HIGHRES_IMU",
+                     "NAMED_VALUE_FLOAT", "VFR_HUD", "GIMBAL_DEVICE_ATTITUDE_STATUS"):
+            m.mav.command_long_send(sysid, 1, mavutil.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0,
+                                    getattr(mavutil.mavlink, f"MAVLINK_MSG_ID_{name}"), -1,
+                                    0, 0, 0, 0, 0)
         # paused at 0: nothing advances without a grant, even at --speed max
         time.sleep(0.5)
         m.mav.command_long_send(sysid, 1, MAV_CMD_SIM_GRANT, 0, 0, 0, 0, 0, 0, 0, 0)
