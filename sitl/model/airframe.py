@@ -61,11 +61,10 @@ def _signed_sum(coef, names) -> str:
 
 # Relative tolerance of the tie d = C_Q r / C_T between config entries.
 D_TIE_RTOL = 1e-6
-# Largest dt * (decay rate) accepted for a linear mode (RK4's real stability limit is 2.785).
-RK4_STABLE = 2.0
-# ... of the midpoint rule (its real stability limit is 2.0: |1 - x + x^2/2| <= 1), the same
-# margin. Each the integrator's (``physics.integrator``).
-STABLE = {"rk4": RK4_STABLE, "rk2": 1.4}
+# Largest dt * (decay rate) accepted for a linear mode, per integrator
+# (``physics.integrator``), with a margin below the real stability limit: RK4's is 2.785,
+# the midpoint rule's 2.0 (|1 - x + x^2/2| <= 1).
+STABLE = {"rk4": 2.0, "rk2": 1.4}
 
 _DECLARED = {p.key: p.default for p in MODEL_PARAMS if p.section is not None}
 

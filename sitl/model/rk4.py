@@ -68,8 +68,6 @@ def rotor_factors(method: str = "rk4"):
     return fn
 
 
-rotor_rho = rotor_factors("rk4")   # (rho_2, rho_3, rho_4, rho_end) of RK4
-
 _MOTOR = ("1", "2", "3", "4")
 # names of the step itself, which the equations must not use
 _RESERVED = ({"s", "h", "hh", "h6", "tau", "xt", "rh2", "rh3", "rh4", "rhn"}
