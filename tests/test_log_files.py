@@ -94,14 +94,28 @@ def test_plot_flight_writes_pngs(run_dir, tmp_path):
 
 def test_truth_rows_are_the_one_row_format(run_dir):
     """The writer formats a row in three parts, the slow columns (lambda, the estimator,
-    wind) only when they changed: every line is still exactly `_ROW` of its values (15
-    significant digits read back and written again give the same text)."""
-    from sitl.telemetry.flightlog import _ROW
-    lines = (run_dir / f"sysid{SYSID}.csv").read_text().splitlines()[1:]
+    wind) only when they changed: every line is still exactly `format_row` of its values,
+    and each float field reads back to a double that prints as the same text (the
+    shortest exact form: nothing is rounded)."""
+    from sitl.telemetry.flightlog import format_row
+    lines = (run_dir / f"sysid{SYSID}.csv").read_bytes().decode().splitlines()[1:]
     assert len(lines) > 1000
+    ints = {2, 3, 23} | set(range(44, 49))
     for line in lines:
         f = line.split(",")
-        vals = [float(f[0]), f[1], int(f[2]), int(f[3])] + [float(x) for x in f[4:23]] + [
-            int(f[23])] + [float(x) for x in f[24:44]] + [int(x) for x in f[44:49]] + [
-            float(x) for x in f[49:]]
-        assert _ROW % tuple(vals) == line + "\n"
+        assert len(f) == len(COLUMNS)
+        vals = tuple(f[k] if k == 1 else int(f[k]) if k in ints else float(f[k])
+                     for k in range(len(f)))
+        assert format_row(vals) == (line + "\n").encode()
+
+
+def test_truth_row_non_finite_and_numpy_values():
+    """NaN and inf (no JSON number) are written as Python reads them; numpy scalars as
+    their values; integers stay integers."""
+    import numpy as np
+
+    from sitl.telemetry.flightlog import fields, format_row
+    assert fields((1.0, float("nan"), 2, float("-inf"), 0.1)) == b"1.0,nan,2,-inf,0.1"
+    assert fields((np.float64(0.25), np.int64(3), 1e-7)) == b"0.25,3,1e-7"
+    row = format_row((0.008, "HOLD") + (1,) * (len(COLUMNS) - 2))
+    assert row.startswith(b"0.008,HOLD,1,1,") and row.endswith(b",1\n")

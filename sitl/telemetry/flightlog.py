@@ -10,8 +10,9 @@ since the vehicle was last in the air (`VehicleView.touchdown_speed`; 0 in fligh
 velocity columns cannot give it: the contact clamps the velocity within one physics
 step, between two rows. Then the true wind at the vehicle, ``wind_n, wind_e, wind_d``
 [m/s] NED (`VehicleView.wind_ned`; 0 in still air).
-Floats are written with 15 significant digits (``%.15g``: clean decimals, 1e-15 relative;
-three times cheaper than ``repr``), so two runs with the same trajectory write
+Floats are written in their shortest form that reads back to the same double (orjson's
+number formatting: exact, and a tenth of the cost of ``%.15g``), non-finite ones as
+``nan``/``inf``; integers as integers. Two runs with the same trajectory write
 byte-identical files.
 Also an ``events.csv`` beside it: one row per vehicle event (the STATUSTEXT stream).
 """
@@ -20,6 +21,8 @@ from __future__ import annotations
 import csv
 import io
 from pathlib import Path
+
+import orjson
 
 from sitl.api import VehicleView
 from sitl.telemetry.logfile import BUFFER_BYTES, LogFile, LogSet
@@ -38,15 +41,12 @@ COLUMNS = (
     "touchdown_speed",
     "wind_n", "wind_e", "wind_d",    # issue 13: the true wind at the vehicle [m/s] NED
 )
-# one row, in three formats: t_s and mode, armed, landed_state; the 19 state floats,
-# lat, lon, alt, on_ground and the 8 thrusts (every row); then lambda, the estimator's 8
-# floats and 5 flags, touchdown_speed and the wind, formatted again only when they changed
-# (most rows repeat them: a third of a row's cost)
-_HEAD = "%.15g,%s,%d,%d,"
-_STATE = ",".join(["%.15g"] * 19) + ",%d," + ",".join(["%.15g"] * 8) + ","
-_SLOW = ",".join(["%.15g"] * 12) + "," + ",".join(["%d"] * 5) + ",%.15g" * 4 + "\n"
-_ROW = _HEAD + _STATE + _SLOW     # the whole row (one format: tools and tests)
+# A row is written in three parts: t_s and mode; the 3 ints armed, landed_state, then the
+# 19 state floats, lat, lon, alt, on_ground and the 8 thrusts (every row); then lambda, the
+# estimator's 8 floats and 5 flags, touchdown_speed and the wind, formatted again only when
+# they changed (most rows repeat them). `format_row` is the whole row in one call.
 _NO_DIAG = (float("nan"),) * 8 + (0, 0, 0, 0, 1)
+_INF = float("inf")
 UNITS = {
     "t_s": "s", "n": "m", "e": "m", "d": "m", "vn": "m/s", "ve": "m/s", "vd": "m/s",
     "roll": "rad", "pitch": "rad", "yaw": "rad", "p": "rad/s", "q": "rad/s", "r": "rad/s",
@@ -56,17 +56,45 @@ UNITS = {
 }
 
 
+def _item(x):
+    """orjson's fallback for a type it does not know (a numpy scalar): its Python value."""
+    return x.item()
+
+
+def fields(values: tuple) -> bytes:
+    """``values`` (ints and floats; a bool must be given as an int) as CSV fields, without
+    the newline: the shortest text that reads back to each value; ``nan``/``inf`` where
+    JSON has no number (orjson writes null: that rare row takes the slow path)."""
+    text = orjson.dumps(values, default=_item)
+    if b"null" in text:
+        return ",".join(_field(x) for x in values).encode()
+    return text[1:-1]
+
+
+def _field(x) -> str:
+    x = x.item() if hasattr(x, "item") else x
+    if not isinstance(x, float):
+        return str(int(x))
+    return repr(x) if x != x or x in (_INF, -_INF) else orjson.dumps(x).decode()
+
+
+def format_row(values: tuple) -> bytes:
+    """One CSV line of the truth log for ``values`` in `COLUMNS` order (mode a str)."""
+    return b"%s,%s,%s\n" % (fields(values[:1]), values[1].encode(), fields(values[2:]))
+
+
 class TruthCsv(LogFile):
     """Writes ``vehicle.state`` (a `sitl.api.VehicleState`) and the mode on each
     `sample()`; ``vehicle`` is read through `sitl.api.VehicleView` only."""
 
     def __init__(self, path: str | Path, vehicle: VehicleView, logs: LogSet | None = None):
-        super().__init__(path, "truth CSV", binary=False, logs=logs)
+        super().__init__(path, "truth CSV", binary=True, logs=logs)
         self.vehicle = vehicle
-        self.put(",".join(COLUMNS) + "\n")
+        self.put((",".join(COLUMNS) + "\n").encode())
         self.rows = 0
         self._slow: tuple | None = None    # the last row's slow columns, and their text
-        self._slow_text = ""
+        self._slow_text = b""
+        self._modes: dict = {}             # Mode -> b",NAME,"
 
     def sample(self) -> None:
         if self._fd is None:
@@ -75,11 +103,16 @@ class TruthCsv(LogFile):
         s = v.state
         slow = s.lam + _diag(v.diagnosis) + (v.touchdown_speed,) + v.wind_ned
         if slow != self._slow:
-            self._slow, self._slow_text = slow, _SLOW % slow
-        row = (_HEAD % (s.t_us / 1e6, v.mode.name, int(v.armed), int(v.landed_state))
-               + _STATE % (s.pos_ned + s.v_ned + s.q_frd_ned + s.euler + s.omega_frd
-                           + (s.lat_deg, s.lon_deg, s.alt_amsl, int(s.on_ground))
-                           + s.f_cmd + s.f_actual)
+            self._slow, self._slow_text = slow, b",%s\n" % fields(slow)
+        mode = v.mode
+        m = self._modes.get(mode)
+        if m is None:
+            m = self._modes[mode] = b",%s," % mode.name.encode()
+        row = (fields((s.t_us / 1e6,)) + m
+               + fields((int(v.armed), int(v.landed_state)) + s.pos_ned + s.v_ned
+                        + s.q_frd_ned + s.euler + s.omega_frd
+                        + (s.lat_deg, s.lon_deg, s.alt_amsl, int(s.on_ground))
+                        + s.f_cmd + s.f_actual)
                + self._slow_text)
         self._buf.append(row)          # `LogFile.put` inlined (the hot path)
         self._n += len(row)

@@ -19,8 +19,8 @@ zenoh is imported here only, and this module only when the bridge is enabled.
 from __future__ import annotations
 
 import json
-import math
 
+import orjson
 import zenoh
 
 from sitl.api import VehicleView
@@ -51,31 +51,18 @@ def load_config(path: str) -> "zenoh.Config":
         raise ValueError(f"{path}: {e}") from None
 
 
-def _finite(x):
-    """Replace non-finite floats (invalid JSON) by None, recursively."""
-    if isinstance(x, float):
-        return x if math.isfinite(x) else None
-    if isinstance(x, (list, tuple)):
-        return [_finite(y) for y in x]
-    if isinstance(x, dict):
-        return {k: _finite(v) for k, v in x.items()}
-    return x
-
-
 def dumps(obj) -> str:
+    """Compact JSON of ``obj`` (orjson: a twentieth of json.dumps' cost, the same
+    numbers); NaN and inf, which JSON has no number for, become null; tuples arrays."""
     try:
-        return json.dumps(obj, separators=(",", ":"), allow_nan=False)
-    except ValueError:
-        return json.dumps(_finite(obj), separators=(",", ":"), allow_nan=False)
+        return orjson.dumps(obj, default=_item).decode()
+    except TypeError:   # an integer beyond 64 bits or a key not a str: the slow way
+        return json.dumps(obj, default=str, separators=(",", ":"))
 
 
-# Hot payloads as %-templates of floats with 15 significant digits (a third of the cost of
-# json.dumps; any finite value prints as a valid JSON number).
-_POSE = ('{"t":%.15g,"pos_ned":[%.15g,%.15g,%.15g],"v_ned":[%.15g,%.15g,%.15g],'
-         '"lat":%.15g,"lon":%.15g,"alt":%.15g,"q":[%.15g,%.15g,%.15g,%.15g],'
-         '"euler":[%.15g,%.15g,%.15g],"omega_frd":[%.15g,%.15g,%.15g]}')
-_MOTORS = ('{"t":%.15g,"f_cmd":[%.15g,%.15g,%.15g,%.15g],"f_actual":[%.15g,%.15g,%.15g,%.15g],'
-           '"lam":[%.15g,%.15g,%.15g,%.15g]}')
+def _item(x):
+    """A value orjson does not know: a numpy scalar as its Python value, else its text."""
+    return x.item() if hasattr(x, "item") else str(x)
 
 
 def battery_of(vehicle: VehicleView) -> dict:
@@ -138,19 +125,14 @@ class VehiclePublisher:
 
     def pose_payload(self) -> str:
         s = self.v.state
-        text = _POSE % ((s.t_us / 1e6,) + s.pos_ned + s.v_ned
-                        + (s.lat_deg, s.lon_deg, s.alt_amsl) + s.q_frd_ned + s.euler
-                        + s.omega_frd)
-        if "nan" in text or "inf" in text:  # no key contains these: a non-finite value
-            return dumps(json.loads(text.replace("nan", "NaN").replace("inf", "Infinity")))
-        return text
+        return dumps({"t": s.t_us / 1e6, "pos_ned": s.pos_ned, "v_ned": s.v_ned,
+                      "lat": s.lat_deg, "lon": s.lon_deg, "alt": s.alt_amsl,
+                      "q": s.q_frd_ned, "euler": s.euler, "omega_frd": s.omega_frd})
 
     def motors_payload(self) -> str:
         s = self.v.state
-        text = _MOTORS % ((s.t_us / 1e6,) + s.f_cmd + s.f_actual + s.lam)
-        if "nan" in text or "inf" in text:
-            return dumps(json.loads(text.replace("nan", "NaN").replace("inf", "Infinity")))
-        return text
+        return dumps({"t": s.t_us / 1e6, "f_cmd": s.f_cmd, "f_actual": s.f_actual,
+                      "lam": s.lam})
 
     def pose(self) -> None:
         self._pub["pose"].put(self.pose_payload())
