@@ -1,10 +1,13 @@
-"""Codec and transport pieces of the MAVLink node: bytes in, bytes out, no sockets."""
+"""Codec and transport pieces of the MAVLink node: bytes in, bytes out, no sockets (but in
+the check of who listens at a fixed remote, which binds one)."""
 import math
 import random
 
+import pytest
 from pymavlink.dialects.v20 import common as mav
 
 from sitl.mavlink.codec import Decoder, Encoder, float_to_int_bytewise, int_to_float_bytewise
+from sitl.mavlink import transport
 from sitl.mavlink.transport import LinkSpec, Link, PeerTable, is_loopback
 
 
@@ -76,6 +79,35 @@ def test_peer_table_bounded_and_forgets_silent_peers():
     assert sorted(t.addresses()) == [("127.0.0.1", 4), ("127.0.0.1", 14550)]
     t.expire(now=100.0)
     assert t.addresses() == [("127.0.0.1", 14550)]  # the fixed remote is never forgotten
+
+
+def test_fixed_remote_gets_telemetry_only_while_a_socket_listens():
+    """Nothing bound to the fixed remote's port: it is no destination (the datagrams
+    would be dropped, each after a syscall and an ICMP error); once a socket binds it, it
+    is one again at the next check. Heard peers and remote hosts are never checked."""
+    import socket
+    if transport.bound_udp_ports(now=1e9) is None:
+        pytest.skip("this system does not list its UDP sockets (/proc/net/udp)")
+    probe = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    probe.bind(("127.0.0.1", 0))
+    port = probe.getsockname()[1]
+    probe.close()                                  # a port nobody listens on now
+    t = PeerTable(max_peers=3, timeout_s=5.0, fixed=("127.0.0.1", port))
+    t.check_fixed(now=2e9)
+    assert t.addresses() == []
+    t.heard(("127.0.0.1", port), now=0.0)          # a client sent from it: a peer
+    assert t.addresses() == [("127.0.0.1", port)]
+    t.expire(now=100.0)
+    assert t.addresses() == []
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", port))
+        t.check_fixed(now=2e9 + 0.1)               # the list is at most 0.25 s old
+        assert t.addresses() == []
+        t.check_fixed(now=2e9 + 1.0)
+        assert t.addresses() == [("127.0.0.1", port)]
+    far = PeerTable(max_peers=3, timeout_s=5.0, fixed=("192.0.2.1", port))
+    far.check_fixed(now=3e9)
+    assert far.addresses() == [("192.0.2.1", port)]
 
 
 def test_link_answers_source_and_refuses_non_loopback():

@@ -27,7 +27,7 @@ from sitl.mavlink.mission_proto import MissionProtocol
 from sitl.mavlink.params_proto import GATES, param_value
 from sitl.mavlink.shell import Shell
 from sitl.mavlink.streams import Streams
-from sitl.mavlink.transport import Link
+from sitl.mavlink.transport import LISTENERS_EVERY_S, Link
 
 log = logging.getLogger("sitl.mavlink")
 
@@ -89,6 +89,7 @@ class MavlinkNode:
         self.bad_inputs = 0
         self._statustext_id = 0
         self._last_expire = time.monotonic()
+        self._last_listeners = -1e9     # [s wall] fixed remotes checked (at once: start)
         self.started = False
         vehicle.subscribe(self._on_event)
         p = vehicle.params.decl("MAV_SYS_ID")
@@ -145,6 +146,11 @@ class MavlinkNode:
             self._last_expire = now
             for link in self.links:
                 link.peers.expire(now)
+        if now - self._last_listeners >= LISTENERS_EVERY_S:
+            self._last_listeners = now
+            for link in self.links:
+                if link.sink is None:       # a protocol test's tap has no port to check
+                    link.peers.check_fixed(now)
         self.mission.poll()
         if self.lockstep is None:  # link-loss timeouts also need wall time (clients send in it)
             self.vehicle.link_wall_time(now)

@@ -5,7 +5,12 @@ A link is bound to a local port and has
 - optionally a fixed default remote (``out`` links, as PX4 SITL: the client may start
   after the vehicle, so "port unreachable" ICMP errors are expected and ignored), and
 - learned peers: every source address an accepted frame came from (answers go back to
-  the source). The table is bounded (the longest silent evicted, never one heard in the
+  the source).
+
+A fixed remote on this machine that no socket is bound to (Linux: ``/proc/net/udp``,
+read at most every `LISTENERS_EVERY_S`) gets nothing until one is: the kernel would
+drop those datagrams anyway, and each costs a syscall and an ICMP error. A client that
+starts listening on it gets the streams within `LISTENERS_EVERY_S` of wall time. The table is bounded (the longest silent evicted, never one heard in the
   last `PEER_PROTECT_S`) and forgets peers silent for ``peer_timeout`` seconds of wall
   time (client retries are in wall time).
 """
@@ -26,6 +31,9 @@ MAX_DATAGRAM = 2048        # [bytes] larger datagrams are not MAVLink from a san
 SEND_BUFFER_LIMIT = 1 << 20  # [bytes] drop telemetry when the socket backlog exceeds this
 RECV_BUFFER = 1 << 20        # [bytes] SO_RCVBUF asked for (the kernel may cap it)
 PEER_PROTECT_S = 5.0         # [s wall] a peer heard this recently is never evicted
+LISTENERS_EVERY_S = 0.25     # [s wall] how old the list of bound UDP ports may be
+_PROC_UDP = ("/proc/net/udp", "/proc/net/udp6")
+_bound: tuple[float, frozenset | None] = (-1e9, None)   # (when read, ports), all links
 
 
 def is_loopback(host: str) -> bool:
@@ -33,6 +41,27 @@ def is_loopback(host: str) -> bool:
         return ipaddress.ip_address(host).is_loopback
     except ValueError:
         return False
+
+
+def bound_udp_ports(now: float | None = None) -> frozenset | None:
+    """The local ports of every UDP socket of this network namespace (any address), at
+    most `LISTENERS_EVERY_S` old; None where the system does not tell (not Linux)."""
+    global _bound
+    now = time.monotonic() if now is None else now
+    if now - _bound[0] < LISTENERS_EVERY_S:
+        return _bound[1]
+    ports: set[int] | None = set()
+    try:
+        for name in _PROC_UDP:
+            with open(name, "rb") as f:
+                next(f, None)                     # the header line
+                for line in f:
+                    local = line.split(None, 2)[1]        # hex address:port
+                    ports.add(int(local[local.rindex(b":") + 1:], 16))
+    except (OSError, ValueError, IndexError):
+        ports = None
+    _bound = (now, None if ports is None else frozenset(ports))
+    return _bound[1]
 
 
 @dataclass
@@ -72,6 +101,7 @@ class PeerTable:
         self.max_peers = max_peers
         self.timeout_s = timeout_s
         self.fixed = fixed
+        self.fixed_live = True   # False while nothing listens at the fixed remote
         self._last: dict[Addr, float] = {}
         self.refused = 0   # newcomers turned away by a full table of live peers
 
@@ -102,10 +132,20 @@ class PeerTable:
             del self._last[a]
 
     def addresses(self) -> list[Addr]:
+        """Where telemetry goes: the peers heard, and the fixed remote while it listens."""
         out = list(self._last)
-        if self.fixed is not None and self.fixed not in self._last:
+        if self.fixed is not None and self.fixed_live and self.fixed not in self._last:
             out.append(self.fixed)
         return out
+
+    def check_fixed(self, now: float | None = None) -> None:
+        """Note whether a socket of this machine is bound to the fixed remote's port (a
+        remote elsewhere, or a system that does not tell: always assumed listening)."""
+        f = self.fixed
+        if f is None or not is_loopback(f[0]):
+            return
+        ports = bound_udp_ports(now)
+        self.fixed_live = ports is None or f[1] in ports
 
     def __len__(self) -> int:
         return len(self.addresses())
