@@ -204,8 +204,9 @@ def takeoff(m, sysid: int, alt: float = 10.0, timeout: float = 10.0) -> bool:
 class Drain(threading.Thread):
     """Keep a link alive without parsing its traffic: read and drop datagrams, send a GCS
     heartbeat every ``hb_period`` wall seconds, and note (wall time, sim time) from each
-    SYSTEM_TIME frame (MAVLink 2 header: payload length in byte 1, msgid in bytes 7-9;
-    time_boot_ms at payload offset 8), cheaply enough to keep up with any speed."""
+    ATTITUDE frame (50 Hz of sim time; MAVLink 2 header: payload length in byte 1, msgid
+    in bytes 7-9; time_boot_ms at payload offset 0), cheaply enough to keep up with any
+    speed."""
 
     def __init__(self, m, hb_period: float = 0.02):
         super().__init__(daemon=True)
@@ -227,11 +228,11 @@ class Drain(threading.Thread):
                     plen = data[i + 1]
                     if data[i + 7:i + 10] == b"\x00\x00\x00":
                         self.heartbeats.append(time.monotonic())
-                    elif data[i + 7:i + 10] == b"\x02\x00\x00":
+                    elif data[i + 7:i + 10] == b"\x1e\x00\x00":   # ATTITUDE, 50 Hz
                         # MAVLink 2 drops trailing zero bytes of the payload: pad it back
-                        payload = data[i + 10:i + 10 + plen] + bytes(12)
+                        payload = data[i + 10:i + 10 + plen] + bytes(4)
                         self.points.append((time.monotonic(),
-                                            int.from_bytes(payload[8:12], "little") / 1e3))
+                                            int.from_bytes(payload[0:4], "little") / 1e3))
                     i += 12 + plen + (13 if data[i + 2] & 1 else 0)
             except (socket.timeout, BlockingIOError):
                 pass
@@ -290,10 +291,27 @@ def fly_square(m, sysid: int, laps: int = 4, side: float = 20.0, alt: float = 10
         return False
 
 
-def bench_rtf(inst: int, seconds: float, mission: bool = False) -> dict:
+def _paused_ref(emu: "Emu") -> tuple[float, float]:
+    """The yardstick [steps/s] (median of three 0.3 s runs) while ``emu`` is stopped (SIGSTOP: it gets
+    the whole machine back after, and the two never share a core); also the pause [s]."""
+    t0 = time.monotonic()
+    os.kill(emu.proc.pid, signal.SIGSTOP)
+    try:
+        return yardstick(runs=3, seconds=0.3), time.monotonic() - t0
+    finally:
+        os.kill(emu.proc.pid, signal.SIGCONT)
+
+
+def bench_rtf(inst: int, seconds: float, mission: bool = False, window_s: float = 10.0) -> dict:
     """--speed max, flying, Zenoh and logs on: sim/wall over ``seconds`` of sim time after
     take-off (hovering, or with ``mission`` flying the square), from the vehicle's own
-    SYSTEM_TIME as received."""
+    SYSTEM_TIME as received.
+
+    The speed of this class of machine drifts within a minute (a neighbour's load): the
+    measurement is cut into windows of ``window_s`` sim s, each between two yardstick runs
+    taken while the emulator is paused, and each window's rtf is divided by the mean of
+    its two yardsticks. ``ratio`` is the median of those ratios (the target's figure);
+    ``rtf`` the sim/wall of all windows together."""
     m = connect(inst)
     emu = Emu(inst, "--speed", "max")
     try:
@@ -304,11 +322,28 @@ def bench_rtf(inst: int, seconds: float, mission: bool = False) -> dict:
         d.start()
         time.sleep(0.5)
         cpu0, n0 = emu.cpu_s(), len(d.points)
-        d.wait_sim(seconds, timeout=seconds + 120)
+        n_win = max(1, round(seconds / window_s))
+        refs, windows, paused = [], [], 0.0
+        for _ in range(n_win):
+            ref, dt = _paused_ref(emu)
+            refs.append(ref)
+            paused += dt
+            w0 = time.monotonic() + 0.1       # frames of before the pause may arrive late
+            end = time.monotonic() + seconds / n_win + 120
+            pts: list = []
+            while time.monotonic() < end and (len(pts) < 2
+                                               or pts[-1][1] - pts[0][1] < seconds / n_win):
+                time.sleep(0.02)
+                k = len(pts)
+                pts = [p for p in d.points[-(k + 4000):] if p[0] >= w0]
+            windows.append((pts[-1][1] - pts[0][1], pts[-1][0] - pts[0][0])
+                           if len(pts) > 1 else (0.0, float("nan")))
+        ref, dt = _paused_ref(emu)
+        refs.append(ref)
+        paused += dt
         cpu1, n1 = emu.cpu_s(), len(d.points)
         d.stop.set()
         d.join()
-        rtf, span = d.ratio()
         # sim seconds per CPU second of the emulator: what it would reach on an idle core
         pts = d.points[n0:n1]
         per_cpu = (pts[-1][1] - pts[0][1]) / (cpu1 - cpu0) if len(pts) > 1 else float("nan")
@@ -316,8 +351,16 @@ def bench_rtf(inst: int, seconds: float, mission: bool = False) -> dict:
         sim, wall = summary_of(err)
         run = next((emu.tmp / "logs").glob("*"))
         last = (run / f"sysid{1 + inst}.csv").read_text().splitlines()[-1].split(",")
-        return {"rtf": rtf, "rtf_per_cpu_s": per_cpu, "window_sim_s": span,
-                "whole_run_rtf": sim / wall,
+        ratios = [(ws / ww) / ((a + b) / 2e3) for (ws, ww), a, b
+                  in zip(windows, refs, refs[1:]) if ww > 0]
+        return {"rtf": sum(w[0] for w in windows) / sum(w[1] for w in windows),
+                "ratio": statistics.median(ratios) if ratios else float("nan"),
+                "windows": [{"sim_s": round(ws, 2), "rtf": round(ws / ww, 2),
+                             "ref_before": round(a), "ref_after": round(b),
+                             "ratio": round((ws / ww) / ((a + b) / 2e3), 3)}
+                            for (ws, ww), a, b in zip(windows, refs, refs[1:]) if ww > 0],
+                "rtf_per_cpu_s": per_cpu, "window_sim_s": sum(w[0] for w in windows),
+                "whole_run_rtf": sim / (wall - paused),
                 "armed_and_flying": flying, "alt_at_end_m": -float(last[6]),
                 "mode_at_end": last[1]}
     finally:
@@ -677,9 +720,11 @@ def targets(res: dict, ref: float) -> list[tuple[str, str, bool | None]]:
     k = ref / 1000.0
     for part in ("rtf", "mission"):
         if part in res:
-            r = res[part]["rtf"] / k
+            r = res[part]["ratio"]    # each window against the yardstick around it
             out.append((f"{part}: rtf / (ref/1000) >= 0.5 (floor 0.38)",
-                        f"{res[part]['rtf']:.1f}x / {k:.1f} = {r:.3f}", r >= 0.5))
+                        f"median of {len(res[part]['windows'])} windows {r:.3f} "
+                        f"(all windows {res[part]['rtf']:.1f}x / run ref {k:.1f} = "
+                        f"{res[part]['rtf'] / k:.3f})", r >= 0.5))
     if "fleet" in res:
         need = 60 * ref / 130e3
         n = res["fleet"]["vehicles_per_core"]

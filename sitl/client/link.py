@@ -27,6 +27,7 @@ from sitl.paramdefs.mavlink import PARAMS as _MAVLINK_PARAMS  # noqa: E402
 mavlink = mavutil.mavlink
 GCS_SYSID, GCS_COMPID = 245, 190  # who we are on the link (as QGroundControl's defaults)
 STALL_S = 30.0                    # [s wall] no datagram for this long: the vehicle is gone
+PUMP_SLICE_S = 0.1                # [s wall] longest read between two checks of a wait
 _INT_TYPES = frozenset((mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_UINT32,
                         mavlink.MAV_PARAM_TYPE_INT16, mavlink.MAV_PARAM_TYPE_UINT16,
                         mavlink.MAV_PARAM_TYPE_INT8, mavlink.MAV_PARAM_TYPE_UINT8))
@@ -330,8 +331,8 @@ class Link(LockstepClient):
                                   f"pos={self.pos} texts={[x[2] for x in self.texts[-8:]]}")
             if self.lockstep_ms and (self.heartbeats or getattr(self.conn, "clients", None)):
                 self._lockstep_advance(end)   # the vehicle was heard: grants reach it
-            else:
-                self.pump(0.02)
+            else:   # bounded: a flood it cannot keep up with must not hide the deadline
+                self.pump(0.02, max_wall_s=PUMP_SLICE_S)
             why = self.abort()
             if why:
                 raise LinkError(why)
