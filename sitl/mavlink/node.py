@@ -120,9 +120,13 @@ class MavlinkNode:
                 self.close()
                 raise
         self.started = True
-        # SYS_STATUS before the first HEARTBEAT (MAVSDK's health reads it), both at once.
+        # SYS_STATUS before the first HEARTBEAT (MAVSDK's health reads it), both at once,
+        # and before the other streams: their first build is slower (the first sensor
+        # sample imports numpy), and a client waits for the HEARTBEAT.
+        first = ("SYS_STATUS", "HEARTBEAT")
         for link in self.links:
-            self.streams.due_now(link, ("SYS_STATUS", "HEARTBEAT"))
+            self.streams.due_now(link, first)
+        self.streams.poll(self.vehicle.t_us, self._send_links, only=frozenset(first))
         self.poll()
 
     def close(self) -> None:

@@ -164,9 +164,11 @@ class Streams:
         return 1e6 / p if p > 0 else 0.0
 
     # --- the per-poll work
-    def poll(self, t_us: int, send: Callable[[list, list], None]) -> None:
+    def poll(self, t_us: int, send: Callable[[list, list], None],
+             only: frozenset | None = None) -> None:
         """Send every message due at sim time ``t_us`` (once per link, even if a chunk
-        spans several periods: a late stream resyncs instead of bursting).
+        spans several periods: a late stream resyncs instead of bursting); with ``only``,
+        only those of the streams named there.
 
         Each due message is built and encoded once; the frames go out in one
         ``send(frames, links)`` call per group of links that want the same frames (with
@@ -179,6 +181,8 @@ class Streams:
         groups: dict[tuple, list] = {}
         node = self.node
         for d, entries in self._rows:
+            if only is not None and d.name not in only:
+                continue
             due = None
             for link, sl in entries:
                 p = sl[0]
@@ -213,7 +217,7 @@ class Streams:
             if d.name == "HEARTBEAT" and self.before_heartbeat is not None:
                 frames.append(self.before_heartbeat())  # the camera's goes just before ours
             frames.extend(data)
-        self._next_due = nxt
+        self._next_due = nxt if only is None else 0   # the others are still due
         for links, frames in groups.items():
             send(frames, links)
 
