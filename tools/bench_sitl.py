@@ -221,8 +221,8 @@ class Drain(threading.Thread):
         while not self.stop.is_set():
             try:
                 data = sock.recv(65536)
-                # A datagram may carry several frames (the emulator packs each poll's
-                # telemetry, as PX4 does): walk them by their length bytes.
+                # A datagram may carry several frames (other senders pack them; sitl
+                # sends one per datagram, as PX4): walk them by their length bytes.
                 i, n = 0, len(data)
                 while i + 12 <= n and data[i] == 0xFD:
                     plen = data[i + 1]

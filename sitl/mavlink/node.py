@@ -178,9 +178,9 @@ class MavlinkNode:
         self.shell.poll()
 
     def _send_links(self, frames: list, links) -> None:
-        # One frame per datagram, on purpose. PX4 packs several, but pymavlink's
-        # mavutil reads a datagram per message parsed: at --speed max its buffer then grows
-        # without bound and its view of sim time falls behind (tried: campaigns hung).
+        # One frame per datagram, as PX4 sends them (its UDP buffer holds one frame), on
+        # purpose: pymavlink's mavutil reads a datagram per message parsed, so with several
+        # per datagram its buffer grows without bound at --speed max (tried: campaigns hung).
         for link in links:
             link.broadcast_many(frames)
 
