@@ -305,7 +305,7 @@ def _paused_ref(emu: "Emu") -> tuple[float, float]:
 def bench_rtf(inst: int, seconds: float, mission: bool = False, window_s: float = 10.0) -> dict:
     """--speed max, flying, Zenoh and logs on: sim/wall over ``seconds`` of sim time after
     take-off (hovering, or with ``mission`` flying the square), from the vehicle's own
-    SYSTEM_TIME as received.
+    ATTITUDE time_boot_ms as received (50 Hz of sim time).
 
     The speed of this class of machine drifts within a minute (a neighbour's load): the
     measurement is cut into windows of ``window_s`` sim s, each between two yardstick runs

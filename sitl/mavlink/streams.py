@@ -198,7 +198,7 @@ class Streams:
                         due += (link,)
                 if sl[1] < nxt:
                     nxt = sl[1]
-            if due is None or (d.when is not None and not d.when(self.node)):
+            if due is None or (d.when is not None and not d.when(node)):
                 continue
             try:
                 if d.args is not None:
