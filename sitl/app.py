@@ -49,7 +49,6 @@ class App:
                  signing_key: bytes | None = None, log_max_mb: float | None = None,
                  web_port: int | None = None, lockstep: bool = False):
         from sitl import persist
-        from sitl.vehicle import Vehicle  # deferred: `sitl --help` stays light
 
         self.cfg, self.clock, self.instance, self.count = cfg, clock, instance, count
         self.out = out
@@ -85,16 +84,18 @@ class App:
                 self._open_zenoh(zenoh_config)
             if mavlink:
                 from sitl.mavlink.links import bind_links
-                from sitl.mavlink.node import MavlinkNode  # pymavlink only if used
                 for k in range(count):
                     socks.append(bind_links(cfg, instance + k))
-            for k in range(count):
-                vcfg, saved, ppath = cfg, {}, None
-                if state_dir is not None:  # saved values go in before the vehicle is built
-                    vcfg, saved, ppath = persist.prepare(cfg, instance + k, state_dir,
-                                                         wipe_params, self._warn)
-                    if saved:  # state is per user, not per clone: say what came from it
-                        self._warn(persist.loaded_line(instance + k, ppath, saved, cfg))
+            # saved values go in before the vehicles are built
+            prepared = persist.prepare_fleet(cfg, instance, count, state_dir, wipe_params,
+                                             self._warn)
+            seq0 = [0] * count   # the boot HEARTBEATs: a signed vehicle signs all it sends
+            if socks and signing_key is None:
+                from sitl.mavlink import boot
+                seq0 = [boot.announce(sk, vc, instance + k)
+                        for k, ((vc, _, _), sk) in enumerate(zip(prepared, socks))]
+            from sitl.vehicle import Vehicle  # deferred: `sitl --help` stays light
+            for k, (vcfg, saved, ppath) in enumerate(prepared):
                 v = Vehicle(vcfg, instance=instance + k, seed=seed + k,
                             offset_ne=placement(k, cfg["fleet.spacing"]))
                 self.slots.append(Slot(v))
@@ -106,10 +107,11 @@ class App:
                 s.vehicle.params.set("SIM_SPEED", clock.speed or 0.0)
                 s.vehicle.params.subscribe(self._on_param)
             if mavlink:
-                for s, sk in zip(self.slots, socks):
+                from sitl.mavlink.node import MavlinkNode  # pymavlink only if used
+                for s, sk, seq in zip(self.slots, socks, seq0):
                     s.node = MavlinkNode(s.vehicle, cfg, s.vehicle.instance,
                                          signing_key=signing_key, sockets=sk,
-                                         lockstep=self.lockstep)
+                                         lockstep=self.lockstep, first_seq=seq)
                     if s.persist is not None:  # PARAM_SET echoes wait for the save
                         s.node.save_params = s.persist.save_now
                     s.node.shell.clock_describe = clock.describe

@@ -243,6 +243,23 @@ def prepare(cfg: Any, instance: int, state_dir: str | Path | None = None, wipe_p
     return cfg, saved, path
 
 
+def prepare_fleet(cfg: Any, first: int, count: int, state_dir: str | Path | None,
+                  wipe_params: bool, warn: Callable[[str], None] = _stderr) -> list[tuple]:
+    """`prepare` for instances ``first .. first + count - 1``; ``(cfg, {}, None)`` each
+    without a state dir. Says which saved values were loaded: state is per user, not per
+    clone, so a user must see what came from it."""
+    out = []
+    for i in range(first, first + count):
+        if state_dir is None:
+            out.append((cfg, {}, None))
+            continue
+        vcfg, saved, path = prepare(cfg, i, state_dir, wipe_params, warn)
+        if saved:
+            warn(loaded_line(i, path, saved, cfg))
+        out.append((vcfg, saved, path))
+    return out
+
+
 #: How many differing saved values the start-up line names before "and N more".
 SHOWN = 4
 

@@ -249,7 +249,14 @@ def test_pymavlink_lines_run_as_pasted(tmp_path):
         p = subprocess.run([sys.executable, "-c", code], cwd=tmp_path,
                            capture_output=True, text=True, timeout=60)
         assert p.returncode == 0, p.stderr[-3000:] + output(proc)
-        assert p.stdout.strip(), p.stdout  # the flight mode
+        assert p.stdout.strip() == "LOITER", p.stdout  # PX4's Hold, as pymavlink names it
+        # the arm sent on the first (boot) HEARTBEAT is answered once the vehicle is up
+        v = VehicleClient(api_port(inst), 1 + inst)
+        try:
+            v.connect(home=False)
+            v.wait(lambda: v.armed, 10.0, "armed")
+        finally:
+            v.close()
     assert any(e["kind"] == "arm" for e in _events(logs)), _events(logs)
 
 

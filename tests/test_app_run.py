@@ -81,6 +81,33 @@ def test_heartbeat_within_2s_and_clean_stop(tmp_path, sig):
         m.close()
 
 
+def test_boot_heartbeat_first_and_what_a_client_sends_meanwhile_is_answered():
+    """The first frames are the boot SYS_STATUS and HEARTBEAT (MAV_STATE_BOOT, sequence 0
+    and 1), sent once the ports are bound and before the vehicle is built; the node's
+    frames go on at sequence 2
+    (no loss counted); a request sent on seeing the boot HEARTBEAT waits in the bound socket
+    and is answered; then the HEARTBEAT says STANDBY with PX4's mode."""
+    inst = 11
+    m = _listen(inst)
+    try:
+        with emulator(inst, speed="1") as proc:
+            st = _wait_msg(m, None, 10)
+            assert st is not None, output(proc)
+            assert (st.get_type(), st.get_seq()) == ("SYS_STATUS", 0), st
+            hb = _wait_msg(m, None, 10)
+            assert (hb.get_type(), hb.system_status, hb.get_seq(), hb.autopilot) == \
+                ("HEARTBEAT", 1, 1, 12), hb
+            m.mav.command_long_send(1 + inst, 1, 512, 0, 148, 0, 0, 0, 0, 0, 0)
+            autopilot = lambda msg: msg.get_srcComponent() == 1  # noqa: E731 (not the camera)
+            nxt = _wait_msg(m, None, 10, autopilot)
+            assert nxt is not None and nxt.get_seq() == 2, nxt
+            assert _wait_msg(m, "AUTOPILOT_VERSION", 5) is not None, output(proc)
+            hb = _wait_msg(m, "HEARTBEAT", 5, autopilot)
+            assert hb.system_status == 3 and hb.base_mode & 1 and hb.custom_mode, hb
+    finally:
+        m.close()
+
+
 SO_TIMESTAMP = getattr(socket, "SO_TIMESTAMP", 29)  # Linux value; Python may not export it
 
 

@@ -124,3 +124,39 @@ def test_link_answers_source_and_refuses_non_loopback():
     link.broadcast(b"hi")
     assert sent == [(b"hi", ("127.0.0.1", 5000))]
     assert is_loopback("127.0.0.5") and is_loopback("::1") and not is_loopback("localhost")
+
+
+def test_boot_frames_go_to_fixed_remotes_and_the_node_continues_their_sequence():
+    """`announce` sends SYS_STATUS (nothing present or healthy) then HEARTBEAT
+    (MAV_STATE_BOOT) from each link's socket to the link's fixed remote (the GCS and API
+    ports), nothing where a link has no remote; the node's encoder seeded with its return
+    value goes on at sequence number 2."""
+    from sitl.config import load_config
+    from sitl.mavlink import boot
+    from sitl.mavlink.links import link_specs
+
+    class Sock:   # records instead of sending: no port of a real GCS is touched
+        def __init__(self):
+            self.sent = []
+
+        def sendto(self, data, addr):
+            self.sent.append((data, addr))
+
+    inst = 61
+    cfg = load_config(None, {"mavlink": {"links": [{"name": "extra", "mode": "listen",
+                                                      "port": 14999}]}})
+    specs = link_specs(cfg, inst)
+    socks = [Sock() for _ in specs]
+    seq = boot.announce(socks, cfg, inst)
+    assert [s.remote is None for s in specs] == [False, False, True]
+    for sock, spec in zip(socks, specs):
+        assert [addr for _, addr in sock.sent] == ([spec.remote] * 2 if spec.remote else [])
+        if not sock.sent:
+            continue
+        st, hb = (Decoder().parse(data)[0] for data, _ in sock.sent)
+        assert (st.get_type(), st.get_seq(), st.onboard_control_sensors_health) == \
+            ("SYS_STATUS", 0, 0)
+        assert (hb.get_srcSystem(), hb.get_seq(), hb.system_status) == (1 + inst, 1, 1)
+        assert (hb.type, hb.autopilot, hb.base_mode, hb.custom_mode) == (2, 12, 1, (4 << 16) | (3 << 24))  # AUTO.LOITER
+    nxt = Encoder(1 + inst, 1, seq).encode(_hb())
+    assert Decoder().parse(nxt)[0].get_seq() == 2

@@ -19,7 +19,8 @@ ack     COMMAND_ACK round-trip latency at --speed 1 (p50, p99), 500 commands, up
 fleet   largest --count N (all flying) that one process pinned to one core keeps in real
         time (sim/wall >= 0.99 over the window).
 memory  resident memory of one process with 1 and with 20 vehicles: per-vehicle cost.
-launch  wall time from spawning `sitl run` to its first HEARTBEAT in the client's socket.
+launch  wall time from spawning `sitl run --speed 1` to its first HEARTBEAT in the client's
+        socket (the boot HEARTBEAT), and to the running vehicle's first (STANDBY).
 mission rtf as above while flying the square mission (20 m legs at 10 m) instead of hovering.
 campaign  runs per minute of a campaign of 30 s scenarios with --jobs 2 (`sitl campaign`).
 breakdown  in-process CPU time per sim second as the parts are added (vehicle, MAVLink,
@@ -588,11 +589,14 @@ def bench_breakdown(inst: int, seconds: float = 15.0, reps: int = 3) -> dict:
 
 
 def bench_launch(inst: int, runs: int = 3) -> dict:
-    """Wall time from spawning ``python -m sitl run`` to its first HEARTBEAT in a client
-    socket bound before (median of ``runs``), in this environment as it is; and, for
-    information, the same with a bytecode cache (PYTHONPYCACHEPREFIX, warmed by one launch
-    first), as an installed package has: with PYTHONDONTWRITEBYTECODE=1 and a source
-    checkout, every launch compiles each sitl module again."""
+    """Wall time from spawning ``python -m sitl run --speed 1`` (the README's command:
+    Zenoh and logs on) to the first HEARTBEAT in a client socket bound before, and to the
+    first HEARTBEAT of the running vehicle (MAV_STATE_STANDBY: the boot HEARTBEAT,
+    `sitl.mavlink.boot`, goes out before the vehicle is built); medians of ``runs``. In
+    this environment as it is, and, for information, with a bytecode cache
+    (PYTHONPYCACHEPREFIX, warmed by one launch first), as an installed package has: with
+    PYTHONDONTWRITEBYTECODE=1 and a source checkout, every launch compiles each sitl module
+    again."""
     plain = _launch_times(inst, runs)
     cache = tempfile.mkdtemp(prefix="sitl-bench-pyc-")
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
@@ -603,19 +607,24 @@ def bench_launch(inst: int, runs: int = 3) -> dict:
     finally:
         shutil.rmtree(cache, ignore_errors=True)
     med = lambda ts: statistics.median(ts) if ts else float("nan")  # noqa: E731
-    return {"first_heartbeat_s": med(plain), "runs_s": [round(t, 3) for t in plain],
-            "with_bytecode_cache_s": med(cached),
+    return {"first_heartbeat_s": med([a for a, _ in plain]),
+            "ready_s": med([b for _, b in plain]),
+            "runs_s": [[round(a, 3), round(b, 3)] for a, b in plain],
+            "with_bytecode_cache_s": med([a for a, _ in cached]),
+            "with_bytecode_cache_ready_s": med([b for _, b in cached]),
             "bytecode_written_here": not os.environ.get("PYTHONDONTWRITEBYTECODE")}
 
 
-def _launch_times(inst: int, runs: int, env: dict | None = None) -> list[float]:
+def _launch_times(inst: int, runs: int, env: dict | None = None) -> list[tuple]:
+    """(first HEARTBEAT, first HEARTBEAT of compid 1 not MAV_STATE_BOOT) [s] per launch."""
     from sitl.client import api_port
     times = []
     for _ in range(runs):
         sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         sock.bind(("127.0.0.1", api_port(inst)))
         sock.settimeout(0.05)
-        emu = Emu(inst, "--speed", "1", "--no-zenoh", "--no-log", env=env)
+        emu = Emu(inst, "--speed", "1", env=env)
+        first = None
         try:
             end = emu.t0 + 20.0
             while time.monotonic() < end:
@@ -623,8 +632,13 @@ def _launch_times(inst: int, runs: int, env: dict | None = None) -> list[float]:
                     data = sock.recv(65536)
                 except socket.timeout:
                     continue
-                if data[:1] == b"\xfd" and data[7:10] == b"\x00\x00\x00":
-                    times.append(time.monotonic() - emu.t0)
+                if data[:1] != b"\xfd" or data[7:10] != b"\x00\x00\x00":
+                    continue          # MAVLink 2 HEARTBEATs only
+                t = time.monotonic() - emu.t0
+                first = t if first is None else first
+                status = (data[10:10 + data[1]] + bytes(9))[7]
+                if data[6] == 1 and status != 1:    # the autopilot, past MAV_STATE_BOOT
+                    times.append((first, t))
                     break
         finally:
             sock.close()
@@ -737,10 +751,12 @@ def targets(res: dict, ref: float) -> list[tuple[str, str, bool | None]]:
         out.append(("campaign: runs/min of 30 s scenarios, --jobs 2, x 130k/ref >= 200",
                     f"{r:.1f} raw, x130k/ref: {r * 130e3 / ref:.1f}", r * 130e3 / ref >= 200))
     if "launch" in res:
-        t = res["launch"]["first_heartbeat_s"]
-        tc = res["launch"]["with_bytecode_cache_s"]
-        out.append(("launch: first HEARTBEAT < 0.5 s", f"{t:.3f} s (with a bytecode cache, "
-                    f"as installed: {tc:.3f} s)", t < 0.5))
+        L = res["launch"]
+        t = L["first_heartbeat_s"]
+        out.append(("launch: first HEARTBEAT < 0.5 s", f"{t:.3f} s; vehicle up (STANDBY) "
+                    f"{L['ready_s']:.3f} s (with a bytecode cache, as installed: "
+                    f"{L['with_bytecode_cache_s']:.3f} / {L['with_bytecode_cache_ready_s']:.3f}"
+                    " s)", t < 0.5))
     if "ack" in res:
         p = res["ack"]["p99_ms"]
         out.append(("ack: p99 < 5 ms at --speed 1", f"{p:.2f} ms", p < 5.0))

@@ -18,7 +18,7 @@ import math
 from typing import Callable
 
 from sitl.commander import modes
-from sitl.api import LandedState, Mode, OffboardSetpoint, Result, Severity
+from sitl.api import BOOT_MODE, LandedState, Mode, OffboardSetpoint, Result, Severity
 from sitl.commander.geo import Geo, GeoRequests
 from sitl.commander.missions import MissionRequests
 from sitl.control import setpoint as spk
@@ -50,7 +50,7 @@ class Commander(MissionRequests, GeoRequests):
         self.geo = Geo(home)           # fence, rally points, followed target, orbit request
         params.subscribe(self._on_param)
         self.armed = False
-        self.mode = Mode.HOLD
+        self.mode = BOOT_MODE
         self.landed_state = LandedState.ON_GROUND
         self.sp = Setpoint()           # the controller's setpoint (the active task's, published)
         self.ctx = TaskContext(self.lim, params, home, dt, self.sp)

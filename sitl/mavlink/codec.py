@@ -63,8 +63,9 @@ class Encoder:
     """Packs messages from (sysid, compid) as MAVLink 2 (signing: see signing.py, which
     configures ``self.mav``)."""
 
-    def __init__(self, sysid: int, compid: int = 1):
+    def __init__(self, sysid: int, compid: int = 1, seq: int = 0):
         self.mav = MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self.mav.seq = seq & 0xFF   # the first frame's sequence number
         self._packers: dict[type, object] = {}
 
     @property

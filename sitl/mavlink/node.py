@@ -46,7 +46,7 @@ class MavlinkNode:
 
     def __init__(self, vehicle: VehicleView, cfg, instance: int,
                  signing_key: bytes | None = None, sockets: list | None = None,
-                 lockstep=None):
+                 lockstep=None, first_seq: int = 0):
         self.vehicle = vehicle
         # sitl.lockstep.Lockstep when sim time waits for clients' grants: then link
         # liveness is judged in sim time alone (no wall times passed on), as in PX4 lockstep
@@ -54,7 +54,7 @@ class MavlinkNode:
         self.cfg = cfg
         self.instance = instance
         self.sysid = int(vehicle.sysid)
-        self.enc = Encoder(self.sysid, COMPID)
+        self.enc = Encoder(self.sysid, COMPID, first_seq)
         self.dec = Decoder()
         # MAVLink 2 signing (optional): sign all we send, refuse unsigned state changes.
         self.signing = None
