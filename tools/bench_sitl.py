@@ -22,7 +22,8 @@ memory  resident memory of one process with 1 and with 20 vehicles: per-vehicle 
 launch  wall time from spawning `sitl run --speed 1` to its first HEARTBEAT in the client's
         socket (the boot HEARTBEAT), and to the running vehicle's first (STANDBY).
 mission rtf as above while flying the square mission (20 m legs at 10 m) instead of hovering.
-campaign  runs per minute of a campaign of 30 s scenarios with --jobs 2 (`sitl campaign`).
+campaign  runs per minute of a campaign of 30 s scenarios with --jobs 2 (`sitl campaign`),
+        scaled by the yardstick measured just before and after it.
 breakdown  in-process CPU time per sim second as the parts are added (vehicle, MAVLink,
         logs, Zenoh): where the time goes. Not in the default set.
 profile in-process cProfile of the default configuration (MAVLink, logs, Zenoh) taking off
@@ -656,9 +657,11 @@ def bench_campaign(inst: int, runs: int = 12, jobs: int = 2) -> dict:
            str(REPO / "configs" / "campaigns" / "lambda_sweep.yaml"), "--jobs", str(jobs),
            "--limit", str(runs), "--out", str(out / "c"), "--no-progress",
            "--instances", f"{inst}-{inst + 2 * jobs + 1}"]
+    ref_before = yardstick(runs=3, seconds=0.3)
     t0 = time.monotonic()
     p = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True)
     wall = time.monotonic() - t0
+    ref_after = yardstick(runs=3, seconds=0.3)
     rows = []
     csv_path = out / "c" / "results.csv"
     if csv_path.is_file():
@@ -669,6 +672,9 @@ def bench_campaign(inst: int, runs: int = 12, jobs: int = 2) -> dict:
     return {"runs": len(rows), "passed": passed, "wall_s": round(wall, 2),
             "runs_per_min": len(rows) / wall * 60.0 if rows else 0.0,
             "exit_code": p.returncode,
+            # the yardstick just before and after: the machine's speed over the run itself
+            "ref": round((ref_before + ref_after) / 2.0),
+            "ref_before_after": [round(ref_before), round(ref_after)],
             **({"stderr_tail": p.stderr[-800:]} if p.returncode not in (0, 1) else {})}
 
 
@@ -746,10 +752,13 @@ def targets(res: dict, ref: float) -> list[tuple[str, str, bool | None]]:
                     f"{n} vs {need:.1f}", n >= need))
     if "campaign" in res:
         # the figures are at ref ~130k, its targets ratios in one run: scaled as
-        # the fleet's (the raw figure is printed too)
-        r = res["campaign"]["runs_per_min"]
+        # the fleet's, by the yardstick measured around the campaign (this VM's speed
+        # drifts within minutes); the raw figure and the scaling by the run's ref too
+        c = res["campaign"]
+        r, rc = c["runs_per_min"], c.get("ref", ref)
         out.append(("campaign: runs/min of 30 s scenarios, --jobs 2, x 130k/ref >= 200",
-                    f"{r:.1f} raw, x130k/ref: {r * 130e3 / ref:.1f}", r * 130e3 / ref >= 200))
+                    f"{r:.1f} raw, x130k/ref around it ({rc / 1e3:.1f}k): {r * 130e3 / rc:.1f}"
+                    f" (by the run's ref: {r * 130e3 / ref:.1f})", r * 130e3 / rc >= 200))
     if "launch" in res:
         L = res["launch"]
         t = L["first_heartbeat_s"]
