@@ -515,9 +515,19 @@ def bench_fleet(inst: int, seconds: float, start: int = 40, limit: int = 60,
                 step: int = 5) -> dict:
     """Largest --count N held in real time (`fleet_ok`), from ``start`` up by ``step`` to
     ``limit`` (instances ``inst .. inst + N - 1``: keep inst + limit <= 250), or down."""
-    # the emulator gets CPU 0; keep this client (N draining threads) off it
-    if hasattr(os, "sched_setaffinity") and (os.cpu_count() or 1) > 1:
+    # the emulator gets CPU 0; keep this client (N draining threads) off it, and give the
+    # bench its cores back after (the parts after it, the campaign's --jobs 2, need both)
+    cpus = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else None
+    if cpus is not None and (os.cpu_count() or 1) > 1:
         os.sched_setaffinity(0, set(range(1, os.cpu_count())))
+    try:
+        return _fleet_search(inst, seconds, start, limit, step)
+    finally:
+        if cpus is not None:
+            os.sched_setaffinity(0, cpus)
+
+
+def _fleet_search(inst: int, seconds: float, start: int, limit: int, step: int) -> dict:
     tried = {}
 
     def one(n: int) -> bool:
