@@ -148,7 +148,8 @@ def test_command_ack_latency_at_speed_1():
     m = _listen(inst)
     try:
         with emulator(inst, speed="1") as proc:
-            assert _wait_msg(m, "HEARTBEAT", 10) is not None, output(proc)
+            up = lambda h: h.get_srcComponent() == 1 and h.system_status != 1  # noqa: E731
+            assert _wait_msg(m, "HEARTBEAT", 10, up) is not None, output(proc)  # not BOOT
             p99s = []
             for _ in range(6):
                 lat = _ack_round_trips(m, 1 + inst, 200)

@@ -439,7 +439,11 @@ def bench_ack(inst: int, n: int = 500) -> dict:
     m = connect(inst)
     emu = Emu(inst, "--speed", "1")
     try:
-        m.wait_heartbeat(timeout=10)
+        end = time.monotonic() + 10.0   # the running vehicle's, not the boot HEARTBEAT
+        while time.monotonic() < end:
+            hb = m.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+            if hb is not None and hb.get_srcComponent() == 1 and hb.system_status != 1:
+                break
         sock = m.port
         sock.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMP, 1)
         lat = []
