@@ -82,11 +82,11 @@ def test_heartbeat_within_2s_and_clean_stop(tmp_path, sig):
 
 
 def test_boot_heartbeat_first_and_what_a_client_sends_meanwhile_is_answered():
-    """The first frames are the boot SYS_STATUS and HEARTBEAT (MAV_STATE_BOOT, sequence 0
+    """The first frames are the boot SYS_STATUS and HEARTBEAT (MAV_STATE_UNINIT, sequence 0
     and 1), sent once the ports are bound and before the vehicle is built; the node's
-    frames go on at sequence 2
-    (no loss counted); a request sent on seeing the boot HEARTBEAT waits in the bound socket
-    and is answered; then the HEARTBEAT says STANDBY with PX4's mode."""
+    frames go on at sequence 2 (no loss counted); a request sent on seeing the boot
+    HEARTBEAT waits in the bound socket and is answered; then the HEARTBEAT says STANDBY
+    with PX4's mode."""
     inst = 11
     m = _listen(inst)
     try:
@@ -96,7 +96,7 @@ def test_boot_heartbeat_first_and_what_a_client_sends_meanwhile_is_answered():
             assert (st.get_type(), st.get_seq()) == ("SYS_STATUS", 0), st
             hb = _wait_msg(m, None, 10)
             assert (hb.get_type(), hb.system_status, hb.get_seq(), hb.autopilot) == \
-                ("HEARTBEAT", 1, 1, 12), hb
+                ("HEARTBEAT", 0, 1, 12), hb
             m.mav.command_long_send(1 + inst, 1, 512, 0, 148, 0, 0, 0, 0, 0, 0)
             autopilot = lambda msg: msg.get_srcComponent() == 1  # noqa: E731 (not the camera)
             nxt = _wait_msg(m, None, 10, autopilot)
@@ -106,6 +106,37 @@ def test_boot_heartbeat_first_and_what_a_client_sends_meanwhile_is_answered():
             assert hb.system_status == 3 and hb.base_mode & 1 and hb.custom_mode, hb
     finally:
         m.close()
+
+
+def test_a_late_listener_first_hears_the_autopilot_not_the_camera():
+    """A pymavlink script started against a running vehicle (listening on the API link's
+    port once the vehicle is up): its wait_heartbeat() returns the autopilot's HEARTBEAT,
+    so target_system and flightmode are the vehicle's, although the camera's HEARTBEAT
+    goes just before the autopilot's every second."""
+    inst = 11
+    watch = mavutil.mavlink_connection(f"udpout:127.0.0.1:{vehicle_api_port(inst)}",
+                                       source_system=246, source_component=190)
+    try:
+        with emulator(inst, speed="1") as proc:
+            seen = None
+            end = time.monotonic() + 20
+            while seen is None and time.monotonic() < end:   # a heard peer: first contact
+                watch.mav.heartbeat_send(6, 8, 0, 0, 0)
+                seen = _wait_msg(watch, "SYSTEM_TIME", 0.5, lambda st: st.time_boot_ms > 1500)
+            assert seen is not None, output(proc)
+            for _ in range(3):
+                m = _listen(inst)
+                try:
+                    hb = m.wait_heartbeat(timeout=5)
+                    assert hb is not None, output(proc)
+                    assert (hb.get_srcComponent(), hb.autopilot) == (1, 12), hb
+                    assert (m.target_system, m.flightmode) == (1 + inst, "LOITER")
+                finally:
+                    m.close()
+                _wait_msg(watch, "SYSTEM_TIME", 3, lambda st: st.time_boot_ms > seen.time_boot_ms)
+                seen = watch.messages.get("SYSTEM_TIME", seen)
+    finally:
+        watch.close()
 
 
 SO_TIMESTAMP = getattr(socket, "SO_TIMESTAMP", 29)  # Linux value; Python may not export it
@@ -148,8 +179,8 @@ def test_command_ack_latency_at_speed_1():
     m = _listen(inst)
     try:
         with emulator(inst, speed="1") as proc:
-            up = lambda h: h.get_srcComponent() == 1 and h.system_status != 1  # noqa: E731
-            assert _wait_msg(m, "HEARTBEAT", 10, up) is not None, output(proc)  # not BOOT
+            up = lambda h: h.get_srcComponent() == 1 and h.system_status != 0  # noqa: E731
+            assert _wait_msg(m, "HEARTBEAT", 10, up) is not None, output(proc)  # not boot's
             p99s = []
             for _ in range(6):
                 lat = _ack_round_trips(m, 1 + inst, 200)

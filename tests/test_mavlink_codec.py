@@ -128,7 +128,7 @@ def test_link_answers_source_and_refuses_non_loopback():
 
 def test_boot_frames_go_to_fixed_remotes_and_the_node_continues_their_sequence():
     """`announce` sends SYS_STATUS (nothing present or healthy) then HEARTBEAT
-    (MAV_STATE_BOOT) from each link's socket to the link's fixed remote (the GCS and API
+    (MAV_STATE_UNINIT) from each link's socket to the link's fixed remote (the GCS and API
     ports), nothing where a link has no remote; the node's encoder seeded with its return
     value goes on at sequence number 2."""
     from sitl.config import load_config
@@ -156,7 +156,7 @@ def test_boot_frames_go_to_fixed_remotes_and_the_node_continues_their_sequence()
         st, hb = (Decoder().parse(data)[0] for data, _ in sock.sent)
         assert (st.get_type(), st.get_seq(), st.onboard_control_sensors_health) == \
             ("SYS_STATUS", 0, 0)
-        assert (hb.get_srcSystem(), hb.get_seq(), hb.system_status) == (1 + inst, 1, 1)
+        assert (hb.get_srcSystem(), hb.get_seq(), hb.system_status) == (1 + inst, 1, 0)
         assert (hb.type, hb.autopilot, hb.base_mode, hb.custom_mode) == (2, 12, 1, (4 << 16) | (3 << 24))  # AUTO.LOITER
     nxt = Encoder(1 + inst, 1, seq).encode(_hb())
     assert Decoder().parse(nxt)[0].get_seq() == 2

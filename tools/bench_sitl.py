@@ -442,7 +442,7 @@ def bench_ack(inst: int, n: int = 500) -> dict:
         end = time.monotonic() + 10.0   # the running vehicle's, not the boot HEARTBEAT
         while time.monotonic() < end:
             hb = m.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
-            if hb is not None and hb.get_srcComponent() == 1 and hb.system_status != 1:
+            if hb is not None and hb.get_srcComponent() == 1 and hb.system_status != 0:
                 break
         sock = m.port
         sock.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMP, 1)
@@ -606,7 +606,7 @@ def bench_breakdown(inst: int, seconds: float = 15.0, reps: int = 3) -> dict:
 def bench_launch(inst: int, runs: int = 3) -> dict:
     """Wall time from spawning ``python -m sitl run --speed 1`` (the README's command:
     Zenoh and logs on) to the first HEARTBEAT in a client socket bound before, and to the
-    first HEARTBEAT of the running vehicle (MAV_STATE_STANDBY: the boot HEARTBEAT,
+    first HEARTBEAT of the running vehicle (MAV_STATE_STANDBY; the boot HEARTBEAT,
     `sitl.mavlink.boot`, goes out before the vehicle is built); medians of ``runs``. In
     this environment as it is, and, for information, with a bytecode cache
     (PYTHONPYCACHEPREFIX, warmed by one launch first), as an installed package has: with
@@ -631,7 +631,7 @@ def bench_launch(inst: int, runs: int = 3) -> dict:
 
 
 def _launch_times(inst: int, runs: int, env: dict | None = None) -> list[tuple]:
-    """(first HEARTBEAT, first HEARTBEAT of compid 1 not MAV_STATE_BOOT) [s] per launch."""
+    """(first HEARTBEAT, first HEARTBEAT of compid 1 past MAV_STATE_UNINIT) [s] per launch."""
     from sitl.client import api_port
     times = []
     for _ in range(runs):
@@ -652,7 +652,7 @@ def _launch_times(inst: int, runs: int, env: dict | None = None) -> list[tuple]:
                 t = time.monotonic() - emu.t0
                 first = t if first is None else first
                 status = (data[10:10 + data[1]] + bytes(9))[7]
-                if data[6] == 1 and status != 1:    # the autopilot, past MAV_STATE_BOOT
+                if data[6] == 1 and status != 0:    # the autopilot, past the boot's UNINIT
                     times.append((first, t))
                     break
         finally:

@@ -26,7 +26,7 @@ from sitl.mavlink.log_proto import LogProtocol
 from sitl.mavlink.mission_proto import MissionProtocol
 from sitl.mavlink.params_proto import GATES, param_value
 from sitl.mavlink.shell import Shell
-from sitl.mavlink.streams import Streams
+from sitl.mavlink.streams import GREETING, Streams
 from sitl.mavlink.transport import LISTENERS_EVERY_S, Link
 
 log = logging.getLogger("sitl.mavlink")
@@ -120,13 +120,11 @@ class MavlinkNode:
                 self.close()
                 raise
         self.started = True
-        # SYS_STATUS before the first HEARTBEAT (MAVSDK's health reads it), both at once,
-        # and before the other streams: their first build is slower (the first sensor
-        # sample imports numpy), and a client waits for the HEARTBEAT.
-        first = ("SYS_STATUS", "HEARTBEAT")
+        # The GREETING at once, before the other streams: their first build is slower (the
+        # first sensor sample imports numpy), and a client waits for the HEARTBEAT.
         for link in self.links:
-            self.streams.due_now(link, first)
-        self.streams.poll(self.vehicle.t_us, self._send_links, only=frozenset(first))
+            self.streams.due_now(link, GREETING)
+        self.streams.poll(self.vehicle.t_us, self._send_links, only=frozenset(GREETING))
         self.poll()
 
     def close(self) -> None:
@@ -152,9 +150,9 @@ class MavlinkNode:
                 link.peers.expire(now)
         if now - self._last_listeners >= LISTENERS_EVERY_S:
             self._last_listeners = now
-            for link in self.links:
-                if link.sink is None:       # a protocol test's tap has no port to check
-                    link.peers.check_fixed(now)
+            for link in self.links:     # (a protocol test's tap has no port to check)
+                if link.sink is None and link.peers.check_fixed(now) and self.started:
+                    self._greet(link, link.peers.fixed)    # a client began to listen there
         self.mission.poll()
         if self.lockstep is None:  # link-loss timeouts also need wall time (clients send in it)
             self.vehicle.link_wall_time(now)
@@ -176,6 +174,11 @@ class MavlinkNode:
         self.streams.poll(self.vehicle.t_us, self._send_links)
         self.logs.poll()        # after the streams: a download never delays a heartbeat
         self.shell.poll()
+
+    def _greet(self, link, addr) -> None:
+        """The GREETING (`sitl.mavlink.streams`) to a new listener ``addr`` on ``link``."""
+        for name in GREETING:
+            link.send_to(self.encode(self.streams.build(name)), addr)
 
     def _send_links(self, frames: list, links) -> None:
         # One frame per datagram, as PX4 sends them (its UDP buffer holds one frame), on
@@ -258,10 +261,7 @@ class MavlinkNode:
                 # (with signing: a validly signed one), so a sweep cannot evict real peers.
                 admitted = True
                 if link.heard(addr) and self.started:
-                    # First contact: a heartbeat at once speeds up discovery on listen
-                    # links; SYS_STATUS goes first, as at start-up (MAVSDK's health reads it).
-                    for name in ("SYS_STATUS", "HEARTBEAT"):
-                        link.send_to(self.encode(self.streams.build(name)), addr)
+                    self._greet(link, addr)   # first contact: speeds up discovery
             gate = GATES.get(msg.get_type())
             if gate is not None and not gate(self, msg, link, addr):
                 self.rate_limited += 1   # refused: counted (summary line), not logged

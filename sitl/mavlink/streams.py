@@ -84,6 +84,11 @@ TABLE: tuple[StreamDef, ...] = (
 BY_NAME = {d.name: d for d in TABLE}
 BY_ID = {d.msg_id: d for d in TABLE}
 UNSCALED = ("HEARTBEAT",)   # rate_scale never slows the heartbeat (clients drop the link)
+# What a new listener gets at once (start-up, first contact, a fixed remote that began to
+# listen): SYS_STATUS first (MAVSDK's health reads it), then the autopilot's HEARTBEAT, not
+# the camera's: pymavlink's wait_heartbeat() takes the first HEARTBEAT it reads as the
+# vehicle's.
+GREETING = ("SYS_STATUS", "HEARTBEAT")
 
 
 class Streams:
@@ -214,8 +219,9 @@ class Streams:
             frames = groups.get(due)
             if frames is None:
                 frames = groups[due] = []
-            if d.name == "HEARTBEAT" and self.before_heartbeat is not None:
-                frames.append(self.before_heartbeat())  # the camera's goes just before ours
+            if d.name == "HEARTBEAT" and self.before_heartbeat is not None and only is None:
+                # the camera's goes just before ours; not in a GREETING (`only`)
+                frames.append(self.before_heartbeat())
             frames.extend(data)
         self._next_due = nxt if only is None else 0   # the others are still due
         for links, frames in groups.items():

@@ -138,14 +138,17 @@ class PeerTable:
             out.append(self.fixed)
         return out
 
-    def check_fixed(self, now: float | None = None) -> None:
+    def check_fixed(self, now: float | None = None) -> bool:
         """Note whether a socket of this machine is bound to the fixed remote's port (a
-        remote elsewhere, or a system that does not tell: always assumed listening)."""
+        remote elsewhere, or a system that does not tell: always assumed listening). True
+        when one has just begun to listen there (a new listener, as a peer first heard)."""
         f = self.fixed
         if f is None or not is_loopback(f[0]):
-            return
+            return False
         ports = bound_udp_ports(now)
-        self.fixed_live = ports is None or f[1] in ports
+        live = ports is None or f[1] in ports
+        began, self.fixed_live = live and not self.fixed_live, live
+        return began
 
     def __len__(self) -> int:
         return len(self.addresses())
