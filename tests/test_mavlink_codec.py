@@ -93,7 +93,7 @@ def test_fixed_remote_gets_telemetry_only_while_a_socket_listens():
     port = probe.getsockname()[1]
     probe.close()                                  # a port nobody listens on now
     t = PeerTable(max_peers=3, timeout_s=5.0, fixed=("127.0.0.1", port))
-    t.check_fixed(now=2e9)
+    assert t.check_fixed(now=2e9) is False         # stopped listening: not a new listener
     assert t.addresses() == []
     t.heard(("127.0.0.1", port), now=0.0)          # a client sent from it: a peer
     assert t.addresses() == [("127.0.0.1", port)]
@@ -103,8 +103,9 @@ def test_fixed_remote_gets_telemetry_only_while_a_socket_listens():
         s.bind(("127.0.0.1", port))
         t.check_fixed(now=2e9 + 0.1)               # the list is at most 0.25 s old
         assert t.addresses() == []
-        t.check_fixed(now=2e9 + 1.0)
+        assert t.check_fixed(now=2e9 + 1.0) is True   # began to listen: greet it
         assert t.addresses() == [("127.0.0.1", port)]
+        assert t.check_fixed(now=2e9 + 2.0) is False  # once
     far = PeerTable(max_peers=3, timeout_s=5.0, fixed=("192.0.2.1", port))
     far.check_fixed(now=3e9)
     assert far.addresses() == [("192.0.2.1", port)]

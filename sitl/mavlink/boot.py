@@ -6,9 +6,9 @@ The app binds every MAVLink port first, sends these two frames from each socket 
 link's fixed remote (the GCS and API ports), then builds the vehicle and its node. A GCS
 sees the vehicle as soon as the process can answer for it. PX4 does the same: its mavlink
 module sends HEARTBEATs whether or not its commander has published a vehicle status yet,
-and until then reports MAV_STATE_UNINIT (arming state INIT). What a client sends meanwhile waits in the bound socket and is
-answered once the node runs. SYS_STATUS goes first, as the node's first frames do (MAVSDK's
-health reads it).
+and until then reports MAV_STATE_UNINIT (arming state INIT). What a client sends
+meanwhile waits in the bound socket and is answered once the node runs. SYS_STATUS goes
+first, as the node's first frames do (MAVSDK's health reads it).
 """
 from __future__ import annotations
 
