@@ -67,7 +67,6 @@ class Mode(enum.Enum):
         return cls.from_main_sub((custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF)
 
 
-
 #: The mode a vehicle starts in (the commander's, and the boot HEARTBEAT's): PX4's Hold.
 BOOT_MODE = Mode.HOLD
 

@@ -16,6 +16,7 @@ from pymavlink.dialects.v20 import common as mav
 
 from sitl.api import BOOT_MODE
 from sitl.mavlink.codec import Encoder
+from sitl.mavlink.links import link_specs
 
 COMPID = 1                  # MAV_COMP_ID_AUTOPILOT1 (as sitl.mavlink.node)
 
@@ -37,8 +38,6 @@ def announce(sockets: list, cfg, instance: int) -> int:
     the link's fixed remote; links without one have nobody to tell yet. Returns the next
     sequence number, which the node's encoder continues from (a GCS counts a repeated
     sequence number as lost frames)."""
-    from sitl.mavlink.links import link_specs
-
     enc = Encoder(1 + instance, COMPID)
     frames = boot_frames(enc, int(cfg.params["MAV_TYPE"]))
     for sock, spec in zip(sockets, link_specs(cfg, instance)):

@@ -5,14 +5,14 @@ A link is bound to a local port and has
 - optionally a fixed default remote (``out`` links, as PX4 SITL: the client may start
   after the vehicle, so "port unreachable" ICMP errors are expected and ignored), and
 - learned peers: every source address an accepted frame came from (answers go back to
-  the source).
+  the source). The table is bounded (the longest silent evicted, never one heard in the
+  last `PEER_PROTECT_S`) and forgets peers silent for ``peer_timeout`` seconds of wall
+  time (client retries are in wall time).
 
 A fixed remote on this machine that no socket is bound to (Linux: ``/proc/net/udp``,
 read at most every `LISTENERS_EVERY_S`) gets nothing until one is: the kernel would
 drop those datagrams anyway, and each costs a syscall and an ICMP error. A client that
-starts listening on it gets the streams within `LISTENERS_EVERY_S` of wall time. The table is bounded (the longest silent evicted, never one heard in the
-  last `PEER_PROTECT_S`) and forgets peers silent for ``peer_timeout`` seconds of wall
-  time (client retries are in wall time).
+starts listening on it gets the streams within `LISTENERS_EVERY_S` of wall time.
 """
 from __future__ import annotations
 
