@@ -54,6 +54,7 @@ class Client:
                   "first heartbeat")
 
     def sleep(self, sim_s: float) -> None:
+        self.link.catch_up()
         end = self.t + sim_s
         self.wait(lambda: self.t >= end, sim_s + 5.0, f"{sim_s} s of sim time")
 

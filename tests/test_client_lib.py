@@ -50,6 +50,10 @@ class FakeVehicle:
             if m.get_type() == "COMMAND_LONG":
                 self.send(mav.MAVLink_command_ack_message(m.command, self.result))
                 answered = True
+            elif m.get_type() == "PARAM_REQUEST_READ":
+                self.send(mav.MAVLink_param_value_message(m.param_id.encode(), 0.5,
+                                                          mav.MAV_PARAM_TYPE_REAL32, 1, 0))
+                answered = True
         return answered
 
     def answer_one_command(self, beats_after: int = 20, wall_s: float = 10.0) -> None:
@@ -120,6 +124,28 @@ def test_command_ack_result_and_refusal(pair):
     th.start()
     with pytest.raises(LinkError, match="refused: DENIED"):
         c.command(mav.MAV_CMD_NAV_LAND, sim_s=2.0)
+    th.join()
+
+
+def test_a_request_counts_sim_time_from_the_vehicles_present_not_from_a_backlog(pair):
+    """A caller busy elsewhere (a browser test, a plot) leaves seconds of sim time queued
+    in the socket; the reply's window must not be spent reading them (CI failure of
+    test_web_browser: 'no PARAM_VALUE' at --speed 4 under load)."""
+    c, v = pair
+    v.beat()
+    c.wait(lambda: c.heartbeats, None, wall_s=5.0)
+    for _ in range(200):                 # 20 s of sim time the client has not read yet
+        v.beat(100)
+    th = threading.Thread(target=v.answer_one_command, daemon=True)
+    th.start()
+    assert c.get_param("SIM_MOT1_LAMBDA", retries=0, sim_s=2.0) == 0.5
+    th.join()
+    assert c.t >= 20.0
+    for _ in range(200):
+        v.beat(100)
+    th = threading.Thread(target=v.answer_one_command, daemon=True)
+    th.start()
+    assert c.command(mav.MAV_CMD_NAV_LAND, sim_s=2.0) == 0
     th.join()
 
 

@@ -249,6 +249,12 @@ class Link(LockstepClient):
             self.send_heartbeat()
         return n
 
+    def catch_up(self, max_wall_s: float = 0.2) -> int:
+        """Read what is queued (at most ``max_wall_s`` [s wall]) before a request: its
+        sim-time window then starts at the vehicle's present, not at the last message this
+        client happened to read (a caller busy elsewhere may be seconds of sim time behind)."""
+        return self.pump(0.0, max_wall_s=max_wall_s)
+
     def _handle(self, m) -> None:
         self.t_real_last_rx = time.monotonic()
         tp = m.get_type()
@@ -344,5 +350,6 @@ class Link(LockstepClient):
 
     def sleep(self, sim_s: float) -> None:
         """Let ``sim_s`` [s] of the vehicle's sim time pass (pumping)."""
+        self.catch_up()
         end = self.t + sim_s
         self.wait(lambda: self.t >= end, sim_s + 5.0, f"{sim_s} s of sim time")

@@ -79,9 +79,7 @@ class VehicleClient(Link):
         raise LinkError unless ACCEPTED (with the STATUSTEXTs that explain it)."""
         n_texts = len(self.texts)
         for attempt in range(retries + 1):
-            # read what is queued first: the sim-time window starts at the vehicle's
-            # present, not at the time of the last message this client happened to read
-            self.pump(0.0, max_wall_s=0.05)
+            self.catch_up()
             n0 = len(self.acks)
             self.send_command(cmd, *p, frame=frame, x=x, y=y, z=z,
                               confirmation=min(attempt, 255))
@@ -140,6 +138,7 @@ class VehicleClient(Link):
         """PARAM_REQUEST_READ until its PARAM_VALUE; the value (ints decoded from PX4's
         bytewise encoding; its type in ``param_types``)."""
         for _ in range(retries + 1):
+            self.catch_up()
             self.params.pop(name, None)
             self.conn.mav.param_request_read_send(self.sysid, 1, name.encode(), -1)
             try:
@@ -166,6 +165,7 @@ class VehicleClient(Link):
             types[n] = self.param_types[n]
         todo, got = dict(values), {}
         for _ in range(retries + 1):
+            self.catch_up()
             for n in todo:
                 self.params.pop(n, None)
                 self.conn.mav.param_set_send(self.sysid, 1, n.encode(),
@@ -193,6 +193,7 @@ class VehicleClient(Link):
         the vehicle's MISSION_REQUEST_INT by seq until its MISSION_ACK; the COUNT is sent
         again after ``resend_s`` [s sim] without a request (a lost datagram).
         ``mission_type``: MAV_MISSION_TYPE (0 mission, 1 geofence, 2 rally points)."""
+        self.catch_up()
         self.mission_requests.clear()
         self.mission_acks.clear()
         t_end = self.t + sim_s
