@@ -5,6 +5,7 @@ import math
 import os
 import socket
 import threading
+import time
 
 import pytest
 
@@ -147,6 +148,46 @@ def test_a_request_counts_sim_time_from_the_vehicles_present_not_from_a_backlog(
     th.start()
     assert c.command(mav.MAV_CMD_NAV_LAND, sim_s=2.0) == 0
     th.join()
+
+
+def test_a_slow_upload_is_not_restarted_by_the_client(pair):
+    """A vehicle that takes longer than ``resend_s`` between requests (a loaded machine at
+    --speed 10: 0.1 s wall is 1 s of sim) is waited for: a second MISSION_COUNT would
+    restart the transfer (as PX4), so it is sent only while the vehicle has asked nothing."""
+    c, v = pair
+    v.beat()
+    c.wait(lambda: c.heartbeats, None, wall_s=5.0)
+    items = [{"frame": 6, "command": 16, "x": i, "y": i, "z": 10.0} for i in range(3)]
+    got = []
+
+    def vehicle():
+        def request(seq):
+            if seq:                      # 3 s of sim time and 0.6 s wall pass first
+                for _ in range(30):
+                    v.beat(100)
+                time.sleep(0.6)
+            v.send(mav.MAVLink_mission_request_int_message(245, 190, seq, 0))
+        end = time.monotonic() + 20
+        while time.monotonic() < end:
+            try:
+                data = v.sock.recv(4096)
+            except socket.timeout:
+                continue
+            for m in v.dec.parse_buffer(data) or ():
+                got.append(m)
+                if m.get_type() == "MISSION_COUNT":
+                    request(0)
+                elif m.get_type() == "MISSION_ITEM_INT":
+                    if m.seq == len(items) - 1:
+                        v.send(mav.MAVLink_mission_ack_message(245, 190, 0, 0))
+                        return
+                    request(m.seq + 1)
+    th = threading.Thread(target=vehicle, daemon=True)
+    th.start()
+    c.upload_mission(items, sim_s=30.0, resend_s=1.0)
+    th.join()
+    kinds = [m.get_type() for m in got if m.get_type() != "HEARTBEAT"]
+    assert kinds == ["MISSION_COUNT"] + ["MISSION_ITEM_INT"] * 3, kinds
 
 
 def test_mode_names_are_api_mode():

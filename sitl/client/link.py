@@ -13,6 +13,7 @@ import os
 import select
 import socket
 import struct
+import sys
 import threading
 import time
 from typing import Callable
@@ -28,6 +29,15 @@ mavlink = mavutil.mavlink
 GCS_SYSID, GCS_COMPID = 245, 190  # who we are on the link (as QGroundControl's defaults)
 STALL_S = 30.0                    # [s wall] no datagram for this long: the vehicle is gone
 PUMP_SLICE_S = 0.1                # [s wall] longest read between two checks of a wait
+#: [s wall] a request's reply window lasts at least this long, whatever its sim-time
+#: length: the round trip costs wall time, which at --speed x is x times as much sim time
+#: (a loaded machine's 0.1 s is 1 s of sim at 10x); PX4's own retries count wall time too
+REPLY_MIN_WALL_S = 0.5
+# The kernel stamps each datagram's arrival (SO_TIMESTAMP, CLOCK_REALTIME: time.time()), so
+# a reply's window starts at the first datagram that came after the request was sent, even
+# when the client reads seconds of sim time behind (busy elsewhere, or a loaded machine).
+_SO_TIMESTAMP = getattr(socket, "SO_TIMESTAMP", 29 if sys.platform.startswith("linux") else None)
+_TIMEVAL = struct.Struct("@ll")           # struct timeval: seconds, microseconds
 _INT_TYPES = frozenset((mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_UINT32,
                         mavlink.MAV_PARAM_TYPE_INT16, mavlink.MAV_PARAM_TYPE_UINT16,
                         mavlink.MAV_PARAM_TYPE_INT8, mavlink.MAV_PARAM_TYPE_UINT8))
@@ -107,6 +117,16 @@ class Link(LockstepClient):
         self.sock = self.conn.port
         if rcvbuf:   # the kernel caps it at net.core.rmem_max
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
+        self._stamped = False         # arrival stamps from the kernel (else: when read)
+        if _SO_TIMESTAMP is not None:
+            try:
+                self.sock.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMP, 1)
+                self._stamped = True
+            except OSError:
+                pass
+        self._rx_wall = 0.0           # [s, time.time()] arrival of the datagram being read
+        self._since: float | None = None    # a reply window's start (`wait(since=)`) ...
+        self.request_t: float | None = None  # ... and the sim time [s] it began at
         self.sysid, self.source_system = sysid, source_system
         self.gcs_heartbeat = gcs_heartbeat
         self.t_ms = 0                 # [ms sim] newest time_boot_ms heard
@@ -182,18 +202,35 @@ class Link(LockstepClient):
                                      0, 0, mavlink.MAV_STATE_ACTIVE)
 
     # ---- receive ----------------------------------------------------------------------
+    def _recv(self) -> tuple[bytes, float]:
+        """One datagram and its arrival [s, time.time()] (OSError/BlockingIOError when
+        none); its sender becomes where our sends go (pymavlink's udpin rule)."""
+        if self._stamped:
+            data, anc, _flags, addr = self.sock.recvmsg(65535, 64)
+            arrived = None
+            for level, kind, raw in anc:
+                if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMP \
+                        and len(raw) >= _TIMEVAL.size:
+                    sec, usec = _TIMEVAL.unpack_from(raw)
+                    arrived = sec + usec * 1e-6
+        else:
+            data, addr = self.sock.recvfrom(65535)
+            arrived = None
+        now = time.time()
+        conn = self.conn
+        if addr not in conn.clients:
+            conn.clients.add(addr)
+        conn.clients_last_alive[addr] = now
+        return data, (now if arrived is None else arrived)
+
     def _read(self) -> None:
-        q, recvfrom, conn = self._queue, self.sock.recvfrom, self.conn
+        q = self._queue
         self.sock.setblocking(True)
         while True:
             try:
-                data, addr = recvfrom(65535)
+                q.append(self._recv())
             except OSError:
                 return
-            if addr not in conn.clients:  # where our sends go (pymavlink's udpin rule)
-                conn.clients.add(addr)
-            conn.clients_last_alive[addr] = time.time()
-            q.append(data)
             self._arrived.set()
 
     def _messages(self, wait: float, max_wall_s: float | None):
@@ -205,18 +242,26 @@ class Link(LockstepClient):
             self._arrived.clear()
             self.max_backlog = max(self.max_backlog, len(q))
             while q and (end is None or time.monotonic() < end):
-                yield from self.conn.mav.parse_buffer(q.popleft()) or ()
+                data, self._rx_wall = q.popleft()
+                yield from self.conn.mav.parse_buffer(data) or ()
             return
         if wait > 0 and not select.select([self.sock], [], [], wait)[0]:
             return
+        conn = self.conn
         while end is None or time.monotonic() < end:
             try:
-                m = self.conn.recv_msg()
-            except (ConnectionError, OSError):
-                m = None
-            if m is None:
+                data, self._rx_wall = self._recv()
+            except OSError:               # nothing left (non-blocking), or closed
                 return
-            yield m
+            if conn.first_byte:           # as pymavlink's recv_msg: MAVLink 1 or 2
+                conn.auto_mavlink_version(data)
+            try:
+                msgs = conn.mav.parse_buffer(data)
+            except Exception:             # pymavlink raises on some garbage: skip it
+                continue
+            for m in msgs or ():
+                conn.post_message(m)      # its flightmode, target_system, messages
+                yield m
 
     def watch(self, alive: Callable[[], bool] | None = None,
               abort: Callable[[], str | None] | None = None,
@@ -241,6 +286,9 @@ class Link(LockstepClient):
             n += 1
             if m.get_srcSystem() == self.sysid and m.get_type() != "BAD_DATA":
                 self._handle(m)
+                if self._since is not None and self._rx_wall >= self._since \
+                        and self.t_ms > 0:
+                    self._since, self.request_t = None, self.t   # the window begins
         self.received += n
         if self.gcs_heartbeat and self.heartbeats and self.t_ms >= self._next_hb_ms \
                 and self._pending_ms is None:   # lockstep: only sent while paused
@@ -315,13 +363,19 @@ class Link(LockstepClient):
 
     # ---- waiting ----------------------------------------------------------------------
     def wait(self, pred: Callable[[], object], sim_s: float | None, what: str = "",
-             wall_s: float | None = None, stall_s: float = STALL_S):
+             wall_s: float | None = None, stall_s: float = STALL_S, min_wall_s: float = 0.0,
+             since: float | None = None):
         """Pump until ``pred()`` is truthy and return its value. `WaitTimeout` once
         ``sim_s`` [s sim] pass first (counted from the first telemetry if none came yet;
-        None: no sim limit) or ``wall_s`` [s wall]; `LinkError` when the vehicle sends
-        nothing for ``stall_s`` [s wall], its process exited or ``abort()`` gives a reason."""
-        end = None if sim_s is None or self.t_ms == 0 else self.t + sim_s
-        w_end = None if wall_s is None else time.monotonic() + wall_s
+        with ``since`` [s, time.time() when the request went out], from the first message
+        that arrived after it: what was queued before is not the reply's time; None: no
+        sim limit), but not before ``min_wall_s`` [s wall], or once ``wall_s`` [s wall]
+        pass; `LinkError` when the vehicle sends nothing for ``stall_s`` [s wall], its
+        process exited or ``abort()`` gives a reason."""
+        self._since, self.request_t = since, None
+        end = None if sim_s is None or self.t_ms == 0 or since is not None else self.t + sim_s
+        w_min = time.monotonic() + min_wall_s
+        w_end = None if wall_s is None else time.monotonic() + max(wall_s, min_wall_s)
         while True:
             if self.on_pump is not None:
                 self.on_pump()
@@ -329,8 +383,11 @@ class Link(LockstepClient):
             if r:
                 return r
             if end is None and sim_s is not None and self.t_ms > 0:
-                end = self.t + sim_s
-            if (end is not None and self.t >= end) or \
+                if since is None:
+                    end = self.t + sim_s
+                elif self.request_t is not None:
+                    end = self.request_t + sim_s
+            if (end is not None and self.t >= end and time.monotonic() >= w_min) or \
                     (w_end is not None and time.monotonic() > w_end):
                 raise WaitTimeout(f"timed out after {sim_s} s sim waiting for {what or pred}; "
                                   f"t={self.t:.1f} mode={self.mode} armed={self.armed} "

@@ -1,14 +1,16 @@
 """What a ground station asks of a PX4 vehicle over the `Link`: commands with ACK (and
 retry), modes (`sitl.api.Mode`), arming, parameters, mission uploads, message rates, and
 the vehicle's geodesy (`sitl.model.frames.Home`, WGS-84) for waypoints. All waits count
-the vehicle's sim time.
+the vehicle's sim time; a reply's window also lasts `REPLY_MIN_WALL_S` of wall time.
 """
 from __future__ import annotations
 
 import math
+import time
 
 from sitl.api import FORCE_ARM_MAGIC, Mode
-from sitl.client.link import Link, LinkError, WaitTimeout, encode_param, mavlink
+from sitl.client.link import (REPLY_MIN_WALL_S, Link, LinkError, WaitTimeout, encode_param,
+                              mavlink)
 from sitl.model.frames import Home
 
 IN_PROGRESS = mavlink.MAV_RESULT_IN_PROGRESS
@@ -38,10 +40,12 @@ class VehicleClient(Link):
         except LinkError as e:
             raise LinkError(f"{e} before its first HEARTBEAT") from None
         if home:
+            since = time.time()
             self.send_command(mavlink.MAV_CMD_REQUEST_MESSAGE,
                               mavlink.MAVLINK_MSG_ID_HOME_POSITION)
             try:
-                self.wait(lambda: self.home is not None, 10.0, "HOME_POSITION")
+                self.wait(lambda: self.home is not None, 10.0, "HOME_POSITION",
+                          min_wall_s=REPLY_MIN_WALL_S, since=since)
             except WaitTimeout:
                 raise LinkError("no HOME_POSITION from the vehicle") from None
 
@@ -79,8 +83,7 @@ class VehicleClient(Link):
         raise LinkError unless ACCEPTED (with the STATUSTEXTs that explain it)."""
         n_texts = len(self.texts)
         for attempt in range(retries + 1):
-            self.catch_up()
-            n0 = len(self.acks)
+            n0, since = len(self.acks), time.time()
             self.send_command(cmd, *p, frame=frame, x=x, y=y, z=z,
                               confirmation=min(attempt, 255))
 
@@ -89,7 +92,8 @@ class VehicleClient(Link):
                             None)
             try:
                 res = self.wait(lambda: final() is not None, sim_s, f"ACK of {cmd}",
-                                wall_s=max(10.0, 2 * sim_s))
+                                wall_s=max(10.0, 2 * sim_s), min_wall_s=REPLY_MIN_WALL_S,
+                                since=since)
             except WaitTimeout:
                 continue
             res = final()
@@ -138,11 +142,12 @@ class VehicleClient(Link):
         """PARAM_REQUEST_READ until its PARAM_VALUE; the value (ints decoded from PX4's
         bytewise encoding; its type in ``param_types``)."""
         for _ in range(retries + 1):
-            self.catch_up()
             self.params.pop(name, None)
+            since = time.time()
             self.conn.mav.param_request_read_send(self.sysid, 1, name.encode(), -1)
             try:
-                self.wait(lambda: name in self.params, sim_s, f"PARAM_VALUE {name}")
+                self.wait(lambda: name in self.params, sim_s, f"PARAM_VALUE {name}",
+                          min_wall_s=REPLY_MIN_WALL_S, since=since)
                 return self.params[name]
             except WaitTimeout:
                 continue
@@ -165,7 +170,7 @@ class VehicleClient(Link):
             types[n] = self.param_types[n]
         todo, got = dict(values), {}
         for _ in range(retries + 1):
-            self.catch_up()
+            since = time.time()
             for n in todo:
                 self.params.pop(n, None)
                 self.conn.mav.param_set_send(self.sysid, 1, n.encode(),
@@ -174,7 +179,8 @@ class VehicleClient(Link):
                 return dict(values)
             try:
                 self.wait(lambda: all(n in self.params for n in todo), sim_s,
-                          f"PARAM_VALUE {', '.join(todo)}")
+                          f"PARAM_VALUE {', '.join(todo)}", min_wall_s=REPLY_MIN_WALL_S,
+                          since=since)
             except WaitTimeout:
                 pass
             for n in [n for n in todo if n in self.params]:
@@ -190,33 +196,43 @@ class VehicleClient(Link):
     def upload_mission(self, items: list[dict], sim_s: float = 30.0,
                        resend_s: float = 1.0, mission_type: int = 0) -> None:
         """Upload MISSION_ITEM_INTs (dicts with frame, command, p1..p4, x, y, z) answering
-        the vehicle's MISSION_REQUEST_INT by seq until its MISSION_ACK; the COUNT is sent
-        again after ``resend_s`` [s sim] without a request (a lost datagram).
-        ``mission_type``: MAV_MISSION_TYPE (0 mission, 1 geofence, 2 rally points)."""
-        self.catch_up()
+        the vehicle's MISSION_REQUEST_INT by seq until its MISSION_ACK. Until the first
+        request, the COUNT is sent again every ``resend_s`` [s sim] (a lost datagram); once
+        the transfer runs it never is (a COUNT restarts an upload): the vehicle asks again
+        for an item it misses, as PX4 does. ``mission_type``: MAV_MISSION_TYPE (0 mission,
+        1 geofence, 2 rally points)."""
         self.mission_requests.clear()
         self.mission_acks.clear()
-        t_end = self.t + sim_s
+        t_end, w_min = None, time.monotonic() + 10 * REPLY_MIN_WALL_S
+        asked = False
+        since = time.time()
+        self.conn.mav.mission_count_send(self.sysid, 1, len(items), mission_type)
         while not self.mission_acks:
-            if self.t >= t_end:
+            if t_end is not None and self.t >= t_end and time.monotonic() >= w_min:
                 raise WaitTimeout("mission upload: no MISSION_ACK")
-            self.conn.mav.mission_count_send(self.sysid, 1, len(items), mission_type)
-            while True:
-                try:
-                    self.wait(lambda: self.mission_requests or self.mission_acks, resend_s,
-                              "a MISSION_REQUEST_INT", wall_s=10.0)
-                except WaitTimeout:
-                    break
-                if self.mission_acks:
-                    break
-                seq = self.mission_requests.pop(0)
-                if 0 <= seq < len(items):
-                    it = items[seq]
-                    self.conn.mav.mission_item_int_send(
-                        self.sysid, 1, seq, it["frame"], it["command"], 0, 1,
-                        it.get("p1", 0.0), it.get("p2", 0.0), it.get("p3", 0.0),
-                        it.get("p4", math.nan), it.get("x", 0), it.get("y", 0),
-                        it.get("z", 0.0), mission_type)
+            try:
+                self.wait(lambda: self.mission_requests or self.mission_acks, resend_s,
+                          "a MISSION_REQUEST_INT", wall_s=10.0, min_wall_s=REPLY_MIN_WALL_S,
+                          since=since)
+            except WaitTimeout:
+                if not asked:
+                    since = time.time()
+                    self.conn.mav.mission_count_send(self.sysid, 1, len(items), mission_type)
+                continue
+            finally:
+                if t_end is None and self.request_t is not None:
+                    t_end = self.request_t + sim_s   # from the vehicle's present at the COUNT
+            if self.mission_acks:
+                break
+            seq = self.mission_requests.pop(0)
+            asked, since = True, time.time()
+            if 0 <= seq < len(items):
+                it = items[seq]
+                self.conn.mav.mission_item_int_send(
+                    self.sysid, 1, seq, it["frame"], it["command"], 0, 1,
+                    it.get("p1", 0.0), it.get("p2", 0.0), it.get("p3", 0.0),
+                    it.get("p4", math.nan), it.get("x", 0), it.get("y", 0),
+                    it.get("z", 0.0), mission_type)
         if self.mission_acks[-1] != mavlink.MAV_MISSION_ACCEPTED:
             last = f" ({self.texts[-1][2]})" if self.texts else ""
             raise LinkError(f"mission upload refused: MISSION_ACK type "
