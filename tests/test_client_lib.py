@@ -4,6 +4,7 @@ encoding and geodesy are checked on their own."""
 import math
 import os
 import socket
+import sys
 import threading
 import time
 
@@ -188,6 +189,35 @@ def test_a_slow_upload_is_not_restarted_by_the_client(pair):
     th.join()
     kinds = [m.get_type() for m in got if m.get_type() != "HEARTBEAT"]
     assert kinds == ["MISSION_COUNT"] + ["MISSION_ITEM_INT"] * 3, kinds
+
+
+def test_datagrams_carry_their_arrival_not_their_read_time():
+    """The reply window's clock (sitl/client/datagrams.py): a datagram queued before a
+    mark reads as before it, however late it is read."""
+    from sitl.client.datagrams import recv_stamped, stamp_arrivals
+
+    class Conn:
+        clients, clients_last_alive = set(), {}
+    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    tx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        rx.bind(("127.0.0.1", 0))
+        tx.bind(("127.0.0.1", 0))
+        rx.settimeout(2.0)
+        stamped = stamp_arrivals(rx)
+        assert stamped or not sys.platform.startswith("linux")
+        tx.sendto(b"before", rx.getsockname())
+        time.sleep(0.05)                 # the datagram waits queued; then the mark
+        mark = time.time()
+        tx.sendto(b"after", rx.getsockname())
+        (d1, a1), (d2, a2) = (recv_stamped(rx, Conn, stamped) for _ in range(2))
+        assert (d1, d2) == (b"before", b"after")
+        if stamped:
+            assert a1 < mark <= a2 <= time.time()
+        assert tx.getsockname() in Conn.clients      # where pymavlink's udpin sends to
+    finally:
+        rx.close()
+        tx.close()
 
 
 def test_mode_names_are_api_mode():

@@ -4,7 +4,9 @@ on predicates in the vehicle's SIM time (time_boot_ms of its messages).
 
 Frames: LOCAL_POSITION_NED (north, east, down [m]), angles [rad]; ``t`` [s] / ``t_ms``
 [ms] is the vehicle's sim time since boot. Wall time appears only in guards (a vehicle
-that stopped talking fails a wait instead of hanging it).
+that stopped talking fails a wait instead of hanging it) and in a request's reply window:
+it starts at the first datagram that arrived after the request (the kernel's arrival
+stamp, so a backlog read late does not count) and lasts at least `REPLY_MIN_WALL_S`.
 """
 from __future__ import annotations
 
@@ -13,7 +15,6 @@ import os
 import select
 import socket
 import struct
-import sys
 import threading
 import time
 from typing import Callable
@@ -22,6 +23,7 @@ os.environ.setdefault("MAVLINK20", "1")
 from pymavlink import mavutil  # noqa: E402
 
 from sitl.api import LandedState, Mode  # noqa: E402
+from sitl.client.datagrams import recv_stamped, stamp_arrivals  # noqa: E402
 from sitl.client.lockstep import MAV_CMD_SIM_GRANT, LockstepClient  # noqa: E402
 from sitl.paramdefs.mavlink import PARAMS as _MAVLINK_PARAMS  # noqa: E402
 
@@ -33,11 +35,6 @@ PUMP_SLICE_S = 0.1                # [s wall] longest read between two checks of 
 #: length: the round trip costs wall time, which at --speed x is x times as much sim time
 #: (a loaded machine's 0.1 s is 1 s of sim at 10x); PX4's own retries count wall time too
 REPLY_MIN_WALL_S = 0.5
-# The kernel stamps each datagram's arrival (SO_TIMESTAMP, CLOCK_REALTIME: time.time()), so
-# a reply's window starts at the first datagram that came after the request was sent, even
-# when the client reads seconds of sim time behind (busy elsewhere, or a loaded machine).
-_SO_TIMESTAMP = getattr(socket, "SO_TIMESTAMP", 29 if sys.platform.startswith("linux") else None)
-_TIMEVAL = struct.Struct("@ll")           # struct timeval: seconds, microseconds
 _INT_TYPES = frozenset((mavlink.MAV_PARAM_TYPE_INT32, mavlink.MAV_PARAM_TYPE_UINT32,
                         mavlink.MAV_PARAM_TYPE_INT16, mavlink.MAV_PARAM_TYPE_UINT16,
                         mavlink.MAV_PARAM_TYPE_INT8, mavlink.MAV_PARAM_TYPE_UINT8))
@@ -117,13 +114,7 @@ class Link(LockstepClient):
         self.sock = self.conn.port
         if rcvbuf:   # the kernel caps it at net.core.rmem_max
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
-        self._stamped = False         # arrival stamps from the kernel (else: when read)
-        if _SO_TIMESTAMP is not None:
-            try:
-                self.sock.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMP, 1)
-                self._stamped = True
-            except OSError:
-                pass
+        self._stamped = stamp_arrivals(self.sock)   # else: a datagram's arrival is its read
         self._rx_wall = 0.0           # [s, time.time()] arrival of the datagram being read
         self._since: float | None = None    # a reply window's start (`wait(since=)`) ...
         self.request_t: float | None = None  # ... and the sim time [s] it began at
@@ -203,25 +194,7 @@ class Link(LockstepClient):
 
     # ---- receive ----------------------------------------------------------------------
     def _recv(self) -> tuple[bytes, float]:
-        """One datagram and its arrival [s, time.time()] (OSError/BlockingIOError when
-        none); its sender becomes where our sends go (pymavlink's udpin rule)."""
-        if self._stamped:
-            data, anc, _flags, addr = self.sock.recvmsg(65535, 64)
-            arrived = None
-            for level, kind, raw in anc:
-                if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMP \
-                        and len(raw) >= _TIMEVAL.size:
-                    sec, usec = _TIMEVAL.unpack_from(raw)
-                    arrived = sec + usec * 1e-6
-        else:
-            data, addr = self.sock.recvfrom(65535)
-            arrived = None
-        now = time.time()
-        conn = self.conn
-        if addr not in conn.clients:
-            conn.clients.add(addr)
-        conn.clients_last_alive[addr] = now
-        return data, (now if arrived is None else arrived)
+        return recv_stamped(self.sock, self.conn, self._stamped)
 
     def _read(self) -> None:
         q = self._queue
