@@ -228,13 +228,15 @@ class Link(LockstepClient):
                 return
             if conn.first_byte:           # as pymavlink's recv_msg: MAVLink 1 or 2
                 conn.auto_mavlink_version(data)
-            try:
-                msgs = conn.mav.parse_buffer(data)
-            except Exception:             # pymavlink raises on some garbage: skip it
+            mav = conn.mav
+            try:    # parse_char, not parse_buffer: no second call for the usual one message
+                m = mav.parse_char(data)
+                while m is not None:
+                    conn.post_message(m)  # its flightmode, target_system, messages
+                    yield m
+                    m = mav.parse_char(b"") if mav.buf_len() else None
+            except Exception:             # pymavlink raises on some garbage: skip the rest
                 continue
-            for m in msgs or ():
-                conn.post_message(m)      # its flightmode, target_system, messages
-                yield m
 
     def watch(self, alive: Callable[[], bool] | None = None,
               abort: Callable[[], str | None] | None = None,
