@@ -40,13 +40,16 @@ class FakeVehicle:
         self.send(mav.MAVLink_heartbeat_message(2, 12, base, custom_mode, 4, 3))
         self.send(mav.MAVLink_local_position_ned_message(self.t_ms, 1.0, 2.0, -3.0, 0, 0, 0))
 
-    def serve(self) -> bool:
-        """Read one datagram; True if it held a COMMAND_LONG (answered with an ACK)."""
+    def serve(self, delay_s: float = 0.0) -> bool:
+        """Read one datagram; True if it held a COMMAND_LONG (answered with an ACK) or a
+        PARAM_REQUEST_READ, answered ``delay_s`` [s wall] later (a slow round trip)."""
         try:
             data = self.sock.recv(4096)
         except socket.timeout:
             return False
         answered = False
+        if delay_s:
+            time.sleep(delay_s)          # the fake vehicle's slowness, not a test's wait
         for m in self.dec.parse_buffer(data) or ():
             self.got.append(m)
             if m.get_type() == "COMMAND_LONG":
@@ -58,13 +61,14 @@ class FakeVehicle:
                 answered = True
         return answered
 
-    def answer_one_command(self, beats_after: int = 20, wall_s: float = 10.0) -> None:
+    def answer_one_command(self, beats_after: int = 20, wall_s: float = 10.0,
+                           delay_s: float = 0.0) -> None:
         """Serve until a command is answered, then keep time running for ``beats_after``
         heartbeats. No heartbeat goes out before the answer: queued ones would count as sim
         time spent waiting for the ACK (the client reads them first)."""
         answered, n = False, 0
         for _ in range(int(wall_s / 0.05)):
-            answered = self.serve() or answered
+            answered = self.serve(delay_s) or answered
             if answered:
                 self.beat()
                 n += 1
@@ -138,14 +142,16 @@ def test_a_request_counts_sim_time_from_the_vehicles_present_not_from_a_backlog(
     c.wait(lambda: c.heartbeats, None, wall_s=5.0)
     for _ in range(200):                 # 20 s of sim time the client has not read yet
         v.beat(100)
-    th = threading.Thread(target=v.answer_one_command, daemon=True)
+    # the reply comes 0.8 s wall later (longer than REPLY_MIN_WALL_S), nothing before it:
+    # the client reads the whole backlog first, and its window must not be spent by then
+    th = threading.Thread(target=v.answer_one_command, kwargs={"delay_s": 0.8}, daemon=True)
     th.start()
     assert c.get_param("SIM_MOT1_LAMBDA", retries=0, sim_s=2.0) == 0.5
     th.join()
     assert c.t >= 20.0
     for _ in range(200):
         v.beat(100)
-    th = threading.Thread(target=v.answer_one_command, daemon=True)
+    th = threading.Thread(target=v.answer_one_command, kwargs={"delay_s": 0.8}, daemon=True)
     th.start()
     assert c.command(mav.MAV_CMD_NAV_LAND, sim_s=2.0) == 0
     th.join()
