@@ -44,8 +44,7 @@ class Client:
             raise SimTimeout(str(e)) from None
 
     def sleep_sim(self, sim_s: float):
-        t_end = self.t_ms + sim_s * 1000
-        self.wait(lambda: self.t_ms >= t_end, sim_s + 1.0, what="sim time")
+        self.wait(self.link.slept(sim_s), sim_s + 1.0, what="sim time")
 
     def wait_msg(self, type_: str, cond=lambda m: True, sim_s: float = 5.0):
         start = len(self.log)

@@ -54,9 +54,7 @@ class Client:
                   "first heartbeat")
 
     def sleep(self, sim_s: float) -> None:
-        self.link.catch_up()
-        end = self.t + sim_s
-        self.wait(lambda: self.t >= end, sim_s + 5.0, f"{sim_s} s of sim time")
+        self.wait(self.link.slept(sim_s), sim_s + 5.0, f"{sim_s} s of sim time")
 
     # --- requests
     def command(self, cmd: int, *p: float, expect: int | None = mav.MAV_RESULT_ACCEPTED,

@@ -116,8 +116,8 @@ class Link(LockstepClient):
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
         self._stamped = stamp_arrivals(self.sock)   # else: a datagram's arrival is its read
         self._rx_wall = 0.0           # [s, time.time()] arrival of the datagram being read
-        self._since: float | None = None    # a reply window's start (`wait(since=)`) ...
-        self.request_t: float | None = None  # ... and the sim time [s] it began at
+        self._since: float | None = None    # a wait's window start [s, time.time()] ...
+        self.request_t: float | None = None  # ... and the vehicle's sim time [s] then
         self.sysid, self.source_system = sysid, source_system
         self.gcs_heartbeat = gcs_heartbeat
         self.t_ms = 0                 # [ms sim] newest time_boot_ms heard
@@ -272,12 +272,6 @@ class Link(LockstepClient):
             self.send_heartbeat()
         return n
 
-    def catch_up(self, max_wall_s: float = 0.2) -> int:
-        """Read what is queued (at most ``max_wall_s`` [s wall]) before a request: its
-        sim-time window then starts at the vehicle's present, not at the last message this
-        client happened to read (a caller busy elsewhere may be seconds of sim time behind)."""
-        return self.pump(0.0, max_wall_s=max_wall_s)
-
     def _handle(self, m) -> None:
         self.t_real_last_rx = time.monotonic()
         tp = m.get_type()
@@ -341,14 +335,15 @@ class Link(LockstepClient):
              wall_s: float | None = None, stall_s: float = STALL_S, min_wall_s: float = 0.0,
              since: float | None = None):
         """Pump until ``pred()`` is truthy and return its value. `WaitTimeout` once
-        ``sim_s`` [s sim] pass first (counted from the first telemetry if none came yet;
-        with ``since`` [s, time.time() when the request went out], from the first message
-        that arrived after it: what was queued before is not the reply's time; None: no
-        sim limit), but not before ``min_wall_s`` [s wall], or once ``wall_s`` [s wall]
-        pass; `LinkError` when the vehicle sends nothing for ``stall_s`` [s wall], its
-        process exited or ``abort()`` gives a reason."""
-        self._since, self.request_t = since, None
-        end = None if sim_s is None or self.t_ms == 0 or since is not None else self.t + sim_s
+        ``sim_s`` [s sim] pass first (None: no sim limit), but not before ``min_wall_s``
+        [s wall], or once ``wall_s`` [s wall] pass; `LinkError` when the vehicle sends
+        nothing for ``stall_s`` [s wall], its process exited or ``abort()`` gives a reason.
+        The ``sim_s`` count starts at the vehicle's present at ``since`` [s, time.time();
+        default: now; a request passes when it went out]: at the first message of the
+        vehicle that arrived after it, so a backlog this client reads late is not counted
+        (nor the time before the first telemetry)."""
+        self._since, self.request_t = (time.time() if since is None else since), None
+        end = None
         w_min = time.monotonic() + min_wall_s
         w_end = None if wall_s is None else time.monotonic() + max(wall_s, min_wall_s)
         while True:
@@ -357,11 +352,8 @@ class Link(LockstepClient):
             r = pred()
             if r:
                 return r
-            if end is None and sim_s is not None and self.t_ms > 0:
-                if since is None:
-                    end = self.t + sim_s
-                elif self.request_t is not None:
-                    end = self.request_t + sim_s
+            if end is None and sim_s is not None and self.request_t is not None:
+                end = self.request_t + sim_s
             if (end is not None and self.t >= end and time.monotonic() >= w_min) or \
                     (w_end is not None and time.monotonic() > w_end):
                 raise WaitTimeout(f"timed out after {sim_s} s sim waiting for {what or pred}; "
@@ -381,7 +373,10 @@ class Link(LockstepClient):
                 raise LinkError(f"no telemetry for {stall_s:.0f} s (wall time)")
 
     def sleep(self, sim_s: float) -> None:
-        """Let ``sim_s`` [s] of the vehicle's sim time pass (pumping)."""
-        self.catch_up()
-        end = self.t + sim_s
-        self.wait(lambda: self.t >= end, sim_s + 5.0, f"{sim_s} s of sim time")
+        """Let ``sim_s`` [s] of the vehicle's sim time pass from its present (pumping)."""
+        self.wait(self.slept(sim_s), sim_s + 5.0, f"{sim_s} s of sim time")
+
+    def slept(self, sim_s: float) -> Callable[[], bool]:
+        """The predicate of `sleep`, for a `wait` of one's own: true once ``sim_s`` [s]
+        passed since that wait's window began (`request_t`)."""
+        return lambda: self.request_t is not None and self.t >= self.request_t + sim_s
