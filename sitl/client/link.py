@@ -4,9 +4,10 @@ on predicates in the vehicle's SIM time (time_boot_ms of its messages).
 
 Frames: LOCAL_POSITION_NED (north, east, down [m]), angles [rad]; ``t`` [s] / ``t_ms``
 [ms] is the vehicle's sim time since boot. Wall time appears only in guards (a vehicle
-that stopped talking fails a wait instead of hanging it) and in a request's reply window:
-it starts at the first datagram that arrived after the request (the kernel's arrival
-stamp, so a backlog read late does not count) and lasts at least `REPLY_MIN_WALL_S`.
+that stopped talking fails a wait instead of hanging it) and in where a wait's sim time
+starts counting: at the first datagram that arrived after the wait began (the kernel's
+arrival stamp, so a backlog read late does not count). A request's reply window also
+lasts at least `REPLY_MIN_WALL_S`.
 """
 from __future__ import annotations
 
@@ -116,8 +117,8 @@ class Link(LockstepClient):
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf)
         self._stamped = stamp_arrivals(self.sock)   # else: a datagram's arrival is its read
         self._rx_wall = 0.0           # [s, time.time()] arrival of the datagram being read
-        self._since: float | None = None    # a wait's window start [s, time.time()] ...
-        self.request_t: float | None = None  # ... and the vehicle's sim time [s] then
+        self._since: float | None = None    # when the current wait began [s, time.time()] ...
+        self.window_t: float | None = None   # ... and the vehicle's sim time [s] then
         self.sysid, self.source_system = sysid, source_system
         self.gcs_heartbeat = gcs_heartbeat
         self.t_ms = 0                 # [ms sim] newest time_boot_ms heard
@@ -263,7 +264,7 @@ class Link(LockstepClient):
                 self._handle(m)
                 if self._since is not None and self._rx_wall >= self._since \
                         and self.t_ms > 0:
-                    self._since, self.request_t = None, self.t   # the window begins
+                    self._since, self.window_t = None, self.t   # the window begins
         self.received += n
         if self.gcs_heartbeat and self.heartbeats and self.t_ms >= self._next_hb_ms \
                 and self._pending_ms is None:   # lockstep: only sent while paused
@@ -332,17 +333,16 @@ class Link(LockstepClient):
 
     # ---- waiting ----------------------------------------------------------------------
     def wait(self, pred: Callable[[], object], sim_s: float | None, what: str = "",
-             wall_s: float | None = None, stall_s: float = STALL_S, min_wall_s: float = 0.0,
-             since: float | None = None):
+             wall_s: float | None = None, stall_s: float = STALL_S, min_wall_s: float = 0.0):
         """Pump until ``pred()`` is truthy and return its value. `WaitTimeout` once
         ``sim_s`` [s sim] pass first (None: no sim limit), but not before ``min_wall_s``
         [s wall], or once ``wall_s`` [s wall] pass; `LinkError` when the vehicle sends
         nothing for ``stall_s`` [s wall], its process exited or ``abort()`` gives a reason.
-        The ``sim_s`` count starts at the vehicle's present at ``since`` [s, time.time();
-        default: now; a request passes when it went out]: at the first message of the
-        vehicle that arrived after it, so a backlog this client reads late is not counted
-        (nor the time before the first telemetry)."""
-        self._since, self.request_t = (time.time() if since is None else since), None
+        The ``sim_s`` count starts at the vehicle's present when the wait begins (a request
+        sent just before: when it went out): at the first message of the vehicle that
+        arrived after that, so a backlog this client reads late is not counted (nor the
+        time before the first telemetry); `window_t` holds that sim time [s]."""
+        self._since, self.window_t = time.time(), None
         end = None
         w_min = time.monotonic() + min_wall_s
         w_end = None if wall_s is None else time.monotonic() + max(wall_s, min_wall_s)
@@ -352,8 +352,8 @@ class Link(LockstepClient):
             r = pred()
             if r:
                 return r
-            if end is None and sim_s is not None and self.request_t is not None:
-                end = self.request_t + sim_s
+            if end is None and sim_s is not None and self.window_t is not None:
+                end = self.window_t + sim_s
             if (end is not None and self.t >= end and time.monotonic() >= w_min) or \
                     (w_end is not None and time.monotonic() > w_end):
                 raise WaitTimeout(f"timed out after {sim_s} s sim waiting for {what or pred}; "
@@ -378,5 +378,5 @@ class Link(LockstepClient):
 
     def slept(self, sim_s: float) -> Callable[[], bool]:
         """The predicate of `sleep`, for a `wait` of one's own: true once ``sim_s`` [s]
-        passed since that wait's window began (`request_t`)."""
-        return lambda: self.request_t is not None and self.t >= self.request_t + sim_s
+        passed since that wait's window began (`window_t`)."""
+        return lambda: self.window_t is not None and self.t >= self.window_t + sim_s

@@ -40,12 +40,11 @@ class VehicleClient(Link):
         except LinkError as e:
             raise LinkError(f"{e} before its first HEARTBEAT") from None
         if home:
-            since = time.time()
             self.send_command(mavlink.MAV_CMD_REQUEST_MESSAGE,
                               mavlink.MAVLINK_MSG_ID_HOME_POSITION)
             try:
                 self.wait(lambda: self.home is not None, 10.0, "HOME_POSITION",
-                          min_wall_s=REPLY_MIN_WALL_S, since=since)
+                          min_wall_s=REPLY_MIN_WALL_S)
             except WaitTimeout:
                 raise LinkError("no HOME_POSITION from the vehicle") from None
 
@@ -83,7 +82,7 @@ class VehicleClient(Link):
         raise LinkError unless ACCEPTED (with the STATUSTEXTs that explain it)."""
         n_texts = len(self.texts)
         for attempt in range(retries + 1):
-            n0, since = len(self.acks), time.time()
+            n0 = len(self.acks)
             self.send_command(cmd, *p, frame=frame, x=x, y=y, z=z,
                               confirmation=min(attempt, 255))
 
@@ -92,8 +91,7 @@ class VehicleClient(Link):
                             None)
             try:
                 res = self.wait(lambda: final() is not None, sim_s, f"ACK of {cmd}",
-                                wall_s=max(10.0, 2 * sim_s), min_wall_s=REPLY_MIN_WALL_S,
-                                since=since)
+                                wall_s=max(10.0, 2 * sim_s), min_wall_s=REPLY_MIN_WALL_S)
             except WaitTimeout:
                 continue
             res = final()
@@ -143,11 +141,10 @@ class VehicleClient(Link):
         bytewise encoding; its type in ``param_types``)."""
         for _ in range(retries + 1):
             self.params.pop(name, None)
-            since = time.time()
             self.conn.mav.param_request_read_send(self.sysid, 1, name.encode(), -1)
             try:
                 self.wait(lambda: name in self.params, sim_s, f"PARAM_VALUE {name}",
-                          min_wall_s=REPLY_MIN_WALL_S, since=since)
+                          min_wall_s=REPLY_MIN_WALL_S)
                 return self.params[name]
             except WaitTimeout:
                 continue
@@ -170,7 +167,6 @@ class VehicleClient(Link):
             types[n] = self.param_types[n]
         todo, got = dict(values), {}
         for _ in range(retries + 1):
-            since = time.time()
             for n in todo:
                 self.params.pop(n, None)
                 self.conn.mav.param_set_send(self.sysid, 1, n.encode(),
@@ -179,8 +175,7 @@ class VehicleClient(Link):
                 return dict(values)
             try:
                 self.wait(lambda: all(n in self.params for n in todo), sim_s,
-                          f"PARAM_VALUE {', '.join(todo)}", min_wall_s=REPLY_MIN_WALL_S,
-                          since=since)
+                          f"PARAM_VALUE {', '.join(todo)}", min_wall_s=REPLY_MIN_WALL_S)
             except WaitTimeout:
                 pass
             for n in [n for n in todo if n in self.params]:
@@ -205,27 +200,24 @@ class VehicleClient(Link):
         self.mission_acks.clear()
         t_end, w_min = None, time.monotonic() + 10 * REPLY_MIN_WALL_S
         asked = False
-        since = time.time()
         self.conn.mav.mission_count_send(self.sysid, 1, len(items), mission_type)
         while not self.mission_acks:
             if t_end is not None and self.t >= t_end and time.monotonic() >= w_min:
                 raise WaitTimeout("mission upload: no MISSION_ACK")
             try:
                 self.wait(lambda: self.mission_requests or self.mission_acks, resend_s,
-                          "a MISSION_REQUEST_INT", wall_s=10.0, min_wall_s=REPLY_MIN_WALL_S,
-                          since=since)
+                          "a MISSION_REQUEST_INT", wall_s=10.0, min_wall_s=REPLY_MIN_WALL_S)
             except WaitTimeout:
                 if not asked:
-                    since = time.time()
                     self.conn.mav.mission_count_send(self.sysid, 1, len(items), mission_type)
                 continue
             finally:
-                if t_end is None and self.request_t is not None:
-                    t_end = self.request_t + sim_s   # from the vehicle's present at the COUNT
+                if t_end is None and self.window_t is not None:
+                    t_end = self.window_t + sim_s    # from the vehicle's present at the COUNT
             if self.mission_acks:
                 break
             seq = self.mission_requests.pop(0)
-            asked, since = True, time.time()
+            asked = True
             if 0 <= seq < len(items):
                 it = items[seq]
                 self.conn.mav.mission_item_int_send(
